@@ -1,0 +1,54 @@
+cmake_minimum_required(VERSION 3.25)
+project(kudaku VERSION 0.1.0 LANGUAGES C CXX)
+
+# One build for everything. Optional parts are switched by the options below and by
+# whether their packages are present.
+option(KUDAKU_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(KUDAKU_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+# RelWithDebInfo defaults to -O2 -g -DNDEBUG; keep asserts out of the tick but keep symbols.
+
+# Determinism: no fused multiply-add contraction, never fast-math (docs/model.md, "Determinism").
+add_compile_options(-Wall -Wextra -ffp-contract=off -fno-fast-math)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
+
+add_subdirectory(server/core)
+add_subdirectory(server/common)
+add_subdirectory(server/config)
+add_subdirectory(server/app)
+
+# Parts that are built when present (the DDS contract and adapter, the clients).
+foreach(dir idl server/dds server/rt client_examples)
+  if(EXISTS ${PROJECT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()
+
+if(KUDAKU_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  add_subdirectory(tests)
+endif()
+
+if(KUDAKU_BUILD_BENCHMARKS)
+  find_package(benchmark QUIET)
+  if(benchmark_FOUND)
+    add_subdirectory(bench)
+  else()
+    message(STATUS "Google Benchmark not found: benchmarks are not built")
+  endif()
+endif()

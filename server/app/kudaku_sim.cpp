@@ -1,0 +1,193 @@
+// kudaku-sim: the offline runner. Loads a scene, steps it as fast as the machine allows, shows
+// progress on a terminal and prints a human summary and, on request, a JSON summary.
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "common/state_hash.hpp"
+#include "common/stats.hpp"
+#include "config/scene_loader.hpp"
+#include "core/world.hpp"
+
+namespace {
+
+std::atomic<bool> g_interrupted{false};
+
+void on_sigint(int) { g_interrupted.store(true); }
+
+struct Options {
+  std::string scene_path;
+  double duration_s = -1.0;
+  std::vector<std::string> overrides;
+  std::string json_path;
+  bool quiet = false;
+  bool list_paths = false;
+};
+
+void print_progress(const std::string& name, double t, double total, double last_us, bool final) {
+  const int width = 30;
+  const double frac = total > 0 ? std::min(1.0, t / total) : 1.0;
+  const int filled = static_cast<int>(frac * width);
+  std::fprintf(stderr, "\r%s  [%.*s%*s] %5.1f%%  t = %.3f / %.3f s  step %.0f us", name.c_str(),
+               filled, "##############################", width - filled, "", 100.0 * frac, t, total,
+               last_us);
+  if (final) std::fputc('\n', stderr);
+  std::fflush(stderr);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace kudaku;
+  Options opt;
+  CLI::App app{
+      "kudaku-sim: run a scene offline, as fast as the machine allows, and summarize what happened\n"
+      "to each body (yielded and broken springs, fragments, outcome class) and how long the steps\n"
+      "took. Exit codes: 0 done, 1 usage, 2 scene error, 3 the state became non-finite, 130 "
+      "interrupted."};
+  app.add_option("scene", opt.scene_path, "scene file (YAML), e.g. config/scenes/drop.yaml");
+  app.add_option("--duration", opt.duration_s, "simulated seconds to run (default: the scene's)")
+      ->check(CLI::Range(0.0, 86400.0));
+  app.add_option("--set", opt.overrides,
+                 "override a scene value by its path, e.g. --set materials.ball.yield_ratio=1.05 "
+                 "(repeatable; --paths lists them)");
+  app.add_option("--json", opt.json_path, "write the JSON summary to FILE, or - for stdout");
+  app.add_flag("--quiet,-q", opt.quiet, "no progress display and no human summary");
+  app.add_flag("--paths", opt.list_paths, "list the scene paths that --set accepts and exit");
+  CLI11_PARSE(app, argc, argv);
+
+  if (opt.list_paths) {
+    for (const std::string& line : config::scene_paths_help()) std::cout << line << '\n';
+    return 0;
+  }
+  if (opt.scene_path.empty()) {
+    std::cerr << "kudaku-sim: a scene file is required (see --help)\n";
+    return 1;
+  }
+
+  core::SceneDesc scene;
+  try {
+    scene = config::load_scene_file(opt.scene_path, opt.overrides);
+  } catch (const config::ConfigError& e) {
+    std::cerr << "kudaku-sim: " << e.what() << '\n';
+    return 2;
+  }
+  const double duration = opt.duration_s >= 0.0 ? opt.duration_s : scene.duration_s;
+  const auto steps = static_cast<std::uint64_t>(std::llround(duration / scene.dt_s));
+
+  core::World world(scene);
+  std::vector<double> step_us;
+  step_us.reserve(steps);
+
+  std::signal(SIGINT, on_sigint);
+  const bool show_progress = !opt.quiet && isatty(STDERR_FILENO);
+  const auto wall_start = std::chrono::steady_clock::now();
+  auto last_draw = wall_start;
+  bool non_finite = false;
+  double cg_sum = 0;
+  int cg_max = 0;
+  std::uint64_t contacts = 0, overflow = 0;
+  for (std::uint64_t k = 0; k < steps && !g_interrupted.load(); ++k) {
+    world.step();
+    const core::StepProfile& p = world.profile();
+    step_us.push_back(p.total_us);
+    cg_sum += p.cg_iterations;
+    cg_max = std::max(cg_max, p.cg_iterations);
+    contacts += p.contacts;
+    overflow += p.contact_overflow;
+    if (!world.all_finite()) {
+      non_finite = true;
+      break;
+    }
+    if (show_progress) {
+      const auto now = std::chrono::steady_clock::now();
+      if (now - last_draw > std::chrono::milliseconds(100)) {
+        print_progress(scene.name, static_cast<double>(k + 1) * scene.dt_s, duration, p.total_us,
+                       false);
+        last_draw = now;
+      }
+    }
+  }
+  const double wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  const std::uint64_t done = world.state().tick;
+  if (show_progress) print_progress(scene.name, done * scene.dt_s, duration, 0.0, true);
+
+  const Percentiles pct = percentiles(step_us);
+  const std::string hash = hash_hex(state_hash(world.state()));
+
+  nlohmann::json j;
+  j["scene"] = scene.name;
+  j["steps"] = done;
+  j["dt_s"] = scene.dt_s;
+  j["sim_time_s"] = done * scene.dt_s;
+  j["wall_time_s"] = wall_s;
+  j["step_us"] = {{"p50", pct.p50}, {"p99", pct.p99}, {"max", pct.max}, {"mean", pct.mean}};
+  j["cg_iterations"] = {{"mean", done ? cg_sum / done : 0.0}, {"max", cg_max}};
+  j["contacts"] = contacts;
+  j["contact_overflow"] = overflow;
+  j["state_hash"] = hash;
+  j["finite"] = !non_finite;
+  j["interrupted"] = g_interrupted.load();
+  j["bodies"] = nlohmann::json::array();
+  for (core::Index b = 0; b < world.model().bodies.size(); ++b) {
+    const core::BodyStats st = world.body_stats(b);
+    j["bodies"].push_back({{"name", world.model().body_names[b]},
+                           {"masses", st.masses},
+                           {"springs", st.springs},
+                           {"broken_fraction", st.broken_fraction},
+                           {"yielded_fraction", st.yielded_fraction},
+                           {"fragments", st.fragments},
+                           {"debris", st.debris},
+                           {"largest_fragment_share", st.largest_fragment_share},
+                           {"class", std::string(core::outcome_name(st.outcome))}});
+  }
+
+  if (!opt.quiet) {
+    std::FILE* out = opt.json_path == "-" ? stderr : stdout;
+    std::fprintf(out, "%s: %llu steps of %.3g ms (%.3f s simulated) in %.2f s wall%s\n",
+                 scene.name.c_str(), static_cast<unsigned long long>(done), scene.dt_s * 1e3,
+                 done * scene.dt_s, wall_s, g_interrupted.load() ? " (interrupted)" : "");
+    std::fprintf(out, "  step time: p50 %.1f us, p99 %.1f us, max %.1f us; CG %.1f iterations/step\n",
+                 pct.p50, pct.p99, pct.max, done ? cg_sum / done : 0.0);
+    std::fprintf(out, "  %-12s %7s %7s %8s %8s %9s %8s  %s\n", "body", "masses", "springs",
+                 "yielded", "broken", "fragments", "largest", "class");
+    for (const auto& b : j["bodies"]) {
+      std::fprintf(out, "  %-12s %7d %7d %7.1f%% %7.1f%% %9d %7.1f%%  %s\n",
+                   b["name"].get<std::string>().c_str(), b["masses"].get<int>(),
+                   b["springs"].get<int>(), 100.0 * b["yielded_fraction"].get<double>(),
+                   100.0 * b["broken_fraction"].get<double>(), b["fragments"].get<int>(),
+                   100.0 * b["largest_fragment_share"].get<double>(),
+                   b["class"].get<std::string>().c_str());
+    }
+    std::fprintf(out, "  state hash %s\n", hash.c_str());
+  }
+  if (!opt.json_path.empty()) {
+    if (opt.json_path == "-") {
+      std::cout << j.dump(2) << '\n';
+    } else {
+      std::ofstream f(opt.json_path);
+      f << j.dump(2) << '\n';
+      if (!f) {
+        std::cerr << "kudaku-sim: cannot write " << opt.json_path << '\n';
+        return 1;
+      }
+    }
+  }
+  if (non_finite) {
+    std::cerr << "kudaku-sim: the state became non-finite at step " << done
+              << " (a NaN or Inf position or velocity); the summary shows the state then\n";
+    return 3;
+  }
+  return g_interrupted.load() ? 130 : 0;
+}

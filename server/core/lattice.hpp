@@ -1,0 +1,36 @@
+// The FCC lattice builder: regular tetrahedra of edge L repeated along x, y and z, carved by a shape.
+//
+// The lattice is built in "layer" orientation: rows of masses spaced L along x; rows in a layer
+// spaced L*sqrt(3)/2 along y, every other row shifted by L/2; layers spaced L*sqrt(2/3) along z in
+// ABC stacking. Every mass has its 12 nearest neighbours at distance L and the body origin is a
+// mass. A box given as masses per axis (nx, ny, nz) keeps nx masses in each row, ny rows in each
+// layer and nz layers, so it has exactly nx*ny*nz masses.
+#pragma once
+
+#include <vector>
+
+#include "core/shape.hpp"
+#include "core/types.hpp"
+
+namespace kudaku::core {
+
+struct LatticeSpring {
+  Index a;  ///< lower mass index
+  Index b;  ///< higher mass index
+};
+
+/// A carved lattice in its body frame.
+struct LatticeBody {
+  std::vector<Vec3> positions_m;        ///< body frame, origin at a lattice mass
+  std::vector<LatticeSpring> springs;   ///< every pair at distance L, sorted by (a, b)
+};
+
+/// Row spacing along y and layer spacing along z for spacing L.
+double lattice_row_spacing(double spacing_m);
+double lattice_layer_spacing(double spacing_m);
+
+/// Carve `shape` out of the lattice of spacing L. Masses come in lexicographic order of their
+/// lattice coordinates (layer, row, column), so the result is deterministic.
+LatticeBody build_lattice(const Shape& shape, double spacing_m);
+
+}  // namespace kudaku::core

@@ -1,0 +1,68 @@
+// Scene description: everything a World is built from. Plain parameter structs with their
+// defaults in one place; the YAML loader (server/config) fills them and validates every field.
+#pragma once
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "core/shape.hpp"
+#include "core/types.hpp"
+
+namespace kudaku::core {
+
+struct BodyDesc {
+  std::string name;
+  std::string material_name;        ///< for reports only
+  Material material;
+  double spacing_m = 0.01;          ///< lattice spacing L = natural spring length [m]
+  Shape shape = Shape::sphere(0.04);
+  Vec3 position_m = Vec3::Zero();   ///< world position of the body origin (a lattice mass)
+  Quat orientation = Quat::Identity();
+  Vec3 velocity_m_per_s = Vec3::Zero();
+  Vec3 angular_velocity_rad_per_s = Vec3::Zero();  ///< about the body origin
+};
+
+struct FloorDesc {
+  bool enabled = true;
+  double height_m = 0.0;            ///< the plane z = height; masses are points on it
+};
+
+struct ContactDesc {
+  bool enabled = true;
+  /// d_c as a ratio of the smallest lattice spacing in the scene; sqrt(3)/3 is the distance from a
+  /// tetrahedron face's centroid to its vertices, so a mass cannot slip through a face.
+  double distance_ratio = std::sqrt(3.0) / 3.0;
+  /// Capacity of the candidate-pair array, per mass; pairs past it are dropped and counted.
+  int max_pairs_per_mass = 8;
+};
+
+struct SolverDesc {
+  int max_iterations = 40;          ///< CG iteration cap: bounds the cost of a step
+  double tolerance = 1e-4;          ///< relative residual at which CG stops early (docs/model.md)
+};
+
+/// Thresholds of the outcome classifier (docs/model.md, "Outcome classes").
+struct ClassifierDesc {
+  double smash_max_largest_share = 0.5;     ///< largest fragment below this share: smash
+  double disunion_max_largest_share = 0.9;  ///< below this (and not smash): disunion
+  double crush_min_yielded = 0.5;           ///< yielded fraction at least this: crush
+  double stability_max_yielded = 0.0;       ///< yielded fraction above this, or any break: crack
+};
+
+struct SceneDesc {
+  std::string name = "scene";
+  double dt_s = 1e-3;
+  double duration_s = 2.0;          ///< default run length of the offline runner [s]
+  Vec3 gravity_m_per_s2 = Vec3::Zero();
+  FloorDesc floor;
+  ContactDesc contact;
+  SolverDesc solver;
+  ClassifierDesc classifier;
+  std::vector<BodyDesc> bodies;
+};
+
+/// The paper's common material (MODEL.md, "Experiments to reproduce"), with the shipped damping.
+inline Material paper_material() { return Material{}; }
+
+}  // namespace kudaku::core

@@ -1,0 +1,591 @@
+#include "core/world.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "core/lattice.hpp"
+
+namespace kudaku::core {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double micros_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
+}
+
+std::uint32_t next_pow2(std::uint32_t v) {
+  std::uint32_t p = 1;
+  while (p < v) p <<= 1;
+  return p;
+}
+
+std::uint32_t cell_hash(const std::array<std::int32_t, 3>& c) {
+  const auto x = static_cast<std::uint32_t>(c[0]);
+  const auto y = static_cast<std::uint32_t>(c[1]);
+  const auto z = static_cast<std::uint32_t>(c[2]);
+  return (x * 73856093u) ^ (y * 19349663u) ^ (z * 83492791u);
+}
+
+// Below this length a spring has no usable direction this step (only reachable under extreme
+// crushing); it then contributes neither force nor stiffness.
+constexpr double kMinSpringLength = 1e-12;
+
+}  // namespace
+
+World::World(const SceneDesc& scene) {
+  if (!(scene.dt_s > 0.0)) throw std::invalid_argument("dt must be positive");
+  model_.dt_s = scene.dt_s;
+  model_.gravity_m_per_s2 = scene.gravity_m_per_s2;
+  model_.floor = scene.floor;
+  model_.contact_enabled = scene.contact.enabled;
+  model_.solver = scene.solver;
+  model_.classifier = scene.classifier;
+
+  double min_spacing = std::numeric_limits<double>::infinity();
+  for (const BodyDesc& bd : scene.bodies) {
+    const LatticeBody lat = build_lattice(bd.shape, bd.spacing_m);
+    BodyInfo info;
+    info.first_mass = model_.mass_count();
+    info.mass_count = static_cast<Index>(lat.positions_m.size());
+    info.first_spring = model_.spring_count();
+    info.spring_count = static_cast<Index>(lat.springs.size());
+    info.material = bd.material;
+    const Index body_index = static_cast<Index>(model_.bodies.size());
+    model_.bodies.push_back(info);
+    model_.body_names.push_back(bd.name);
+    min_spacing = std::min(min_spacing, bd.spacing_m);
+
+    const Mat3 R = bd.orientation.normalized().toRotationMatrix();
+    for (const Vec3& p : lat.positions_m) {
+      const Vec3 rel = R * p;
+      model_.mass_kg.push_back(bd.material.mass_kg);
+      model_.inv_mass.push_back(1.0 / bd.material.mass_kg);
+      model_.body_of_mass.push_back(body_index);
+      state_.position_m.push_back(bd.position_m + rel);
+      state_.velocity_m_per_s.push_back(bd.velocity_m_per_s +
+                                        bd.angular_velocity_rad_per_s.cross(rel));
+    }
+    const SpringParams params{bd.spacing_m, bd.material.k1_n_per_m, bd.material.k2_n_per_m,
+                              bd.material.break_ratio};
+    for (const LatticeSpring& s : lat.springs) {
+      model_.spring_a.push_back(info.first_mass + s.a);
+      model_.spring_b.push_back(info.first_mass + s.b);
+      model_.spring_params.push_back(params);
+      model_.spring_gamma.push_back(bd.material.gamma_ns_per_m);
+      model_.spring_initial_yield_ratio.push_back(bd.material.yield_ratio);
+      state_.spring_yield_ratio.push_back(bd.material.yield_ratio);
+      state_.spring_plastic_m.push_back(0.0);
+      state_.spring_connected.push_back(1);
+      state_.spring_loading.push_back(0);
+    }
+  }
+  const Index n = model_.mass_count();
+  const Index ns = model_.spring_count();
+  model_.contact_distance_m =
+      std::isfinite(min_spacing) ? scene.contact.distance_ratio * min_spacing : 0.0;
+
+  // Adjacency in CSR form.
+  model_.adj_offset.assign(n + 1, 0);
+  for (Index s = 0; s < ns; ++s) {
+    ++model_.adj_offset[model_.spring_a[s] + 1];
+    ++model_.adj_offset[model_.spring_b[s] + 1];
+  }
+  for (Index i = 0; i < n; ++i) model_.adj_offset[i + 1] += model_.adj_offset[i];
+  model_.adj_mass.resize(model_.adj_offset[n]);
+  model_.adj_spring.resize(model_.adj_offset[n]);
+  {
+    std::vector<Index> fill(model_.adj_offset.begin(), model_.adj_offset.end() - 1);
+    for (Index s = 0; s < ns; ++s) {
+      const Index a = model_.spring_a[s], b = model_.spring_b[s];
+      model_.adj_mass[fill[a]] = b;
+      model_.adj_spring[fill[a]++] = s;
+      model_.adj_mass[fill[b]] = a;
+      model_.adj_spring[fill[b]++] = s;
+    }
+  }
+
+  state_.solver_warm_start.assign(n, Vec3::Zero());
+  force_.assign(n, Vec3::Zero());
+  rhs_ = dv_ = r_ = z_ = p_ = ap_ = force_;
+  precond_.assign(n, Mat3::Identity());
+  blocks_.assign(ns, SpringBlock{0, 0, Vec3::Zero(), 0.0, 0.0});
+  mass_spring_count_.assign(n, 0);
+  for (Index i = 0; i < n; ++i) {
+    mass_spring_count_[i] = static_cast<std::uint8_t>(model_.adj_offset[i + 1] - model_.adj_offset[i]);
+  }
+  broken_events_.assign(ns, 0);
+  fragment_root_.assign(n, 0);
+  fragment_size_.assign(n, 0);
+  body_fragments_.assign(model_.bodies.size(), 0);
+  body_largest_fragment_.assign(model_.bodies.size(), 0);
+  body_debris_.assign(model_.bodies.size(), 0);
+
+  cand_mass_.assign(n, 0);
+  cand_pos_.assign(n, Vec3::Zero());
+  cand_bucket_.assign(n, 0);
+  const std::uint32_t buckets = next_pow2(std::max<std::uint32_t>(64, 2 * n));
+  bucket_mask_ = buckets - 1;
+  bucket_start_.assign(buckets + 1, 0);
+  bucket_fill_.assign(buckets, 0);
+  bucket_entries_.assign(n, 0);
+  pairs_.resize(static_cast<std::size_t>(std::max(1, scene.contact.max_pairs_per_mass)) * n + 16);
+  in_contact_.assign(n, 0);
+
+  update_fragments();
+}
+
+void World::set_state(const State& s) {
+  const Index n = model_.mass_count(), ns = model_.spring_count();
+  if (s.position_m.size() != n || s.velocity_m_per_s.size() != n ||
+      s.solver_warm_start.size() != n || s.spring_yield_ratio.size() != ns ||
+      s.spring_plastic_m.size() != ns || s.spring_connected.size() != ns ||
+      s.spring_loading.size() != ns) {
+    throw std::invalid_argument("state does not match the model's sizes");
+  }
+  state_ = s;
+  for (Index i = 0; i < n; ++i) {
+    std::uint8_t c = 0;
+    for (Index e = model_.adj_offset[i]; e < model_.adj_offset[i + 1]; ++e) {
+      c += state_.spring_connected[model_.adj_spring[e]];
+    }
+    mass_spring_count_[i] = c;
+  }
+  update_fragments();
+}
+
+void World::step() {
+  const auto t_start = Clock::now();
+  profile_ = StepProfile{};
+  broken_event_count_ = 0;
+
+  auto t = Clock::now();
+  assemble();
+  profile_.forces_us = micros_since(t);
+
+  t = Clock::now();
+  solve();
+  profile_.solve_us = micros_since(t);
+
+  t = Clock::now();
+  integrate();
+  profile_.integrate_us = micros_since(t);
+
+  t = Clock::now();
+  if (model_.floor.enabled) collide_floor();
+  if (model_.contact_enabled) collide_masses();
+  profile_.contact_us = micros_since(t);
+
+  t = Clock::now();
+  update_springs();
+  profile_.plasticity_us = micros_since(t);
+
+  t = Clock::now();
+  if (broken_event_count_ > 0) update_fragments();
+  profile_.fragments_us = micros_since(t);
+
+  ++state_.tick;
+  profile_.total_us = micros_since(t_start);
+}
+
+// Forces at the start of the step, the right-hand side of the linearized implicit Euler system
+//   (M - h df/dv - h^2 df/dx) dv = h (f + h df/dx v)
+// and the per-spring blocks of its matrix A, stored as alpha u u^T + beta I.
+void World::assemble() {
+  const double h = model_.dt_s;
+  const Index n = model_.mass_count();
+  const Index ns = model_.spring_count();
+  const auto& x = state_.position_m;
+  const auto& v = state_.velocity_m_per_s;
+
+  for (Index i = 0; i < n; ++i) {
+    force_[i] = model_.mass_kg[i] * model_.gravity_m_per_s2;
+    rhs_[i].setZero();
+  }
+  std::size_t nb = 0;
+  for (Index s = 0; s < ns; ++s) {
+    if (!state_.spring_connected[s]) continue;
+    const Index a = model_.spring_a[s], b = model_.spring_b[s];
+    const Vec3 d = x[b] - x[a];
+    const double l = d.norm();
+    if (l < kMinSpringLength) continue;
+    const Vec3 u = d / l;
+    const Vec3 dvel = v[b] - v[a];
+    const double rate = u.dot(dvel);
+    const SpringState ss{state_.spring_yield_ratio[s], state_.spring_plastic_m[s], true};
+    const ElasticForce ef = elastic_force(model_.spring_params[s], ss, l);
+    double kt = ef.tangent_n_per_m;
+    if (state_.spring_loading[s] && rate > 0.0) kt = model_.spring_params[s].k2;
+    const double gamma = model_.spring_gamma[s];
+    const double tension = ef.tension_n + gamma * rate;
+    force_[a] += tension * u;
+    force_[b] -= tension * u;
+
+    // Stiffness: kt u u^T along the spring, plus the geometric term (f/l)(I - u u^T) across it
+    // while in tension (dropped in compression, where it would make A indefinite).
+    const double g = ef.tension_n > 0.0 ? ef.tension_n / l : 0.0;
+    const Vec3 kv = ((kt - g) * rate) * u + g * dvel;  // (df_a/dx_b) (v_b - v_a)
+    rhs_[a] += (h * h) * kv;
+    rhs_[b] -= (h * h) * kv;
+
+    blocks_[nb++] = SpringBlock{a, b, u, h * gamma + h * h * (kt - g), h * h * g};
+  }
+  block_count_ = nb;
+  for (Index i = 0; i < n; ++i) rhs_[i] += h * force_[i];
+}
+
+void World::apply_A(const std::vector<Vec3>& p, std::vector<Vec3>& out) const {
+  const Index n = model_.mass_count();
+  for (Index i = 0; i < n; ++i) out[i] = model_.mass_kg[i] * p[i];
+  for (std::size_t k = 0; k < block_count_; ++k) {
+    const SpringBlock& s = blocks_[k];
+    const Vec3 d = p[s.a] - p[s.b];
+    const Vec3 t = (s.alpha * s.u.dot(d)) * s.u + s.beta * d;
+    out[s.a] += t;
+    out[s.b] -= t;
+  }
+}
+
+namespace {
+double dot_all(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
+  double s = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) s += a[i].dot(b[i]);
+  return s;
+}
+}  // namespace
+
+// Block-Jacobi preconditioned conjugate gradients, warm-started from the last step's dv and
+// capped at solver.max_iterations, then a correction of each body's mean residual (the rigid
+// translation mode, on which A acts as M) so that linear momentum is kept to rounding.
+void World::solve() {
+  const Index n = model_.mass_count();
+
+  for (Index i = 0; i < n; ++i) precond_[i] = model_.mass_kg[i] * Mat3::Identity();
+  for (std::size_t k = 0; k < block_count_; ++k) {
+    const SpringBlock& s = blocks_[k];
+    Mat3 B = s.alpha * (s.u * s.u.transpose());
+    B.diagonal().array() += s.beta;
+    precond_[s.a] += B;
+    precond_[s.b] += B;
+  }
+  for (Index i = 0; i < n; ++i) precond_[i] = precond_[i].inverse().eval();
+
+  std::vector<Vec3>& x = dv_;
+  for (Index i = 0; i < n; ++i) x[i] = state_.solver_warm_start[i];
+  apply_A(x, ap_);
+  for (Index i = 0; i < n; ++i) r_[i] = rhs_[i] - ap_[i];
+
+  const double bnorm2 = dot_all(rhs_, rhs_);
+  // An absolute floor: a residual momentum of 1e-15 kg m/s per mass is far below anything the
+  // step resolves, and stops CG from chasing rounding when the right-hand side is near zero.
+  const double abs_floor2 = 1e-30 * static_cast<double>(n);
+  const double tol2 = std::max(model_.solver.tolerance * model_.solver.tolerance * bnorm2, abs_floor2);
+
+  double rz = 0.0, rr = 0.0;
+  for (Index i = 0; i < n; ++i) {
+    z_[i] = precond_[i] * r_[i];
+    p_[i] = z_[i];
+    rz += r_[i].dot(z_[i]);
+    rr += r_[i].squaredNorm();
+  }
+  int it = 0;
+  while (it < model_.solver.max_iterations && rr > tol2) {
+    apply_A(p_, ap_);
+    const double pap = dot_all(p_, ap_);
+    if (!(pap > 0.0)) break;
+    const double alpha = rz / pap;
+    double rz_new = 0.0;
+    rr = 0.0;
+    for (Index i = 0; i < n; ++i) {
+      x[i] += alpha * p_[i];
+      r_[i] -= alpha * ap_[i];
+      z_[i] = precond_[i] * r_[i];
+      rz_new += r_[i].dot(z_[i]);
+      rr += r_[i].squaredNorm();
+    }
+    const double beta = rz_new / rz;
+    rz = rz_new;
+    for (Index i = 0; i < n; ++i) p_[i] = z_[i] + beta * p_[i];
+    ++it;
+  }
+  profile_.cg_iterations = it;
+  profile_.cg_relative_residual = bnorm2 > 0.0 ? std::sqrt(rr / bnorm2) : 0.0;
+
+  for (const BodyInfo& body : model_.bodies) {
+    Vec3 rsum = Vec3::Zero();
+    double msum = 0.0;
+    for (Index i = body.first_mass; i < body.first_mass + body.mass_count; ++i) {
+      rsum += r_[i];
+      msum += model_.mass_kg[i];
+    }
+    if (msum <= 0.0) continue;
+    const Vec3 c = rsum / msum;
+    for (Index i = body.first_mass; i < body.first_mass + body.mass_count; ++i) x[i] += c;
+  }
+}
+
+void World::integrate() {
+  const double h = model_.dt_s;
+  const Index n = model_.mass_count();
+  for (Index i = 0; i < n; ++i) {
+    state_.velocity_m_per_s[i] += dv_[i];
+    state_.position_m[i] += h * state_.velocity_m_per_s[i];
+    state_.solver_warm_start[i] = dv_[i];
+  }
+}
+
+// A perfectly elastic floor: a mass below the plane is put back on it and its normal velocity,
+// if it points into the floor, is reversed.
+void World::collide_floor() {
+  const double zf = model_.floor.height_m;
+  const Index n = model_.mass_count();
+  Index hits = 0;
+  for (Index i = 0; i < n; ++i) {
+    Vec3& x = state_.position_m[i];
+    if (x.z() >= zf) continue;
+    x.z() = zf;
+    Vec3& v = state_.velocity_m_per_s[i];
+    if (v.z() < 0.0) v.z() = -v.z();
+    ++hits;
+  }
+  profile_.floor_contacts = hits;
+}
+
+// Mass-mass contact (MODEL.md, "Contact"): surface masses not joined by a spring, closer than
+// d_c; closest pair first, each mass in one contact at most; a perfectly elastic exchange of the
+// normal velocity and the distance put back to d_c.
+void World::collide_masses() {
+  const double dc = model_.contact_distance_m;
+  if (!(dc > 0.0)) return;
+  const double dc2 = dc * dc;
+  // Cells of edge 2 d_c: the ball of radius d_c around a mass overlaps at most 2 cells per axis,
+  // so 8 cells hold every mass that can touch it.
+  const double inv_cell = 1.0 / (2.0 * dc);
+  const Index n = model_.mass_count();
+  const auto& x = state_.position_m;
+
+  Index nc = 0;
+  for (Index i = 0; i < n; ++i) {
+    const std::uint8_t c = mass_spring_count_[i];
+    if (c == 0 || c >= 12) continue;
+    cand_mass_[nc] = i;
+    cand_pos_[nc] = x[i];
+    const std::array<std::int32_t, 3> cell{static_cast<std::int32_t>(std::floor(x[i].x() * inv_cell)),
+                                           static_cast<std::int32_t>(std::floor(x[i].y() * inv_cell)),
+                                           static_cast<std::int32_t>(std::floor(x[i].z() * inv_cell))};
+    cand_bucket_[nc] = cell_hash(cell) & bucket_mask_;
+    ++nc;
+  }
+  profile_.contact_candidates = nc;
+
+  // Counting sort of the candidates into hash buckets (in ascending candidate order).
+  const std::uint32_t nb = bucket_mask_ + 1;
+  std::fill(bucket_start_.begin(), bucket_start_.end(), 0);
+  for (Index c = 0; c < nc; ++c) ++bucket_start_[cand_bucket_[c] + 1];
+  for (std::uint32_t k = 0; k < nb; ++k) bucket_start_[k + 1] += bucket_start_[k];
+  std::copy(bucket_start_.begin(), bucket_start_.end() - 1, bucket_fill_.begin());
+  for (Index c = 0; c < nc; ++c) bucket_entries_[bucket_fill_[cand_bucket_[c]]++] = c;
+
+  // Narrow phase. A pair is taken from its lower candidate; two of the 8 cells may share a bucket,
+  // so a pair can be found twice: duplicates are dropped after the sort.
+  std::size_t np = 0;
+  Index overflow = 0;
+  for (Index c = 0; c < nc; ++c) {
+    const Vec3 pi = cand_pos_[c];
+    const Index i = cand_mass_[c];
+    const std::int32_t x0 = static_cast<std::int32_t>(std::floor((pi.x() - dc) * inv_cell));
+    const std::int32_t y0 = static_cast<std::int32_t>(std::floor((pi.y() - dc) * inv_cell));
+    const std::int32_t z0 = static_cast<std::int32_t>(std::floor((pi.z() - dc) * inv_cell));
+    for (std::int32_t k = 0; k < 8; ++k) {
+      const std::array<std::int32_t, 3> cell{x0 + (k & 1), y0 + ((k >> 1) & 1), z0 + ((k >> 2) & 1)};
+      const std::uint32_t bk = cell_hash(cell) & bucket_mask_;
+      for (Index e = bucket_start_[bk]; e < bucket_start_[bk + 1]; ++e) {
+        const Index o = bucket_entries_[e];
+        if (o <= c) continue;
+        const double d2 = (cand_pos_[o] - pi).squaredNorm();
+        if (d2 > dc2) continue;
+        const Index j = cand_mass_[o];
+        bool joined = false;
+        for (Index q = model_.adj_offset[i]; q < model_.adj_offset[i + 1]; ++q) {
+          if (model_.adj_mass[q] == j && state_.spring_connected[model_.adj_spring[q]]) {
+            joined = true;
+            break;
+          }
+        }
+        if (joined) continue;
+        if (np < pairs_.size()) {
+          pairs_[np++] = {d2, i, j};
+        } else {
+          ++overflow;
+        }
+      }
+    }
+  }
+  profile_.contact_pairs = static_cast<Index>(np);
+  profile_.contact_overflow = overflow;
+  if (np == 0) return;
+
+  std::sort(pairs_.begin(), pairs_.begin() + static_cast<std::ptrdiff_t>(np),
+            [](const ContactPair& p, const ContactPair& q) {
+              if (p.dist2 != q.dist2) return p.dist2 < q.dist2;
+              return p.a != q.a ? p.a < q.a : p.b < q.b;
+            });
+
+  Index resolved = 0;
+  for (std::size_t k = 0; k < np; ++k) {
+    const ContactPair& cp = pairs_[k];
+    if (in_contact_[cp.a] || in_contact_[cp.b]) continue;  // also drops duplicates
+    in_contact_[cp.a] = in_contact_[cp.b] = 1;
+    ++resolved;
+    Vec3& xa = state_.position_m[cp.a];
+    Vec3& xb = state_.position_m[cp.b];
+    Vec3& va = state_.velocity_m_per_s[cp.a];
+    Vec3& vb = state_.velocity_m_per_s[cp.b];
+    const double ma = model_.mass_kg[cp.a], mb = model_.mass_kg[cp.b];
+    const double d = std::sqrt(cp.dist2);
+    Vec3 nrm;
+    if (d > 1e-12 * dc) {
+      nrm = (xb - xa) / d;
+    } else {
+      // Coincident masses: separate along their relative velocity, or along z when at rest.
+      const Vec3 rel = vb - va;
+      nrm = rel.norm() > 0.0 ? Vec3(-rel / rel.norm()) : Vec3::UnitZ();
+    }
+    const double vn = (vb - va).dot(nrm);
+    if (vn < 0.0) {
+      const double j = -2.0 * vn * ma * mb / (ma + mb);
+      va -= (j / ma) * nrm;
+      vb += (j / mb) * nrm;
+    }
+    const double push = dc - d;
+    if (push > 0.0) {
+      xa -= (push * mb / (ma + mb)) * nrm;
+      xb += (push * ma / (ma + mb)) * nrm;
+    }
+  }
+  profile_.contacts = resolved;
+  for (std::size_t k = 0; k < np; ++k) in_contact_[pairs_[k].a] = in_contact_[pairs_[k].b] = 0;
+}
+
+void World::update_springs() {
+  const Index ns = model_.spring_count();
+  const auto& x = state_.position_m;
+  Index yielded = 0;
+  for (Index s = 0; s < ns; ++s) {
+    if (!state_.spring_connected[s]) continue;
+    const Index a = model_.spring_a[s], b = model_.spring_b[s];
+    const double l = (x[b] - x[a]).norm();
+    SpringState ss{state_.spring_yield_ratio[s], state_.spring_plastic_m[s], true};
+    const SpringEvent ev = update_spring_state(model_.spring_params[s], ss, l);
+    state_.spring_yield_ratio[s] = ss.yield_ratio;
+    state_.spring_plastic_m[s] = ss.plastic_m;
+    state_.spring_loading[s] = ev == SpringEvent::kYielded ? 1 : 0;
+    if (ev == SpringEvent::kYielded) ++yielded;
+    if (ev == SpringEvent::kBroke) {
+      state_.spring_connected[s] = 0;
+      --mass_spring_count_[a];
+      --mass_spring_count_[b];
+      broken_events_[broken_event_count_++] = s;
+    }
+  }
+  profile_.springs_yielded = yielded;
+  profile_.springs_broken = static_cast<Index>(broken_event_count_);
+}
+
+// Connected components by union-find over the connected springs; a root is always the smallest
+// mass index of its component, so labels do not depend on the order of unions.
+void World::update_fragments() {
+  const Index n = model_.mass_count();
+  const Index ns = model_.spring_count();
+  auto& parent = fragment_root_;
+  for (Index i = 0; i < n; ++i) parent[i] = i;
+  auto find = [&parent](Index i) {
+    while (parent[i] != i) {
+      parent[i] = parent[parent[i]];
+      i = parent[i];
+    }
+    return i;
+  };
+  for (Index s = 0; s < ns; ++s) {
+    if (!state_.spring_connected[s]) continue;
+    const Index ra = find(model_.spring_a[s]), rb = find(model_.spring_b[s]);
+    if (ra == rb) continue;
+    if (ra < rb) parent[rb] = ra; else parent[ra] = rb;
+  }
+  for (Index i = 0; i < n; ++i) {
+    parent[i] = find(i);
+    fragment_size_[i] = 0;
+  }
+  for (Index i = 0; i < n; ++i) ++fragment_size_[parent[i]];
+  for (std::size_t b = 0; b < model_.bodies.size(); ++b) {
+    const BodyInfo& body = model_.bodies[b];
+    Index count = 0, largest = 0, debris = 0;
+    for (Index i = body.first_mass; i < body.first_mass + body.mass_count; ++i) {
+      if (parent[i] != i) continue;
+      ++count;
+      largest = std::max(largest, fragment_size_[i]);
+      if (fragment_size_[i] == 1) ++debris;
+    }
+    body_fragments_[b] = count;
+    body_largest_fragment_[b] = largest;
+    body_debris_[b] = debris;
+  }
+}
+
+BodyStats World::body_stats(Index b) const {
+  const BodyInfo& body = model_.bodies[b];
+  BodyStats st;
+  st.masses = body.mass_count;
+  st.springs = body.spring_count;
+  for (Index s = body.first_spring; s < body.first_spring + body.spring_count; ++s) {
+    if (!state_.spring_connected[s]) ++st.broken;
+    if (state_.spring_yield_ratio[s] > model_.spring_initial_yield_ratio[s]) ++st.yielded;
+  }
+  st.fragments = body_fragments_[b];
+  st.debris = body_debris_[b];
+  st.largest_fragment = body_largest_fragment_[b];
+  st.broken_fraction = st.springs ? static_cast<double>(st.broken) / st.springs : 0.0;
+  st.yielded_fraction = st.springs ? static_cast<double>(st.yielded) / st.springs : 0.0;
+  st.largest_fragment_share = st.masses ? static_cast<double>(st.largest_fragment) / st.masses : 0.0;
+  st.outcome = classify_outcome(model_.classifier, st.yielded_fraction, st.broken_fraction,
+                                st.largest_fragment_share);
+  return st;
+}
+
+double World::kinetic_energy_j() const {
+  double e = 0.0;
+  for (Index i = 0; i < model_.mass_count(); ++i) {
+    e += 0.5 * model_.mass_kg[i] * state_.velocity_m_per_s[i].squaredNorm();
+  }
+  return e;
+}
+
+double World::elastic_energy_j() const {
+  double e = 0.0;
+  for (Index s = 0; s < model_.spring_count(); ++s) {
+    if (!state_.spring_connected[s]) continue;
+    const double l = (state_.position_m[model_.spring_b[s]] - state_.position_m[model_.spring_a[s]]).norm();
+    const SpringState ss{state_.spring_yield_ratio[s], state_.spring_plastic_m[s], true};
+    e += spring_energy(model_.spring_params[s], ss, l);
+  }
+  return e;
+}
+
+Vec3 World::linear_momentum() const {
+  Vec3 p = Vec3::Zero();
+  for (Index i = 0; i < model_.mass_count(); ++i) p += model_.mass_kg[i] * state_.velocity_m_per_s[i];
+  return p;
+}
+
+bool World::all_finite() const {
+  for (Index i = 0; i < model_.mass_count(); ++i) {
+    if (!state_.position_m[i].allFinite() || !state_.velocity_m_per_s[i].allFinite()) return false;
+  }
+  return true;
+}
+
+}  // namespace kudaku::core

@@ -1,0 +1,175 @@
+// The world: an immutable Model built from a SceneDesc, the mutable State, and one step.
+//
+// step() runs the phases of docs/model.md, "One step": forces and Jacobians -> implicit solve
+// (preconditioned CG, capped) -> integrate -> floor and mass-mass contacts -> plasticity and
+// breaks -> fragments. Everything is allocated in the constructor; step() never allocates.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "core/classify.hpp"
+#include "core/scene.hpp"
+#include "core/spring_law.hpp"
+#include "core/types.hpp"
+
+namespace kudaku::core {
+
+struct BodyInfo {
+  Index first_mass = 0;
+  Index mass_count = 0;
+  Index first_spring = 0;
+  Index spring_count = 0;
+  Material material;
+};
+
+/// What does not change after construction.
+struct Model {
+  double dt_s = 1e-3;
+  Vec3 gravity_m_per_s2 = Vec3::Zero();
+  FloorDesc floor;
+  bool contact_enabled = true;
+  double contact_distance_m = 0.0;
+  SolverDesc solver;
+  ClassifierDesc classifier;
+
+  std::vector<BodyInfo> bodies;
+  std::vector<std::string> body_names;   // cold
+  std::vector<double> mass_kg;           // per mass
+  std::vector<double> inv_mass;          // per mass
+  std::vector<Index> body_of_mass;       // per mass
+  std::vector<Index> spring_a, spring_b; // per spring, a < b, both in the same body
+  std::vector<SpringParams> spring_params;
+  std::vector<double> spring_gamma;
+  std::vector<double> spring_initial_yield_ratio;
+  // Adjacency (CSR): for mass i, entries [adj_offset[i], adj_offset[i+1]) hold a neighbour mass
+  // and the spring joining them.
+  std::vector<Index> adj_offset, adj_mass, adj_spring;
+
+  Index mass_count() const { return static_cast<Index>(mass_kg.size()); }
+  Index spring_count() const { return static_cast<Index>(spring_a.size()); }
+};
+
+/// Every value that changes; a State can be copied, compared and hashed.
+struct State {
+  std::uint64_t tick = 0;
+  std::vector<Vec3> position_m;
+  std::vector<Vec3> velocity_m_per_s;
+  std::vector<double> spring_yield_ratio;
+  std::vector<double> spring_plastic_m;
+  std::vector<std::uint8_t> spring_connected;
+  /// 1 when the spring hardened in the last step: it sits on its yield point, so while it keeps
+  /// lengthening the implicit solve uses its plastic tangent k2.
+  std::vector<std::uint8_t> spring_loading;
+  /// The last step's velocity change, the CG warm start of the next step.
+  std::vector<Vec3> solver_warm_start;
+};
+
+/// Per-phase timing and counters of the last step.
+struct StepProfile {
+  double forces_us = 0, solve_us = 0, integrate_us = 0, contact_us = 0, plasticity_us = 0,
+         fragments_us = 0, total_us = 0;
+  int cg_iterations = 0;
+  double cg_relative_residual = 0;
+  Index contact_candidates = 0;  ///< surface masses checked in the broad phase
+  Index contact_pairs = 0;       ///< pairs closer than d_c, not joined by a spring
+  Index contacts = 0;            ///< pairs resolved (one per mass at most)
+  Index contact_overflow = 0;    ///< pairs dropped for lack of capacity
+  Index floor_contacts = 0;
+  Index springs_yielded = 0;
+  Index springs_broken = 0;
+};
+
+/// Measured state of one original body.
+struct BodyStats {
+  Index masses = 0;
+  Index springs = 0;
+  Index broken = 0;
+  Index yielded = 0;             ///< springs that yielded at least once (broken or not)
+  Index fragments = 0;           ///< connected components, single masses (debris) included
+  Index debris = 0;              ///< masses with no spring left
+  Index largest_fragment = 0;    ///< masses in the largest component
+  double broken_fraction = 0;
+  double yielded_fraction = 0;
+  double largest_fragment_share = 0;
+  Outcome outcome = Outcome::kStability;
+};
+
+class World {
+ public:
+  explicit World(const SceneDesc& scene);
+
+  /// Advance by exactly dt. Never allocates.
+  void step();
+
+  const Model& model() const { return model_; }
+  const State& state() const { return state_; }
+  /// For restoring a saved state; sizes must match the model.
+  void set_state(const State& s);
+  const StepProfile& profile() const { return profile_; }
+
+  /// Springs broken in the last step, in ascending index order.
+  std::span<const Index> broken_last_step() const {
+    return {broken_events_.data(), broken_event_count_};
+  }
+  /// Fragment label of each mass: the smallest mass index of its connected component.
+  std::span<const Index> fragment_of_mass() const { return fragment_root_; }
+
+  BodyStats body_stats(Index body) const;
+  double kinetic_energy_j() const;
+  double elastic_energy_j() const;
+  Vec3 linear_momentum() const;
+  /// Springs still connected at mass i.
+  std::uint8_t spring_count_at(Index i) const { return mass_spring_count_[i]; }
+  bool all_finite() const;
+
+ private:
+  void assemble();
+  void solve();
+  void integrate();
+  void collide_floor();
+  void collide_masses();
+  void update_springs();
+  void update_fragments();
+  void apply_A(const std::vector<Vec3>& p, std::vector<Vec3>& out) const;
+
+  Model model_;
+  State state_;
+  StepProfile profile_;
+
+  // Scratch, sized in the constructor.
+  std::vector<Vec3> force_, rhs_, dv_, r_, z_, p_, ap_;
+  std::vector<Mat3> precond_;
+  // A's spring blocks alpha u u^T + beta I of the connected springs, packed for the CG loop.
+  struct SpringBlock {
+    Index a, b;
+    Vec3 u;        // unit vector a -> b at the start of the step
+    double alpha;  // h gamma + h^2 (k_t - g)
+    double beta;   // h^2 g, g = tension / length (geometric stiffness, tension only)
+  };
+  std::vector<SpringBlock> blocks_;
+  std::size_t block_count_ = 0;
+  std::vector<std::uint8_t> mass_spring_count_;
+  std::vector<Index> broken_events_;
+  std::size_t broken_event_count_ = 0;
+  std::vector<Index> fragment_root_, fragment_size_;
+  std::vector<Index> body_fragments_, body_largest_fragment_, body_debris_;
+
+  // Contact broad phase (spatial hash with counting sort).
+  struct ContactPair {
+    double dist2;
+    Index a, b;
+  };
+  std::vector<Index> cand_mass_;
+  std::vector<Vec3> cand_pos_;
+  std::vector<std::uint32_t> cand_bucket_;
+  std::vector<Index> bucket_start_, bucket_fill_, bucket_entries_;
+  std::vector<ContactPair> pairs_;
+  std::vector<std::uint8_t> in_contact_;
+  std::uint32_t bucket_mask_ = 0;
+};
+
+}  // namespace kudaku::core

@@ -1,0 +1,283 @@
+#include "core/world.hpp"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <new>
+
+// Counting allocation hook: step() must not allocate (docs/architecture.md, real-time rules).
+namespace {
+std::atomic<long> g_allocations{0};
+std::atomic<bool> g_counting{false};
+}  // namespace
+
+void* operator new(std::size_t n) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace kudaku::core {
+namespace {
+
+BodyDesc ball(const std::string& name, double yp, double bp, const Vec3& pos, const Vec3& vel) {
+  BodyDesc b;
+  b.name = name;
+  b.material.yield_ratio = yp;
+  b.material.break_ratio = bp;
+  b.shape = Shape::sphere(0.04);
+  b.position_m = pos;
+  b.velocity_m_per_s = vel;
+  return b;
+}
+
+SceneDesc free_flight() {
+  SceneDesc s;
+  s.floor.enabled = false;
+  s.contact.enabled = false;
+  return s;
+}
+
+double relative_momentum_error(const Vec3& p0, const Vec3& p1, double scale) {
+  return (p1 - p0).norm() / scale;
+}
+
+// A spinning, translating body whose masses also carry a deterministic pseudo-random velocity
+// field, so that springs stretch, compress, yield and break.
+World spinning_world(double yp, double bp) {
+  SceneDesc s = free_flight();
+  BodyDesc b = ball("spinner", yp, bp, Vec3(0.1, -0.2, 0.3), Vec3(0.3, -0.1, 0.2));
+  b.angular_velocity_rad_per_s = Vec3(5.0, -12.0, 30.0);
+  s.bodies.push_back(b);
+  World w(s);
+  State st = w.state();
+  std::uint32_t seed = 12345;
+  for (Vec3& v : st.velocity_m_per_s) {
+    for (int k = 0; k < 3; ++k) {
+      seed = seed * 1664525u + 1013904223u;
+      v[k] += 0.4 * (static_cast<double>(seed >> 8) / 16777216.0 - 0.5);
+    }
+  }
+  w.set_state(st);
+  return w;
+}
+
+double total_mass(const World& w) {
+  double m = 0;
+  for (double mi : w.model().mass_kg) m += mi;
+  return m;
+}
+
+TEST(World, FreeFlightConservesLinearMomentumElastic) {
+  World w = spinning_world(1.5, 2.0);
+  const Vec3 p0 = w.linear_momentum();
+  const double scale = total_mass(w) * 1.0;  // momentum of the body at 1 m/s
+  for (int k = 0; k < 2000; ++k) w.step();
+  EXPECT_LT(relative_momentum_error(p0, w.linear_momentum(), scale), 1e-9);
+  EXPECT_LT(relative_momentum_error(p0, w.linear_momentum(), p0.norm()), 1e-9);
+}
+
+TEST(World, FreeFlightConservesLinearMomentumWhileYieldingAndBreaking) {
+  World w = spinning_world(1.01, 1.03);
+  const Vec3 p0 = w.linear_momentum();
+  int broken = 0, yielded = 0;
+  for (int k = 0; k < 2000; ++k) {
+    w.step();
+    broken += static_cast<int>(w.profile().springs_broken);
+    yielded += static_cast<int>(w.profile().springs_yielded);
+  }
+  ASSERT_GT(broken, 0);
+  ASSERT_GT(yielded, 0);
+  EXPECT_LT(relative_momentum_error(p0, w.linear_momentum(), p0.norm()), 1e-9);
+}
+
+TEST(World, MechanicalEnergyNeverRisesInFreeFlight) {
+  for (const auto& [yp, bp] : {std::pair{1.5, 2.0}, std::pair{1.01, 1.03}}) {
+    World w = spinning_world(yp, bp);
+    double e_prev = w.kinetic_energy_j() + w.elastic_energy_j();
+    for (int k = 0; k < 2000; ++k) {
+      w.step();
+      const double e = w.kinetic_energy_j() + w.elastic_energy_j();
+      ASSERT_LE(e, e_prev * (1.0 + 1e-12)) << "step " << k << " yp " << yp;
+      e_prev = e;
+    }
+  }
+}
+
+TEST(World, StepDoesNotAllocate) {
+  SceneDesc s;
+  s.bodies.push_back(ball("a", 1.01, 1.02, Vec3(0, 0, 0.05), Vec3(0, 0, -0.6)));
+  s.bodies.push_back(ball("b", 1.01, 1.05, Vec3(0.2, 0, 0.05), Vec3(-0.5, 0, -0.3)));
+  World w(s);
+  g_allocations = 0;
+  g_counting = true;
+  Index broken = 0;
+  for (int k = 0; k < 300; ++k) {
+    w.step();
+    broken += w.profile().springs_broken;
+  }
+  g_counting = false;
+  ASSERT_GT(broken, 0u);  // the run exercised breaking and fragment updates
+  EXPECT_EQ(g_allocations.load(), 0);
+}
+
+TEST(World, SameSceneGivesBitIdenticalStates) {
+  SceneDesc s;
+  s.bodies.push_back(ball("a", 1.01, 1.05, Vec3(0, 0, 0.045), Vec3(0, 0, -0.6)));
+  World w1(s), w2(s);
+  for (int k = 0; k < 400; ++k) {
+    w1.step();
+    w2.step();
+  }
+  const State& a = w1.state();
+  const State& b = w2.state();
+  ASSERT_EQ(a.position_m.size(), b.position_m.size());
+  for (std::size_t i = 0; i < a.position_m.size(); ++i) {
+    ASSERT_EQ(a.position_m[i], b.position_m[i]);
+    ASSERT_EQ(a.velocity_m_per_s[i], b.velocity_m_per_s[i]);
+  }
+  EXPECT_EQ(a.spring_connected, b.spring_connected);
+  EXPECT_EQ(a.spring_yield_ratio, b.spring_yield_ratio);
+  EXPECT_EQ(a.spring_plastic_m, b.spring_plastic_m);
+}
+
+TEST(World, FloorBouncesABodyBackUp) {
+  SceneDesc s;
+  s.contact.enabled = false;
+  s.bodies.push_back(ball("a", 1.5, 2.0, Vec3(0, 0, 0.045), Vec3(0, 0, -0.6)));
+  World w(s);
+  for (int k = 0; k < 300; ++k) w.step();
+  EXPECT_GT(w.linear_momentum().z(), 0.0);
+  for (const Vec3& p : w.state().position_m) EXPECT_GE(p.z(), 0.0);
+  EXPECT_EQ(w.body_stats(0).outcome, Outcome::kStability);
+}
+
+// Two-mass dumbbells (a 2 x 1 x 1 box) placed by hand.
+SceneDesc dumbbells(int count) {
+  SceneDesc s;
+  s.floor.enabled = false;
+  for (int i = 0; i < count; ++i) {
+    BodyDesc b;
+    b.name = "d" + std::to_string(i);
+    b.shape = Shape::box_by_masses(2, 1, 1);
+    b.position_m = Vec3(0.0, 0.1 * i, 0.0);
+    s.bodies.push_back(b);
+  }
+  return s;
+}
+
+TEST(World, ContactTakesTheClosestPairAndEachMassOnce) {
+  SceneDesc s = dumbbells(3);
+  World w(s);
+  ASSERT_EQ(w.model().mass_count(), 6u);
+  const double L = 0.01, dc = w.model().contact_distance_m;
+  ASSERT_NEAR(dc, L * std::sqrt(3.0) / 3.0, 1e-15);
+  State st = w.state();
+  // Dumbbells along x: masses (0,1), (2,3), (4,5). Put mass 1 of the first at the origin, the
+  // second's mass 2 at 0.4 L on +y and the third's mass 4 at 0.5 L on -y: both touch mass 1, the
+  // second is closer; masses 2 and 4 are 0.9 L apart, beyond d_c.
+  auto place = [&](Index first, const Vec3& p) {
+    st.position_m[first] = p;
+    st.position_m[first + 1] = p + Vec3(L, 0, 0);
+  };
+  place(0, Vec3(-L, 0, 0));
+  place(2, Vec3(0, 0.4 * L, 0));
+  place(4, Vec3(0, -0.5 * L, 0));
+  for (Vec3& v : st.velocity_m_per_s) v.setZero();
+  w.set_state(st);
+  w.step();
+  EXPECT_EQ(w.profile().contact_pairs, 2u);
+  EXPECT_EQ(w.profile().contacts, 1u);
+  const auto& x = w.state().position_m;
+  EXPECT_NEAR((x[2] - x[1]).norm(), dc, 1e-12);      // pushed back to d_c
+  EXPECT_EQ(x[4], Vec3(0, -0.5 * L, 0));             // not touched this step
+}
+
+TEST(World, ContactExchangesTheNormalVelocity) {
+  SceneDesc s = dumbbells(2);
+  World w(s);
+  State st = w.state();
+  const double L = 0.01;
+  // Head-on along y: the two dumbbells approach each other at 0.2 m/s.
+  st.position_m = {Vec3(0, 0, 0), Vec3(L, 0, 0), Vec3(0, 0.55 * L, 0), Vec3(L, 0.55 * L, 0)};
+  st.velocity_m_per_s = {Vec3(0, 0.1, 0), Vec3(0, 0.1, 0), Vec3(0, -0.1, 0), Vec3(0, -0.1, 0)};
+  w.set_state(st);
+  const Vec3 p0 = w.linear_momentum();
+  w.step();
+  EXPECT_EQ(w.profile().contacts, 2u);
+  const auto& v = w.state().velocity_m_per_s;
+  EXPECT_NEAR(v[0].y(), -0.1, 1e-9);
+  EXPECT_NEAR(v[2].y(), 0.1, 1e-9);
+  EXPECT_LT((w.linear_momentum() - p0).norm(), 1e-18);
+}
+
+TEST(World, DebrisTakesNoContact) {
+  SceneDesc s;
+  s.floor.enabled = false;
+  for (int i = 0; i < 2; ++i) {
+    BodyDesc b;
+    b.name = "m" + std::to_string(i);
+    b.shape = Shape::box_by_masses(1, 1, 1);  // one mass, no spring: debris from the start
+    b.position_m = Vec3(0.0, i ? 0.003 : 0.0, 0.0);
+    b.velocity_m_per_s = Vec3(0.0, i ? -0.5 : 0.5, 0.0);
+    s.bodies.push_back(b);
+  }
+  World w(s);
+  w.step();
+  EXPECT_EQ(w.profile().contact_candidates, 0u);
+  EXPECT_EQ(w.profile().contacts, 0u);
+  EXPECT_DOUBLE_EQ(w.state().velocity_m_per_s[0].y(), 0.5);
+}
+
+TEST(World, FragmentsFollowBreaks) {
+  SceneDesc s = free_flight();
+  BodyDesc b;
+  b.name = "bar";
+  b.material.yield_ratio = 1.01;
+  b.material.break_ratio = 1.02;
+  b.shape = Shape::box_by_masses(8, 3, 3);
+  s.bodies.push_back(b);
+  World w(s);
+  EXPECT_EQ(w.body_stats(0).fragments, 1u);
+  // Pull the two halves apart fast.
+  State st = w.state();
+  for (std::size_t i = 0; i < st.position_m.size(); ++i) {
+    st.velocity_m_per_s[i] = Vec3(st.position_m[i].x() < 0 ? -2.0 : 2.0, 0, 0);
+  }
+  w.set_state(st);
+  for (int k = 0; k < 50; ++k) w.step();
+  const BodyStats bs = w.body_stats(0);
+  EXPECT_GE(bs.fragments, 2u);
+  EXPECT_GT(bs.broken, 0u);
+  EXPECT_LT(bs.largest_fragment_share, 1.0);
+  // Labels: masses joined by a connected spring share a fragment label, and the largest fragment
+  // size matches the labels.
+  const auto labels = w.fragment_of_mass();
+  for (Index sidx = 0; sidx < w.model().spring_count(); ++sidx) {
+    if (w.state().spring_connected[sidx]) {
+      EXPECT_EQ(labels[w.model().spring_a[sidx]], labels[w.model().spring_b[sidx]]);
+    }
+  }
+  std::vector<Index> size(w.model().mass_count(), 0);
+  for (Index l : labels) ++size[l];
+  EXPECT_EQ(*std::max_element(size.begin(), size.end()), bs.largest_fragment);
+}
+
+TEST(World, SpringCountsTrackBreaks) {
+  World w = spinning_world(1.01, 1.03);
+  for (int k = 0; k < 200; ++k) w.step();
+  for (Index i = 0; i < w.model().mass_count(); ++i) {
+    int c = 0;
+    for (Index e = w.model().adj_offset[i]; e < w.model().adj_offset[i + 1]; ++e) {
+      c += w.state().spring_connected[w.model().adj_spring[e]];
+    }
+    ASSERT_EQ(c, w.spring_count_at(i));
+  }
+}
+
+}  // namespace
+}  // namespace kudaku::core
