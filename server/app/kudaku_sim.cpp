@@ -97,6 +97,7 @@ int main(int argc, char** argv) {
   double cg_sum = 0;
   int cg_max = 0;
   std::uint64_t contacts = 0, overflow = 0;
+  core::StepProfile phase_sum;
   for (std::uint64_t k = 0; k < steps && !g_interrupted.load(); ++k) {
     world.step();
     const core::StepProfile& p = world.profile();
@@ -104,6 +105,12 @@ int main(int argc, char** argv) {
     cg_sum += p.cg_iterations;
     cg_max = std::max(cg_max, p.cg_iterations);
     contacts += p.contacts;
+    phase_sum.forces_us += p.forces_us;
+    phase_sum.solve_us += p.solve_us;
+    phase_sum.integrate_us += p.integrate_us;
+    phase_sum.contact_us += p.contact_us;
+    phase_sum.plasticity_us += p.plasticity_us;
+    phase_sum.fragments_us += p.fragments_us;
     overflow += p.contact_overflow;
     if (!world.all_finite()) {
       non_finite = true;
@@ -126,6 +133,7 @@ int main(int argc, char** argv) {
   const Percentiles pct = percentiles(step_us);
   const std::string hash = hash_hex(state_hash(world.state()));
 
+  auto vec = [](const core::Vec3& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); };
   nlohmann::json j;
   j["scene"] = scene.name;
   j["steps"] = done;
@@ -133,6 +141,13 @@ int main(int argc, char** argv) {
   j["sim_time_s"] = done * scene.dt_s;
   j["wall_time_s"] = wall_s;
   j["step_us"] = {{"p50", pct.p50}, {"p99", pct.p99}, {"max", pct.max}, {"mean", pct.mean}};
+  const double nd = done ? static_cast<double>(done) : 1.0;
+  j["phase_mean_us"] = {{"forces", phase_sum.forces_us / nd},
+                        {"solve", phase_sum.solve_us / nd},
+                        {"integrate", phase_sum.integrate_us / nd},
+                        {"contact", phase_sum.contact_us / nd},
+                        {"plasticity", phase_sum.plasticity_us / nd},
+                        {"fragments", phase_sum.fragments_us / nd}};
   j["cg_iterations"] = {{"mean", done ? cg_sum / done : 0.0}, {"max", cg_max}};
   j["contacts"] = contacts;
   j["contact_overflow"] = overflow;
@@ -150,7 +165,11 @@ int main(int argc, char** argv) {
                            {"fragments", st.fragments},
                            {"debris", st.debris},
                            {"largest_fragment_share", st.largest_fragment_share},
-                           {"class", std::string(core::outcome_name(st.outcome))}});
+                           {"class", std::string(core::outcome_name(st.outcome))},
+                           {"center_of_mass_m", vec(st.center_of_mass_m)},
+                           {"velocity_m_per_s", vec(st.velocity_m_per_s)},
+                           {"bounds_min_m", vec(st.bounds_min_m)},
+                           {"bounds_max_m", vec(st.bounds_max_m)}});
   }
 
   if (!opt.quiet) {
@@ -160,6 +179,12 @@ int main(int argc, char** argv) {
                  done * scene.dt_s, wall_s, g_interrupted.load() ? " (interrupted)" : "");
     std::fprintf(out, "  step time: p50 %.1f us, p99 %.1f us, max %.1f us; CG %.1f iterations/step\n",
                  pct.p50, pct.p99, pct.max, done ? cg_sum / done : 0.0);
+    std::fprintf(out,
+                 "  phases (mean): forces %.1f, solve %.1f, integrate %.1f, contact %.1f, "
+                 "plasticity %.1f, fragments %.1f us\n",
+                 phase_sum.forces_us / nd, phase_sum.solve_us / nd, phase_sum.integrate_us / nd,
+                 phase_sum.contact_us / nd, phase_sum.plasticity_us / nd,
+                 phase_sum.fragments_us / nd);
     std::fprintf(out, "  %-12s %7s %7s %8s %8s %9s %8s  %s\n", "body", "masses", "springs",
                  "yielded", "broken", "fragments", "largest", "class");
     for (const auto& b : j["bodies"]) {

@@ -19,7 +19,9 @@ Outcome classify_outcome(const ClassifierDesc& c, double yielded_fraction, doubl
                          double largest_fragment_share) {
   if (largest_fragment_share < c.smash_max_largest_share) return Outcome::kSmash;
   if (largest_fragment_share < c.disunion_max_largest_share) return Outcome::kDisunion;
-  if (yielded_fraction >= c.crush_min_yielded) return Outcome::kCrush;
+  if (yielded_fraction >= c.crush_min_yielded && broken_fraction <= c.crush_max_broken) {
+    return Outcome::kCrush;
+  }
   if (broken_fraction > 0.0 || yielded_fraction > c.stability_max_yielded) return Outcome::kCrack;
   return Outcome::kStability;
 }

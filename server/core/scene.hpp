@@ -21,6 +21,13 @@ struct BodyDesc {
   Quat orientation = Quat::Identity();
   Vec3 velocity_m_per_s = Vec3::Zero();
   Vec3 angular_velocity_rad_per_s = Vec3::Zero();  ///< about the body origin
+  /// A drive holds part of the body (its handle) at a constant velocity, as a hand would: the
+  /// paper's patterns move one body "at a constant speed" into another. The handle is the
+  /// `drive_handle_fraction` of the masses farthest back along the drive velocity (lowest along
+  /// +z when the velocity is zero). 0 means no drive. Handle masses are kinematic: they ignore
+  /// forces, the floor, and act as infinitely heavy in contacts.
+  double drive_handle_fraction = 0.0;
+  Vec3 drive_velocity_m_per_s = Vec3::Zero();
 };
 
 struct FloorDesc {
@@ -45,9 +52,10 @@ struct SolverDesc {
 /// Thresholds of the outcome classifier (docs/model.md, "Outcome classes").
 struct ClassifierDesc {
   double smash_max_largest_share = 0.5;     ///< largest fragment below this share: smash
-  double disunion_max_largest_share = 0.9;  ///< below this (and not smash): disunion
-  double crush_min_yielded = 0.5;           ///< yielded fraction at least this: crush
-  double stability_max_yielded = 0.0;       ///< yielded fraction above this, or any break: crack
+  double disunion_max_largest_share = 0.95; ///< below this (and not smash): disunion
+  double crush_min_yielded = 0.5;           ///< yielded fraction at least this ...
+  double crush_max_broken = 0.05;           ///< ... and broken fraction at most this: crush
+  double stability_max_yielded = 0.01;      ///< yielded fraction above this, or any break: crack
 };
 
 struct SceneDesc {

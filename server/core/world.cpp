@@ -61,14 +61,34 @@ World::World(const SceneDesc& scene) {
     min_spacing = std::min(min_spacing, bd.spacing_m);
 
     const Mat3 R = bd.orientation.normalized().toRotationMatrix();
-    for (const Vec3& p : lat.positions_m) {
+    // The handle: the masses farthest back along the drive velocity (ties by index).
+    std::vector<std::uint8_t> driven(lat.positions_m.size(), 0);
+    if (bd.drive_handle_fraction > 0.0 && !lat.positions_m.empty()) {
+      const Vec3 dir = bd.drive_velocity_m_per_s.norm() > 0.0
+                           ? Vec3(bd.drive_velocity_m_per_s.normalized())
+                           : Vec3::UnitZ();
+      std::vector<Index> order(lat.positions_m.size());
+      for (Index i = 0; i < order.size(); ++i) order[i] = i;
+      std::stable_sort(order.begin(), order.end(), [&](Index a, Index b) {
+        return (R * lat.positions_m[a]).dot(dir) < (R * lat.positions_m[b]).dot(dir);
+      });
+      const auto count = static_cast<std::size_t>(
+          std::ceil(std::min(1.0, bd.drive_handle_fraction) * static_cast<double>(order.size())));
+      for (std::size_t k = 0; k < count; ++k) driven[order[k]] = 1;
+    }
+    model_.body_driven.push_back(bd.drive_handle_fraction > 0.0 ? 1 : 0);
+    for (std::size_t m = 0; m < lat.positions_m.size(); ++m) {
+      const Vec3& p = lat.positions_m[m];
       const Vec3 rel = R * p;
       model_.mass_kg.push_back(bd.material.mass_kg);
-      model_.inv_mass.push_back(1.0 / bd.material.mass_kg);
+      model_.inv_mass.push_back(driven[m] ? 0.0 : 1.0 / bd.material.mass_kg);
+      model_.free_dof.push_back(driven[m] ? 0.0 : 1.0);
+      model_.drive_velocity.push_back(bd.drive_velocity_m_per_s);
       model_.body_of_mass.push_back(body_index);
       state_.position_m.push_back(bd.position_m + rel);
-      state_.velocity_m_per_s.push_back(bd.velocity_m_per_s +
-                                        bd.angular_velocity_rad_per_s.cross(rel));
+      state_.velocity_m_per_s.push_back(driven[m] ? bd.drive_velocity_m_per_s
+                                                  : Vec3(bd.velocity_m_per_s +
+                                                         bd.angular_velocity_rad_per_s.cross(rel)));
     }
     const SpringParams params{bd.spacing_m, bd.material.k1_n_per_m, bd.material.k2_n_per_m,
                               bd.material.break_ratio};
@@ -136,6 +156,8 @@ World::World(const SceneDesc& scene) {
   pairs_.resize(static_cast<std::size_t>(std::max(1, scene.contact.max_pairs_per_mass)) * n + 16);
   in_contact_.assign(n, 0);
 
+  has_driven_ = std::any_of(model_.body_driven.begin(), model_.body_driven.end(),
+                            [](std::uint8_t d) { return d != 0; });
   update_fragments();
 }
 
@@ -235,7 +257,8 @@ void World::assemble() {
     blocks_[nb++] = SpringBlock{a, b, u, h * gamma + h * h * (kt - g), h * h * g};
   }
   block_count_ = nb;
-  for (Index i = 0; i < n; ++i) rhs_[i] += h * force_[i];
+  // Driven masses are Dirichlet rows: their velocity change is zero (filtered PCG).
+  for (Index i = 0; i < n; ++i) rhs_[i] = model_.free_dof[i] * (rhs_[i] + h * force_[i]);
 }
 
 void World::apply_A(const std::vector<Vec3>& p, std::vector<Vec3>& out) const {
@@ -247,6 +270,9 @@ void World::apply_A(const std::vector<Vec3>& p, std::vector<Vec3>& out) const {
     const Vec3 t = (s.alpha * s.u.dot(d)) * s.u + s.beta * d;
     out[s.a] += t;
     out[s.b] -= t;
+  }
+  if (has_driven_) {
+    for (Index i = 0; i < n; ++i) out[i] *= model_.free_dof[i];
   }
 }
 
@@ -272,12 +298,12 @@ void World::solve() {
     precond_[s.a] += B;
     precond_[s.b] += B;
   }
-  for (Index i = 0; i < n; ++i) precond_[i] = precond_[i].inverse().eval();
+  for (Index i = 0; i < n; ++i) precond_[i] = model_.free_dof[i] * precond_[i].inverse().eval();
 
   std::vector<Vec3>& x = dv_;
-  for (Index i = 0; i < n; ++i) x[i] = state_.solver_warm_start[i];
+  for (Index i = 0; i < n; ++i) x[i] = model_.free_dof[i] * state_.solver_warm_start[i];
   apply_A(x, ap_);
-  for (Index i = 0; i < n; ++i) r_[i] = rhs_[i] - ap_[i];
+  for (Index i = 0; i < n; ++i) r_[i] = rhs_[i] - ap_[i];  // zero on driven rows
 
   const double bnorm2 = dot_all(rhs_, rhs_);
   // An absolute floor: a residual momentum of 1e-15 kg m/s per mass is far below anything the
@@ -315,7 +341,10 @@ void World::solve() {
   profile_.cg_iterations = it;
   profile_.cg_relative_residual = bnorm2 > 0.0 ? std::sqrt(rr / bnorm2) : 0.0;
 
-  for (const BodyInfo& body : model_.bodies) {
+  for (std::size_t bi = 0; bi < model_.bodies.size(); ++bi) {
+    // With a drive A no longer acts as M on a translation; the drive sets the momentum anyway.
+    if (model_.body_driven[bi]) continue;
+    const BodyInfo& body = model_.bodies[bi];
     Vec3 rsum = Vec3::Zero();
     double msum = 0.0;
     for (Index i = body.first_mass; i < body.first_mass + body.mass_count; ++i) {
@@ -346,7 +375,7 @@ void World::collide_floor() {
   Index hits = 0;
   for (Index i = 0; i < n; ++i) {
     Vec3& x = state_.position_m[i];
-    if (x.z() >= zf) continue;
+    if (x.z() >= zf || model_.free_dof[i] == 0.0) continue;
     x.z() = zf;
     Vec3& v = state_.velocity_m_per_s[i];
     if (v.z() < 0.0) v.z() = -v.z();
@@ -445,7 +474,9 @@ void World::collide_masses() {
     Vec3& xb = state_.position_m[cp.b];
     Vec3& va = state_.velocity_m_per_s[cp.a];
     Vec3& vb = state_.velocity_m_per_s[cp.b];
-    const double ma = model_.mass_kg[cp.a], mb = model_.mass_kg[cp.b];
+    // Inverse masses: a driven mass is kinematic (inverse mass 0).
+    const double wa = model_.inv_mass[cp.a], wb = model_.inv_mass[cp.b];
+    if (wa + wb == 0.0) continue;
     const double d = std::sqrt(cp.dist2);
     Vec3 nrm;
     if (d > 1e-12 * dc) {
@@ -457,14 +488,14 @@ void World::collide_masses() {
     }
     const double vn = (vb - va).dot(nrm);
     if (vn < 0.0) {
-      const double j = -2.0 * vn * ma * mb / (ma + mb);
-      va -= (j / ma) * nrm;
-      vb += (j / mb) * nrm;
+      const double j = -2.0 * vn / (wa + wb);
+      va -= (j * wa) * nrm;
+      vb += (j * wb) * nrm;
     }
     const double push = dc - d;
     if (push > 0.0) {
-      xa -= (push * mb / (ma + mb)) * nrm;
-      xb += (push * ma / (ma + mb)) * nrm;
+      xa -= (push * wa / (wa + wb)) * nrm;
+      xb += (push * wb / (wa + wb)) * nrm;
     }
   }
   profile_.contacts = resolved;
@@ -544,6 +575,21 @@ BodyStats World::body_stats(Index b) const {
   for (Index s = body.first_spring; s < body.first_spring + body.spring_count; ++s) {
     if (!state_.spring_connected[s]) ++st.broken;
     if (state_.spring_yield_ratio[s] > model_.spring_initial_yield_ratio[s]) ++st.yielded;
+  }
+  double m = 0.0;
+  st.bounds_min_m = Vec3::Constant(std::numeric_limits<double>::infinity());
+  st.bounds_max_m = -st.bounds_min_m;
+  for (Index i = body.first_mass; i < body.first_mass + body.mass_count; ++i) {
+    const Vec3& x = state_.position_m[i];
+    st.center_of_mass_m += model_.mass_kg[i] * x;
+    st.velocity_m_per_s += model_.mass_kg[i] * state_.velocity_m_per_s[i];
+    st.bounds_min_m = st.bounds_min_m.cwiseMin(x);
+    st.bounds_max_m = st.bounds_max_m.cwiseMax(x);
+    m += model_.mass_kg[i];
+  }
+  if (m > 0.0) {
+    st.center_of_mass_m /= m;
+    st.velocity_m_per_s /= m;
   }
   st.fragments = body_fragments_[b];
   st.debris = body_debris_[b];

@@ -39,7 +39,10 @@ struct Model {
   std::vector<BodyInfo> bodies;
   std::vector<std::string> body_names;   // cold
   std::vector<double> mass_kg;           // per mass
-  std::vector<double> inv_mass;          // per mass
+  std::vector<double> inv_mass;          // per mass; 0 for driven (kinematic) masses
+  std::vector<double> free_dof;          // per mass: 1 when the solve moves it, 0 when driven
+  std::vector<Vec3> drive_velocity;      // per mass; used where free_dof is 0
+  std::vector<std::uint8_t> body_driven; // per body: 1 when it has a drive
   std::vector<Index> body_of_mass;       // per mass
   std::vector<Index> spring_a, spring_b; // per spring, a < b, both in the same body
   std::vector<SpringParams> spring_params;
@@ -96,6 +99,10 @@ struct BodyStats {
   double yielded_fraction = 0;
   double largest_fragment_share = 0;
   Outcome outcome = Outcome::kStability;
+  Vec3 center_of_mass_m = Vec3::Zero();
+  Vec3 velocity_m_per_s = Vec3::Zero();   ///< of the centre of mass
+  Vec3 bounds_min_m = Vec3::Zero();       ///< axis-aligned bounds of the masses
+  Vec3 bounds_max_m = Vec3::Zero();
 };
 
 class World {
@@ -170,6 +177,7 @@ class World {
   std::vector<ContactPair> pairs_;
   std::vector<std::uint8_t> in_contact_;
   std::uint32_t bucket_mask_ = 0;
+  bool has_driven_ = false;
 };
 
 }  // namespace kudaku::core

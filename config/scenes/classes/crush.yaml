@@ -1,0 +1,15 @@
+# Drop test (Fig. 4) with (y_p, b_p) = (1.002, 1.6): y_p very small, b_p - y_p large: almost every spring yields, almost none breaks.
+# Checked by tests/app/test_scenes.cpp: this scene must end as "crush".
+name: crush
+dt: 0.001
+duration: 1.0
+floor: {enabled: true, height: 0.0}
+materials:
+  ball: {mass: 1.0e-4, k1: 45, k2: 0.45, gamma: 0.01, yield_ratio: 1.002, break_ratio: 1.6}
+bodies:
+  - name: ball
+    material: ball
+    spacing: 0.01
+    shape: {sphere: {radius: 0.04}}
+    position: [0, 0, 0.045]
+    velocity: [0, 0, -0.6]

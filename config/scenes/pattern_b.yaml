@@ -1,0 +1,20 @@
+# Collision pattern (b) of the paper (Fig. 5, Fig. 7b): the sphere B2 moves at a constant 1.0 m/s
+# into the sphere B1; y_p = 1.01, b_p = 1.08 for both. B2 is held at constant speed by a drive on
+# its back half.
+name: pattern_b
+dt: 0.001
+duration: 0.2
+floor: {enabled: false}
+materials:
+  paper: {mass: 1.0e-4, k1: 45, k2: 0.45, gamma: 0.01, yield_ratio: 1.01, break_ratio: 1.08}
+bodies:
+  - name: B1
+    material: paper
+    shape: {sphere: {radius: 0.04}}
+    position: [0, 0, 0]
+  - name: B2
+    material: paper
+    shape: {sphere: {radius: 0.04}}
+    position: [0.085, 0, 0]
+    velocity: [-1.0, 0, 0]
+    drive: {velocity: [-1.0, 0, 0], handle_fraction: 0.5}

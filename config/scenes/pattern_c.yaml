@@ -1,0 +1,22 @@
+# Collision pattern (c) of the paper (Fig. 5, Fig. 7c): the sphere C1 moves down at a constant
+# 0.1 m/s onto a corner of the cuboid C2 (10 x 10 x 10 masses) resting on the floor;
+# y_p = 1.06, b_p = 1.15 for both. C1 is held at constant speed by a drive on its top half.
+# C2's bottom layer lies on the floor: its layers sit at multiples of L sqrt(2/3) = 8.165 mm and the
+# lowest is 4 layers below its origin.
+name: pattern_c
+dt: 0.001
+duration: 1.0
+floor: {enabled: true, height: 0.0}
+materials:
+  paper: {mass: 1.0e-4, k1: 45, k2: 0.45, gamma: 0.01, yield_ratio: 1.06, break_ratio: 1.15}
+bodies:
+  - name: C1
+    material: paper
+    shape: {sphere: {radius: 0.04}}
+    position: [0.045, 0.035, 0.1185]
+    velocity: [0, 0, -0.1]
+    drive: {velocity: [0, 0, -0.1], handle_fraction: 0.5}
+  - name: C2
+    material: paper
+    shape: {box: {masses: [10, 10, 10]}}
+    position: [0, 0, 0.0326599]

@@ -1,0 +1,23 @@
+# Collision pattern (d) of the paper (Fig. 5, Fig. 7d): the sphere D1 moves down at a constant
+# 0.3 m/s onto the sphere D2 resting on the floor; y_p = 1.02, b_p = 1.05 for both, D2 harder
+# (k1 = 100 N/m, k2 = 1.0 N/m). D1 is held at constant speed by a drive on its top half and comes
+# down 10 mm off D2's axis (a perfectly centred impact gives no reason to rotate; the paper's D2
+# rotates).
+name: pattern_d
+dt: 0.001
+duration: 0.5
+floor: {enabled: true, height: 0.0}
+materials:
+  soft: {mass: 1.0e-4, k1: 45, k2: 0.45, gamma: 0.01, yield_ratio: 1.02, break_ratio: 1.05}
+  hard: {mass: 1.0e-4, k1: 100, k2: 1.0, gamma: 0.01, yield_ratio: 1.02, break_ratio: 1.05}
+bodies:
+  - name: D1
+    material: soft
+    shape: {sphere: {radius: 0.04}}
+    position: [0.01, 0, 0.1030]
+    velocity: [0, 0, -0.3]
+    drive: {velocity: [0, 0, -0.3], handle_fraction: 0.5}
+  - name: D2
+    material: hard
+    shape: {sphere: {radius: 0.04}}
+    position: [0, 0, 0.0326599]

@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Install the missing Debian packages (as root), then configure and build kudaku into build/.
+# Sourced by scripts/demo.sh and scripts/test.sh; safe to run again (it only does what is missing).
+set -euo pipefail
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+build_dir=${KUDAKU_BUILD_DIR:-$root/build}
+
+mapfile -t wanted < <(grep -vE '^\s*(#|$)' "$root/scripts/packages.txt")
+missing=()
+for p in "${wanted[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "kudaku setup: installing ${missing[*]}"
+  if [ "$(id -u)" -ne 0 ]; then
+    echo "kudaku setup: these packages are missing and installing them needs root: ${missing[*]}" >&2
+    exit 1
+  fi
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -qq
+  apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+jobs=$(nproc 2>/dev/null || echo 2)
+cmake -S "$root" -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
+cmake --build "$build_dir" --parallel "$jobs"

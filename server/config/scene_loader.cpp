@@ -1,0 +1,1078 @@
+// Scene loader (scene_loader.hpp) and the generic YAML field reader it is built on
+// (yaml_fields.hpp). The reader lives here because kudaku_config has one source file; it has no
+// scene knowledge and can move to its own yaml_fields.cpp when a second loader arrives.
+#include "config/scene_loader.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <map>
+#include <numbers>
+#include <optional>
+#include <system_error>
+
+#include "config/yaml_fields.hpp"
+
+namespace kudaku::config {
+
+// ================================================================================================
+// Generic field reader (yaml_fields.hpp)
+// ================================================================================================
+
+namespace {
+
+std::string location(const std::string& source, const YAML::Mark& mark) {
+  if (mark.is_null()) return source;
+  return source + ":" + std::to_string(mark.line + 1) + ":" + std::to_string(mark.column + 1);
+}
+
+// "1e+09" -> "1e9", "1e-04" -> "1e-4": the exponent as a person would write it.
+std::string tidy_exponent(std::string s) {
+  const auto e = s.find_first_of("eE");
+  if (e == std::string::npos) return s;
+  std::string mantissa = s.substr(0, e);
+  std::string exponent = s.substr(e + 1);
+  bool negative = false;
+  if (!exponent.empty() && (exponent[0] == '+' || exponent[0] == '-')) {
+    negative = exponent[0] == '-';
+    exponent.erase(0, 1);
+  }
+  exponent.erase(0, std::min(exponent.find_first_not_of('0'), exponent.size() - 1));
+  return mantissa + "e" + (negative ? "-" : "") + exponent;
+}
+
+bool is_quoted(const YAML::Node& n) {
+  // yaml-cpp tags quoted scalars "!" and plain ones "?".
+  return n.IsScalar() && n.Tag() == "!";
+}
+
+// Compact flow text of a node for messages; stops growing past `limit` characters.
+void append_compact(const YAML::Node& n, std::string& out, std::size_t limit) {
+  if (out.size() > limit) return;
+  switch (n.Type()) {
+    case YAML::NodeType::Undefined:
+      out += "(undefined)";
+      return;
+    case YAML::NodeType::Null:
+      out += "null";
+      return;
+    case YAML::NodeType::Scalar:
+      out += is_quoted(n) ? "\"" + n.Scalar() + "\"" : n.Scalar();
+      return;
+    case YAML::NodeType::Sequence: {
+      out += '[';
+      bool first = true;
+      for (const auto& e : n) {
+        if (!first) out += ", ";
+        first = false;
+        append_compact(e, out, limit);
+        if (out.size() > limit) return;
+      }
+      out += ']';
+      return;
+    }
+    case YAML::NodeType::Map: {
+      out += '{';
+      bool first = true;
+      for (const auto& kv : n) {
+        if (!first) out += ", ";
+        first = false;
+        append_compact(kv.first, out, limit);
+        out += ": ";
+        append_compact(kv.second, out, limit);
+        if (out.size() > limit) return;
+      }
+      out += '}';
+      return;
+    }
+  }
+}
+
+std::string kind_of(const YAML::Node& n) {
+  switch (n.Type()) {
+    case YAML::NodeType::Null:
+      return "no value (null)";
+    case YAML::NodeType::Sequence:
+      return "a sequence";
+    case YAML::NodeType::Map:
+      return "a map";
+    case YAML::NodeType::Scalar:
+      return is_quoted(n) ? "a quoted string" : "a scalar";
+    case YAML::NodeType::Undefined:
+      break;
+  }
+  return "nothing";
+}
+
+template <typename Strings>
+std::string join(const Strings& items, std::string_view sep = ", ") {
+  std::string out;
+  bool first = true;
+  for (const auto& item : items) {
+    if (!first) out += sep;
+    first = false;
+    out += item;
+  }
+  return out;
+}
+
+std::string lowercase(std::string_view s) {
+  std::string out(s);
+  for (char& c : out) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return out;
+}
+
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = up;
+    }
+  }
+  return row[b.size()];
+}
+
+// The allowed key closest to `key`, if it is close enough to be a likely typo.
+std::string_view closest_key(std::string_view key, const std::vector<std::string_view>& allowed) {
+  std::string_view best;
+  std::size_t best_distance = std::string_view::npos;
+  for (std::string_view a : allowed) {
+    const std::size_t d = lowercase(a) == lowercase(key) ? 0 : edit_distance(key, a);
+    if (d < best_distance) {
+      best_distance = d;
+      best = a;
+    }
+  }
+  const std::size_t tolerance = std::clamp<std::size_t>(key.size() / 3, 1, 3);
+  return best_distance <= tolerance ? best : std::string_view{};
+}
+
+std::string unit_suffix(std::string_view unit) {
+  return unit.empty() ? std::string() : " " + std::string(unit);
+}
+
+std::string out_of_range(const std::string& allowed, std::string_view unit) {
+  return "out of range, allowed " + allowed + unit_suffix(unit);
+}
+
+}  // namespace
+
+bool Range::contains(double v) const {
+  const bool above = lo_open ? v > lo : v >= lo;
+  const bool below = hi_open ? v < hi : v <= hi;
+  return above && below;
+}
+
+std::string Range::str() const {
+  if (std::isinf(lo) && std::isinf(hi)) return "any finite number";
+  return std::string(lo_open ? "(" : "[") + format_number(lo) + ", " + format_number(hi) +
+         (hi_open ? ")" : "]");
+}
+
+std::string IntRange::str() const {
+  return "[" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
+}
+
+std::string format_number(double v, int significant_digits) {
+  char buf[64];
+  if (significant_digits > 0) {
+    std::snprintf(buf, sizeof buf, "%.*g", significant_digits, v);
+    return tidy_exponent(buf);
+  }
+  const auto result = std::to_chars(buf, buf + sizeof buf, v);
+  return tidy_exponent(std::string(buf, result.ptr));
+}
+
+// ---- Field ------------------------------------------------------------------------------------
+
+Field::Field(std::shared_ptr<const detail::Provenance> prov, const YAML::Node& node,
+             std::string path, std::string origin)
+    : prov_(std::move(prov)),
+      node_(node),
+      path_(std::move(path)),
+      origin_(std::move(origin)),
+      mark_(node.Mark()) {}
+
+Field& Field::operator=(const Field& other) {
+  if (this != &other) {
+    prov_ = other.prov_;
+    node_.reset(other.node_);
+    path_ = other.path_;
+    origin_ = other.origin_;
+    mark_ = other.mark_;
+    present_ = other.present_;
+  }
+  return *this;
+}
+
+Field Field::child(const YAML::Node& child, std::string path) const {
+  std::string origin = origin_;
+  // The latest override wins: a later --set may replace part of an earlier one's value.
+  for (auto it = prov_->override_roots.rbegin(); it != prov_->override_roots.rend(); ++it) {
+    if (child.is(it->first)) {
+      origin = it->second;
+      break;
+    }
+  }
+  return Field(prov_, child, std::move(path), std::move(origin));
+}
+
+Field Field::absent(std::string path) const {
+  Field f(*this);
+  f.node_.reset(YAML::Node());
+  f.path_ = std::move(path);
+  f.present_ = false;
+  return f;
+}
+
+Field Field::located_at(const YAML::Mark& mark) const {
+  Field f(*this);
+  f.mark_ = mark;
+  return f;
+}
+
+std::string Field::child_path(std::string_view key) const {
+  return path_.empty() ? std::string(key) : path_ + "." + std::string(key);
+}
+
+std::string Field::where() const {
+  if (!origin_.empty()) return origin_;
+  return location(prov_->source, mark_);
+}
+
+std::string Field::value_text() const {
+  constexpr std::size_t kLimit = 80;
+  std::string out;
+  append_compact(node_, out, kLimit);
+  if (out.size() > kLimit) out = out.substr(0, kLimit) + "...";
+  return out;
+}
+
+void Field::fail(std::string_view problem) const {
+  std::string msg = where() + ": ";
+  if (!path_.empty()) {
+    msg += path_;
+    if (present_) msg += " = " + value_text();
+    msg += ": ";
+  }
+  msg += problem;
+  throw ConfigError(msg);
+}
+
+void Field::fail_here(std::string_view problem) const {
+  std::string msg = where() + ": ";
+  if (!path_.empty()) msg += path_ + ": ";
+  msg += problem;
+  throw ConfigError(msg);
+}
+
+void Field::fail_type(std::string_view what) const {
+  std::string problem = "expected " + std::string(what);
+  if (!present_) {
+    problem += ", got nothing";
+  } else if (!node_.IsScalar() || is_quoted(node_)) {
+    problem += ", got " + kind_of(node_);
+  }
+  fail(problem);
+}
+
+double Field::number(const Range& range, std::string_view unit) const {
+  if (!is_scalar() || is_quoted(node_)) fail_type("a number");
+  std::string_view text = node_.Scalar();
+  if (!text.empty() && text.front() == '+') text.remove_prefix(1);  // from_chars refuses '+'
+  double v = 0.0;
+  const char* end = text.data() + text.size();
+  const auto [ptr, ec] = std::from_chars(text.data(), end, v);
+  if (ptr != end || text.empty()) fail_type("a number");
+  if (ec == std::errc::result_out_of_range) fail(out_of_range(range.str(), unit));
+  if (ec != std::errc{}) fail_type("a number");
+  if (!std::isfinite(v)) fail("expected a finite number");
+  if (!range.contains(v)) fail(out_of_range(range.str(), unit));
+  return v;
+}
+
+int Field::integer(const IntRange& range, std::string_view unit) const {
+  if (!is_scalar() || is_quoted(node_)) fail_type("an integer");
+  std::string_view text = node_.Scalar();
+  if (!text.empty() && text.front() == '+') text.remove_prefix(1);
+  long long v = 0;
+  const char* end = text.data() + text.size();
+  const auto [ptr, ec] = std::from_chars(text.data(), end, v);
+  if (ptr != end || text.empty()) fail_type("an integer");
+  if (ec == std::errc::result_out_of_range) fail(out_of_range(range.str(), unit));
+  if (ec != std::errc{}) fail_type("an integer");
+  if (!range.contains(v)) fail(out_of_range(range.str(), unit));
+  return static_cast<int>(v);
+}
+
+bool Field::boolean() const {
+  if (is_scalar() && !is_quoted(node_)) {
+    const std::string& t = node_.Scalar();
+    if (t == "true" || t == "True" || t == "TRUE") return true;
+    if (t == "false" || t == "False" || t == "FALSE") return false;
+  }
+  fail_type("true or false");
+}
+
+std::string Field::string(bool allow_empty) const {
+  if (!is_scalar()) fail_type("a string");
+  if (!allow_empty && node_.Scalar().empty()) fail("must not be empty");
+  return node_.Scalar();
+}
+
+std::array<double, 3> Field::vec3(const Range& each, std::string_view unit) const {
+  const std::string what = "a sequence of 3 numbers [x, y, z]";
+  if (!is_sequence()) fail_type(what);
+  if (node_.size() != 3) fail("expected 3 numbers, got " + std::to_string(node_.size()));
+  const std::vector<Field> items = sequence();
+  return {items[0].number(each, unit), items[1].number(each, unit), items[2].number(each, unit)};
+}
+
+std::array<int, 3> Field::ivec3(const IntRange& each, std::string_view unit) const {
+  const std::string what = "a sequence of 3 integers";
+  if (!is_sequence()) fail_type(what);
+  if (node_.size() != 3) fail("expected 3 integers, got " + std::to_string(node_.size()));
+  const std::vector<Field> items = sequence();
+  return {items[0].integer(each, unit), items[1].integer(each, unit),
+          items[2].integer(each, unit)};
+}
+
+std::vector<Field> Field::sequence(std::size_t min_size) const {
+  if (!is_sequence()) fail_type("a sequence");
+  if (node_.size() < min_size) {
+    fail("expected at least " + std::to_string(min_size) + " element" +
+         (min_size == 1 ? "" : "s") + ", got " + std::to_string(node_.size()));
+  }
+  std::vector<Field> items;
+  items.reserve(node_.size());
+  std::size_t i = 0;
+  for (const auto& e : node_) items.push_back(child(e, path_ + "[" + std::to_string(i++) + "]"));
+  return items;
+}
+
+MapFields Field::map(std::initializer_list<std::string_view> allowed) const {
+  const std::vector<std::string_view> keys(allowed);
+  return map_impl(&keys);
+}
+
+MapFields Field::map_any() const { return map_impl(nullptr); }
+
+MapFields Field::map_impl(const std::vector<std::string_view>* allowed) const {
+  if (!is_map()) fail_type("a map");
+  MapFields out(*this);
+  for (const auto& kv : node_) {
+    const YAML::Node& key_node = kv.first;
+    if (!key_node.IsScalar()) {
+      Field key_field = child(key_node, path_);
+      key_field.fail("map keys must be plain names");
+    }
+    const std::string key = key_node.Scalar();
+    Field value = child(kv.second, child_path(key));
+    // yaml-cpp marks an empty value ("dt:") at the token after it, often the next line; the key is
+    // where the reader looks.
+    if (kv.second.IsNull() && !value.from_override()) value = value.located_at(key_node.Mark());
+    // A key an override created has no position in the file; its origin says where it came from.
+    const Field key_at = value.from_override() ? value : value.located_at(key_node.Mark());
+    for (const auto& [seen, seen_value] : out.entries_) {
+      if (seen == key) key_at.fail_here("duplicate key, first given at " + seen_value.where());
+    }
+    if (allowed != nullptr &&
+        std::find(allowed->begin(), allowed->end(), key) == allowed->end()) {
+      std::string problem = "unknown key";
+      const std::string_view near = closest_key(key, *allowed);
+      if (!near.empty()) problem += " (did you mean '" + std::string(near) + "'?)";
+      problem += "; allowed keys: " + join(*allowed);
+      key_at.fail_here(problem);
+    }
+    out.entries_.emplace_back(key, std::move(value));
+  }
+  return out;
+}
+
+// ---- MapFields --------------------------------------------------------------------------------
+
+bool MapFields::has(std::string_view key) const {
+  return std::any_of(entries_.begin(), entries_.end(),
+                     [&](const auto& e) { return e.first == key; });
+}
+
+Field MapFields::get(std::string_view key) const {
+  for (const auto& [k, v] : entries_) {
+    if (k == key) return v;
+  }
+  return self_.absent(self_.child_path(key));
+}
+
+Field MapFields::require(std::string_view key) const {
+  if (!has(key)) self_.fail_here("missing required key '" + std::string(key) + "'");
+  return get(key);
+}
+
+bool MapFields::read(std::string_view key, double& out, const Range& range,
+                     std::string_view unit) const {
+  const Field f = get(key);
+  if (f.present()) out = f.number(range, unit);
+  return f.present();
+}
+
+bool MapFields::read(std::string_view key, int& out, const IntRange& range,
+                     std::string_view unit) const {
+  const Field f = get(key);
+  if (f.present()) out = f.integer(range, unit);
+  return f.present();
+}
+
+bool MapFields::read(std::string_view key, bool& out) const {
+  const Field f = get(key);
+  if (f.present()) out = f.boolean();
+  return f.present();
+}
+
+bool MapFields::read(std::string_view key, std::string& out, bool allow_empty) const {
+  const Field f = get(key);
+  if (f.present()) out = f.string(allow_empty);
+  return f.present();
+}
+
+// ---- Document ---------------------------------------------------------------------------------
+
+Document::Document(std::shared_ptr<detail::Provenance> prov, const YAML::Node& root)
+    : prov_(std::move(prov)), root_(root) {}
+
+Document Document::parse(const std::string& text, const std::string& source_name) {
+  auto prov = std::make_shared<detail::Provenance>();
+  prov->source = source_name;
+  std::vector<YAML::Node> docs;
+  try {
+    docs = YAML::LoadAll(text);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(location(source_name, e.mark) + ": YAML syntax error: " + e.msg);
+  }
+  if (docs.size() > 1) {
+    throw ConfigError(location(source_name, docs[1].Mark()) +
+                      ": a second YAML document; a file holds exactly one");
+  }
+  return Document(std::move(prov), docs.empty() ? YAML::Node() : docs.front());
+}
+
+Document Document::load_file(const std::string& path) {
+  std::FILE* file = std::fopen(path.c_str(), "rb");
+  if (file == nullptr) {
+    throw ConfigError(path + ": cannot open: " + std::strerror(errno));
+  }
+  std::string text;
+  char buf[1 << 16];
+  std::size_t n = 0;
+  while ((n = std::fread(buf, 1, sizeof buf, file)) > 0) text.append(buf, n);
+  const int read_errno = std::ferror(file) ? errno : 0;
+  std::fclose(file);
+  if (read_errno != 0) throw ConfigError(path + ": cannot read: " + std::strerror(read_errno));
+  return parse(text, path);
+}
+
+Field Document::root() const { return Field(prov_, root_, "", ""); }
+
+void Document::apply_override(const std::string& assignment) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos) {
+    throw ConfigError("--set " + assignment +
+                      ": malformed override, expected PATH=VALUE (e.g. solver.max_iterations=80)");
+  }
+  const auto trim = [](std::string_view s) {
+    const auto b = s.find_first_not_of(" \t");
+    if (b == std::string_view::npos) return std::string();
+    return std::string(s.substr(b, s.find_last_not_of(" \t") - b + 1));
+  };
+  const std::string path = trim(std::string_view(assignment).substr(0, eq));
+  const std::string value_text = assignment.substr(eq + 1);
+  const std::string label = "--set " + path;
+  const auto fail = [&](const std::string& problem) {
+    throw ConfigError("--set " + assignment + ": " + problem);
+  };
+
+  std::vector<std::string> segments;
+  for (std::size_t start = 0;;) {
+    const auto dot = path.find('.', start);
+    segments.push_back(path.substr(start, dot == std::string::npos ? dot : dot - start));
+    if (segments.back().empty()) {
+      fail("malformed override, PATH has an empty part (expected e.g. bodies.ball.velocity)");
+    }
+    if (dot == std::string::npos) break;
+    start = dot + 1;
+  }
+
+  YAML::Node value;
+  try {
+    value.reset(YAML::Load(value_text));
+  } catch (const YAML::Exception& e) {
+    fail("VALUE is not valid YAML: " + e.msg +
+         (e.mark.is_null() ? "" : " (at character " + std::to_string(e.mark.column + 1) + ")"));
+  }
+
+  // An empty document becomes a map to hold the override; anything else at the top is left for
+  // validation to refuse, but cannot take keys.
+  if (!root_.IsDefined() || root_.IsNull()) root_.reset(YAML::Node(YAML::NodeType::Map));
+
+  // Builds the maps for segments [from, end) around `value`, for keys missing from the tree.
+  const auto nested = [&](std::size_t from) {
+    YAML::Node top;
+    top.reset(value);
+    for (std::size_t j = segments.size(); j-- > from;) {
+      YAML::Node map(YAML::NodeType::Map);
+      map[segments[j]] = top;
+      top.reset(map);
+    }
+    return top;
+  };
+
+  // `cur` is rebound with reset() while walking: assigning a YAML::Node writes into the tree.
+  YAML::Node cur;
+  cur.reset(root_);
+  std::string walked;
+  for (std::size_t i = 0; i < segments.size(); ++i) {
+    const std::string& seg = segments[i];
+    const bool last = i + 1 == segments.size();
+    const std::string here = walked.empty() ? seg : walked + "." + seg;
+    const std::string container = walked.empty() ? std::string("the document") : walked;
+    YAML::Node slot;  // the tree node to replace or descend into
+    bool found = false;
+    if (cur.IsMap()) {
+      for (const auto& kv : cur) {
+        if (kv.first.IsScalar() && kv.first.Scalar() == seg) {
+          slot.reset(kv.second);
+          found = true;
+          break;
+        }
+      }
+      if (!found) {
+        // A missing key: create it (and any maps below it); validation judges the keys.
+        const YAML::Node created = nested(i + 1);
+        cur[seg] = created;
+        prov_->override_roots.emplace_back(created, label);
+        return;
+      }
+    } else if (cur.IsSequence()) {
+      const bool numeric = std::all_of(seg.begin(), seg.end(), [](unsigned char c) {
+        return std::isdigit(c) != 0;
+      });
+      std::size_t index = 0;
+      if (numeric) {
+        const auto [ptr, ec] = std::from_chars(seg.data(), seg.data() + seg.size(), index);
+        if (ec != std::errc{} || ptr != seg.data() + seg.size() || index >= cur.size()) {
+          fail("index " + seg + " out of range: " + container + " has " +
+               std::to_string(cur.size()) +
+               " element" + (cur.size() == 1 ? "" : "s"));
+        }
+      }
+      std::vector<std::string> names;
+      std::size_t k = 0;
+      for (const auto& e : cur) {
+        const bool named = e.IsMap() && e["name"].IsDefined() && e["name"].IsScalar();
+        if (named) names.push_back(e["name"].Scalar());
+        if (numeric ? k == index : named && e["name"].Scalar() == seg) {
+          slot.reset(e);
+          found = true;
+          break;
+        }
+        ++k;
+      }
+      if (!found) {
+        fail("no element of " + container + " is named '" + seg + "'" +
+             (names.empty() ? std::string(" (its elements have no names)")
+                            : "; names: " + join(names)));
+      }
+    } else {
+      fail("cannot set " + path + ": " + container + " holds " + kind_of(cur) +
+           ", not a map or a list");
+    }
+
+    if (last || slot.IsNull()) {
+      // Replace the value (an empty intermediate value is replaced by maps down to the end).
+      const YAML::Node replacement = last ? value : nested(i + 1);
+      YAML::Node target;
+      target.reset(slot);
+      target = replacement;  // writes into the tree: that node now refers to the new value
+      prov_->override_roots.emplace_back(replacement, label);
+      return;
+    }
+    cur.reset(slot);
+    walked = here;
+  }
+}
+
+// ================================================================================================
+// Scene loader
+// ================================================================================================
+
+namespace {
+
+using core::Quat;
+using core::Shape;
+using core::Vec3;
+
+// Allowed ranges: the one place they are written, used by validation and by scene_paths_help().
+constexpr Range kDt = Range::open_closed(0, 0.01);
+constexpr Range kDuration = Range::open_closed(0, 86400);
+constexpr Range kAny = Range::finite();
+constexpr Range kDistanceRatio = Range::open_closed(0, 1);
+constexpr IntRange kMaxPairs{1, 64};
+constexpr IntRange kMaxIterations{1, 100000};
+constexpr Range kTolerance = Range::open(0, 1);
+constexpr Range kShare = Range::closed(0, 1);
+constexpr Range kMass = Range::open_closed(0, 1000);
+constexpr Range kK1 = Range::open_closed(0, 1e9);
+constexpr Range kK2 = Range::closed(0, 1e9);  // and at most k1
+constexpr Range kGamma = Range::closed(0, 1e6);
+constexpr Range kYield = Range::open(1, 10);
+constexpr Range kBreak = Range::open_closed(1, 100);  // and above yield_ratio
+constexpr Range kSpacing = Range::closed(1e-4, 1);
+constexpr Range kRadius = Range::open_closed(0, 10);
+constexpr Range kCylinderLength = Range::open_closed(0, 10);
+constexpr Range kCapsuleLength = Range::closed(0, 10);
+constexpr Range kBoxSize = Range::open_closed(0, 10);
+constexpr IntRange kBoxMasses{1, 1000};
+constexpr Range kHandleFraction = Range::closed(0, 1);
+
+/// More masses than this (estimated before building anything) is refused as a likely typo.
+constexpr long long kMaxSceneMasses = 2'000'000;
+/// Deeper shape trees are refused rather than recursed into.
+constexpr int kMaxShapeDepth = 32;
+
+Vec3 to_vec3(const std::array<double, 3>& a) { return Vec3(a[0], a[1], a[2]); }
+
+/// Rotations about the fixed x, then y, then z axes, in degrees.
+Quat rotation_from_degrees(const std::array<double, 3>& deg) {
+  constexpr double kRad = std::numbers::pi / 180.0;
+  const Quat q = Eigen::AngleAxisd(deg[2] * kRad, Vec3::UnitZ()) *
+                 Eigen::AngleAxisd(deg[1] * kRad, Vec3::UnitY()) *
+                 Eigen::AngleAxisd(deg[0] * kRad, Vec3::UnitX());
+  return q.normalized();
+}
+
+std::string mention(std::string_view name, double value, const Field& f) {
+  return std::string(name) + " = " + format_number(value) +
+         (f.present() ? " at " + f.where() : ", the default");
+}
+
+// `f` must lie in `base` with one end replaced by another key's value (break_ratio in
+// (yield_ratio, 100], k2 in [0, k1]); fails with the range both symbolically and in numbers.
+[[noreturn]] void fail_relative(const Field& f, Range base, bool other_is_lower, bool strict,
+                                std::string_view other_name, double other_value,
+                                const Field& other, std::string_view unit) {
+  Range actual = base;
+  std::string symbolic;
+  if (other_is_lower) {
+    actual.lo = other_value;
+    actual.lo_open = strict;
+    symbolic = std::string(strict ? "(" : "[") + std::string(other_name) + ", " +
+               format_number(base.hi) + (base.hi_open ? ")" : "]");
+  } else {
+    actual.hi = other_value;
+    actual.hi_open = strict;
+    symbolic = std::string(base.lo_open ? "(" : "[") + format_number(base.lo) + ", " +
+               std::string(other_name) + (strict ? ")" : "]");
+  }
+  f.fail(out_of_range(symbolic + " = " + actual.str(), unit) + " (" +
+         mention(other_name, other_value, other) + ")");
+}
+
+core::Material read_material(const Field& f) {
+  core::Material mat;  // keys left out keep core::Material's defaults
+  const MapFields m = f.map({"mass", "k1", "k2", "gamma", "yield_ratio", "break_ratio"});
+  m.read("mass", mat.mass_kg, kMass, "kg");
+  m.read("gamma", mat.gamma_ns_per_m, kGamma, "N s/m");
+
+  const Field k1 = m.get("k1");
+  const Field k2 = m.get("k2");
+  if (k1.present()) mat.k1_n_per_m = k1.number(kK1, "N/m");
+  if (k2.present()) mat.k2_n_per_m = k2.number(kK2, "N/m");
+  if (mat.k2_n_per_m > mat.k1_n_per_m) {
+    // Blame the key that was written; when both are, k2 (its range is the one relative to k1).
+    if (k2.present()) fail_relative(k2, kK2, false, false, "k1", mat.k1_n_per_m, k1, "N/m");
+    fail_relative(k1, kK1, true, false, "k2", mat.k2_n_per_m, k2, "N/m");
+  }
+
+  const Field yield = m.get("yield_ratio");
+  const Field brk = m.get("break_ratio");
+  if (yield.present()) mat.yield_ratio = yield.number(kYield);
+  if (brk.present()) mat.break_ratio = brk.number(kBreak);
+  if (mat.break_ratio <= mat.yield_ratio) {
+    if (brk.present()) fail_relative(brk, kBreak, true, true, "yield_ratio", mat.yield_ratio, yield, "");
+    fail_relative(yield, kYield, false, true, "break_ratio", mat.break_ratio, brk, "");
+  }
+  return mat;
+}
+
+void read_placement(const MapFields& m, Shape& s) {
+  if (const Field f = m.get("offset"); f.present()) s.offset_m = to_vec3(f.vec3(kAny, "m"));
+  if (const Field f = m.get("rotation_deg"); f.present()) {
+    s.rotation = rotation_from_degrees(f.vec3(kAny, "deg"));
+  }
+}
+
+constexpr const char* kShapeKinds = "sphere, box, cylinder, capsule, union, difference";
+
+Shape read_shape(const Field& f, int depth) {
+  if (depth > kMaxShapeDepth) {
+    f.fail_here("shapes nested more than " + std::to_string(kMaxShapeDepth) + " levels deep");
+  }
+  if (!f.is_map()) f.fail_type(std::string("a shape: a map with one of ") + kShapeKinds);
+  const MapFields m = f.map({"sphere", "box", "cylinder", "capsule", "union", "difference"});
+  if (m.entries().size() != 1) {
+    f.fail(m.entries().empty()
+               ? std::string("a shape needs one of ") + kShapeKinds
+               : "a shape has exactly one kind, got " + std::to_string(m.entries().size()) +
+                     " (wrap several in union: [...])");
+  }
+  const auto& [kind, p] = m.entries().front();
+  Shape s;
+  if (kind == "sphere") {
+    const MapFields params = p.map({"radius", "offset", "rotation_deg"});
+    s = Shape::sphere(params.require("radius").number(kRadius, "m"));
+    read_placement(params, s);
+  } else if (kind == "box") {
+    const MapFields params = p.map({"masses", "size", "offset", "rotation_deg"});
+    const bool by_masses = params.has("masses");
+    if (by_masses == params.has("size")) {
+      p.fail(by_masses ? "give either masses or size, not both"
+                       : "missing masses [nx, ny, nz] or size [x, y, z] (give exactly one)");
+    }
+    if (by_masses) {
+      const auto n = params.get("masses").ivec3(kBoxMasses, "masses");
+      s = Shape::box_by_masses(n[0], n[1], n[2]);
+    } else {
+      s = Shape::box_by_size(to_vec3(params.get("size").vec3(kBoxSize, "m")));
+    }
+    read_placement(params, s);
+  } else if (kind == "cylinder" || kind == "capsule") {
+    const MapFields params = p.map({"radius", "length", "offset", "rotation_deg"});
+    const double radius = params.require("radius").number(kRadius, "m");
+    const bool cylinder = kind == "cylinder";
+    const double length =
+        params.require("length").number(cylinder ? kCylinderLength : kCapsuleLength, "m");
+    s = cylinder ? Shape::cylinder(radius, length) : Shape::capsule(radius, length);
+    read_placement(params, s);
+  } else {  // union, difference: a plain list, or {of: [...], offset, rotation_deg}
+    const bool is_union = kind == "union";
+    const std::size_t min_children = is_union ? 1 : 2;
+    Field list = p;
+    std::optional<MapFields> params;
+    if (p.is_map()) {
+      params.emplace(p.map({"of", "offset", "rotation_deg"}));
+      list = params->require("of");
+    } else if (!p.is_sequence()) {
+      p.fail_type("a list of shapes, or a map {of: [shapes], offset, rotation_deg}");
+    }
+    std::vector<Shape> children;
+    for (const Field& c : list.sequence(min_children)) children.push_back(read_shape(c, depth + 1));
+    s = is_union ? Shape::unite(std::move(children)) : Shape::subtract(std::move(children));
+    if (params) read_placement(*params, s);
+  }
+  return s;
+}
+
+/// Volume of a box bounding the shape (each primitive's box in its own frame; a union sums its
+/// children, a difference keeps its first): an upper bound for the size check, not a count.
+double bounding_volume(const Shape& s, double spacing_m) {
+  switch (s.kind) {
+    case Shape::Kind::kSphere:
+      return std::pow(2 * s.radius_m, 3);
+    case Shape::Kind::kBox:
+      if (s.box_masses[0] > 0) {  // exactly nx*ny*nz masses: report that many
+        return double(s.box_masses[0]) * s.box_masses[1] * s.box_masses[2] *
+               std::pow(spacing_m, 3) / std::sqrt(2.0);
+      }
+      return s.box_size_m.prod();
+    case Shape::Kind::kCylinder:
+      return 4 * s.radius_m * s.radius_m * s.length_m;
+    case Shape::Kind::kCapsule:
+      return 4 * s.radius_m * s.radius_m * (s.length_m + 2 * s.radius_m);
+    case Shape::Kind::kUnion: {
+      double v = 0.0;
+      for (const Shape& c : s.children) v += bounding_volume(c, spacing_m);
+      return v;
+    }
+    case Shape::Kind::kDifference:
+      return s.children.empty() ? 0.0 : bounding_volume(s.children.front(), spacing_m);
+  }
+  return 0.0;
+}
+
+/// Masses of a body estimated as bounding volume over the volume per FCC lattice mass, L^3/sqrt(2).
+double estimated_masses(const Shape& s, double spacing_m) {
+  return bounding_volume(s, spacing_m) / (std::pow(spacing_m, 3) / std::sqrt(2.0));
+}
+
+using NamedMaterials = std::map<std::string, core::Material, std::less<>>;
+
+core::BodyDesc read_body(const Field& f, const NamedMaterials& materials) {
+  core::BodyDesc b;
+  const MapFields m = f.map({"name", "material", "spacing", "shape", "position", "rotation_deg",
+                             "velocity", "angular_velocity", "drive"});
+  b.name = m.require("name").string();
+  if (const Field mat = m.get("material"); mat.present()) {
+    if (mat.is_map()) {
+      b.material = read_material(mat);
+    } else if (mat.is_scalar()) {
+      const std::string name = mat.string();
+      const auto it = materials.find(name);
+      if (it == materials.end()) {
+        std::vector<std::string_view> names;
+        for (const auto& [n, unused] : materials) names.push_back(n);
+        mat.fail(names.empty() ? "unknown material; no materials are defined (add a 'materials' "
+                                 "map, or give the material's keys inline)"
+                               : "unknown material; defined materials: " + join(names));
+      }
+      b.material = it->second;
+      b.material_name = name;
+    } else {
+      mat.fail_type("a material name, or a map of material keys");
+    }
+  }
+  m.read("spacing", b.spacing_m, kSpacing, "m");
+  b.shape = read_shape(m.require("shape"), 0);
+  if (const Field v = m.get("position"); v.present()) b.position_m = to_vec3(v.vec3(kAny, "m"));
+  if (const Field v = m.get("rotation_deg"); v.present()) {
+    b.orientation = rotation_from_degrees(v.vec3(kAny, "deg"));
+  }
+  if (const Field v = m.get("velocity"); v.present()) {
+    b.velocity_m_per_s = to_vec3(v.vec3(kAny, "m/s"));
+  }
+  if (const Field v = m.get("angular_velocity"); v.present()) {
+    b.angular_velocity_rad_per_s = to_vec3(v.vec3(kAny, "rad/s"));
+  }
+  if (const Field v = m.get("drive"); v.present()) {
+    const MapFields drive = v.map({"handle_fraction", "velocity"});
+    drive.read("handle_fraction", b.drive_handle_fraction, kHandleFraction);
+    if (const Field dv = drive.get("velocity"); dv.present()) {
+      b.drive_velocity_m_per_s = to_vec3(dv.vec3(kAny, "m/s"));
+    }
+  }
+  return b;
+}
+
+core::SceneDesc read_scene(const Field& root) {
+  if (!root.is_map()) root.fail_type("a map of scene keys (name, dt, ..., bodies)");
+  const MapFields m = root.map({"name", "dt", "duration", "gravity", "floor", "contact", "solver",
+                                "classifier", "materials", "bodies"});
+  core::SceneDesc scene;
+  m.read("name", scene.name);
+  m.read("dt", scene.dt_s, kDt, "s");
+  m.read("duration", scene.duration_s, kDuration, "s");
+  if (const Field g = m.get("gravity"); g.present()) {
+    scene.gravity_m_per_s2 = to_vec3(g.vec3(kAny, "m/s^2"));
+  }
+  if (const Field f = m.get("floor"); f.present()) {
+    const MapFields floor = f.map({"enabled", "height"});
+    floor.read("enabled", scene.floor.enabled);
+    floor.read("height", scene.floor.height_m, kAny, "m");
+  }
+  if (const Field f = m.get("contact"); f.present()) {
+    const MapFields contact = f.map({"enabled", "distance_ratio", "max_pairs_per_mass"});
+    contact.read("enabled", scene.contact.enabled);
+    contact.read("distance_ratio", scene.contact.distance_ratio, kDistanceRatio);
+    contact.read("max_pairs_per_mass", scene.contact.max_pairs_per_mass, kMaxPairs);
+  }
+  if (const Field f = m.get("solver"); f.present()) {
+    const MapFields solver = f.map({"max_iterations", "tolerance"});
+    solver.read("max_iterations", scene.solver.max_iterations, kMaxIterations);
+    solver.read("tolerance", scene.solver.tolerance, kTolerance);
+  }
+  if (const Field f = m.get("classifier"); f.present()) {
+    const MapFields c = f.map({"smash_max_largest_share", "disunion_max_largest_share",
+                               "crush_min_yielded", "crush_max_broken",
+                               "stability_max_yielded"});
+    core::ClassifierDesc& cd = scene.classifier;
+    c.read("smash_max_largest_share", cd.smash_max_largest_share, kShare);
+    c.read("disunion_max_largest_share", cd.disunion_max_largest_share, kShare);
+    c.read("crush_min_yielded", cd.crush_min_yielded, kShare);
+    c.read("crush_max_broken", cd.crush_max_broken, kShare);
+    c.read("stability_max_yielded", cd.stability_max_yielded, kShare);
+    if (cd.smash_max_largest_share > cd.disunion_max_largest_share) {
+      const Field smash = c.get("smash_max_largest_share");
+      const Field disunion = c.get("disunion_max_largest_share");
+      if (disunion.present()) {
+        fail_relative(disunion, kShare, true, false, "smash_max_largest_share",
+                      cd.smash_max_largest_share, smash, "");
+      }
+      fail_relative(smash, kShare, false, false, "disunion_max_largest_share",
+                    cd.disunion_max_largest_share, disunion, "");
+    }
+  }
+
+  NamedMaterials materials;
+  if (const Field f = m.get("materials"); f.present()) {
+    const MapFields named = f.map_any();
+    for (const auto& [name, value] : named.entries()) {
+      if (name.empty()) value.fail_here("a material name must not be empty");
+      materials.emplace(name, read_material(value));
+    }
+  }
+
+  const Field bodies = m.require("bodies");
+  if (!bodies.is_sequence()) bodies.fail_type("a list of bodies");
+  const std::vector<Field> body_fields = bodies.sequence(1);
+  std::map<std::string, std::size_t, std::less<>> index_of_name;
+  double total_masses = 0.0;
+  for (std::size_t i = 0; i < body_fields.size(); ++i) {
+    const Field& bf = body_fields[i];
+    core::BodyDesc body = read_body(bf, materials);
+    const MapFields bm = bf.map_any();  // keys already checked by read_body
+    if (const auto it = index_of_name.find(body.name); it != index_of_name.end()) {
+      const Field& first = body_fields[it->second];
+      bm.get("name").fail("duplicate body name, also used by " + first.path() + " at " +
+                          first.map_any().get("name").where());
+    }
+    index_of_name.emplace(body.name, i);
+
+    const double estimate = estimated_masses(body.shape, body.spacing_m);
+    total_masses += estimate;
+    if (total_masses > static_cast<double>(kMaxSceneMasses)) {
+      const Field spacing = bm.get("spacing");
+      const Field& blame = spacing.present() ? spacing : bm.get("shape");
+      blame.fail("scene too large: about " + format_number(total_masses, 3) +
+                 " masses estimated (this body about " + format_number(estimate, 3) +
+                 ", from bounding volume / (L^3/sqrt(2))), the limit is " +
+                 std::to_string(kMaxSceneMasses) +
+                 "; use a larger spacing or smaller shapes");
+    }
+    scene.bodies.push_back(std::move(body));
+  }
+  return scene;
+}
+
+core::SceneDesc load(Document doc, const std::vector<std::string>& overrides) {
+  try {
+    for (const std::string& o : overrides) doc.apply_override(o);
+    return read_scene(doc.root());
+  } catch (const YAML::Exception& e) {
+    // Not expected (every access is checked first); still, never let a yaml-cpp type escape.
+    throw ConfigError(std::string("internal error reading the scene: ") + e.what());
+  }
+}
+
+// ---- help ---------------------------------------------------------------------------------------
+
+std::string help_line(std::string_view path, std::string_view text) {
+  constexpr std::size_t kColumn = 44;
+  std::string line(path);
+  line.resize(std::max(kColumn, line.size() + 2), ' ');
+  return line + std::string(text);
+}
+
+std::string num(const Range& r, std::string_view unit, double def) {
+  const std::string allowed = std::isinf(r.lo) && std::isinf(r.hi) ? "finite" : r.str();
+  return "number" + (unit.empty() ? std::string() : " [" + std::string(unit) + "]") + ", " +
+         allowed + ", default " + format_number(def, 6);
+}
+
+std::string integer(const IntRange& r, double def) {
+  return "integer, " + r.str() + ", default " + format_number(def);
+}
+
+std::string vec(std::string_view unit, const Vec3& def) {
+  return "[x, y, z] " + std::string(unit) + ", finite, default [" + format_number(def.x(), 6) +
+         ", " + format_number(def.y(), 6) + ", " + format_number(def.z(), 6) + "]";
+}
+
+std::string boolean(bool def) { return std::string("true|false, default ") + (def ? "true" : "false"); }
+
+}  // namespace
+
+core::SceneDesc load_scene_file(const std::string& path,
+                                const std::vector<std::string>& overrides) {
+  return load(Document::load_file(path), overrides);
+}
+
+core::SceneDesc load_scene_string(const std::string& yaml_text, const std::string& source_name,
+                                  const std::vector<std::string>& overrides) {
+  return load(Document::parse(yaml_text, source_name), overrides);
+}
+
+std::vector<std::string> scene_paths_help() {
+  // Defaults come from the default-constructed structs, never restated here.
+  const core::SceneDesc s;
+  const core::Material mat;
+  const core::BodyDesc b;
+  const std::string unit_m = "[m]";
+  std::vector<std::string> h;
+  h.push_back(help_line("name", "string, non-empty, default " + s.name));
+  h.push_back(help_line("dt", num(kDt, "s", s.dt_s)));
+  h.push_back(help_line("duration", num(kDuration, "s", s.duration_s)));
+  h.push_back(help_line("gravity", vec("[m/s^2]", s.gravity_m_per_s2)));
+  h.push_back(help_line("floor.enabled", boolean(s.floor.enabled)));
+  h.push_back(help_line("floor.height", num(kAny, "m", s.floor.height_m)));
+  h.push_back(help_line("contact.enabled", boolean(s.contact.enabled)));
+  h.push_back(help_line("contact.distance_ratio", num(kDistanceRatio, "", s.contact.distance_ratio)));
+  h.push_back(help_line("contact.max_pairs_per_mass", integer(kMaxPairs, s.contact.max_pairs_per_mass)));
+  h.push_back(help_line("solver.max_iterations", integer(kMaxIterations, s.solver.max_iterations)));
+  h.push_back(help_line("solver.tolerance", num(kTolerance, "", s.solver.tolerance)));
+  const core::ClassifierDesc& c = s.classifier;
+  h.push_back(help_line("classifier.smash_max_largest_share",
+                        num(kShare, "", c.smash_max_largest_share) +
+                            ", <= disunion_max_largest_share"));
+  h.push_back(help_line("classifier.disunion_max_largest_share",
+                        num(kShare, "", c.disunion_max_largest_share)));
+  h.push_back(help_line("classifier.crush_min_yielded", num(kShare, "", c.crush_min_yielded)));
+  h.push_back(help_line("classifier.crush_max_broken", num(kShare, "", c.crush_max_broken)));
+  h.push_back(help_line("classifier.stability_max_yielded", num(kShare, "", c.stability_max_yielded)));
+  // Material keys, for materials.NAME and for a body's inline material alike.
+  const auto material_lines = [&](const std::string& prefix) {
+    h.push_back(help_line(prefix + ".mass", num(kMass, "kg", mat.mass_kg)));
+    h.push_back(help_line(prefix + ".k1", num(kK1, "N/m", mat.k1_n_per_m)));
+    h.push_back(help_line(prefix + ".k2", num(kK2, "N/m", mat.k2_n_per_m) + ", <= k1"));
+    h.push_back(help_line(prefix + ".gamma", num(kGamma, "N s/m", mat.gamma_ns_per_m)));
+    h.push_back(help_line(prefix + ".yield_ratio", num(kYield, "", mat.yield_ratio)));
+    h.push_back(help_line(prefix + ".break_ratio", num(kBreak, "", mat.break_ratio) +
+                                                      ", > yield_ratio"));
+  };
+  material_lines("materials.NAME");
+  const std::string body = "bodies.NAME";  // or bodies.INDEX
+  h.push_back(help_line(body + ".name", "string, non-empty, unique, required"));
+  h.push_back(help_line(body + ".material",
+                        "NAME of a material, or a map of material keys; default: the defaults "
+                        "below"));
+  material_lines(body + ".material");
+  h.push_back(help_line(body + ".spacing", num(kSpacing, "m", b.spacing_m)));
+  h.push_back(help_line(body + ".shape", std::string("{KIND: {...}}, KIND one of ") + kShapeKinds +
+                                             ", required"));
+  const std::string shape = body + ".shape.";
+  h.push_back(help_line(shape + "sphere.radius", "number [m], " + kRadius.str() + ", required"));
+  h.push_back(help_line(shape + "box.masses",
+                        "[nx, ny, nz] integers, each " + kBoxMasses.str() + "; or size"));
+  h.push_back(help_line(shape + "box.size", "[x, y, z] [m], each " + kBoxSize.str() + "; or masses"));
+  h.push_back(help_line(shape + "cylinder.radius", "number [m], " + kRadius.str() + ", required"));
+  h.push_back(help_line(shape + "cylinder.length",
+                        "number [m], " + kCylinderLength.str() + ", required"));
+  h.push_back(help_line(shape + "capsule.radius", "number [m], " + kRadius.str() + ", required"));
+  h.push_back(help_line(shape + "capsule.length",
+                        "number [m], " + kCapsuleLength.str() + ", required"));
+  h.push_back(help_line(shape + "union", "[shape, ...] (at least 1), or {of: [...], offset, "
+                                         "rotation_deg}"));
+  h.push_back(help_line(shape + "difference", "[shape, shape, ...] (at least 2), or {of: [...], "
+                                              "offset, rotation_deg}"));
+  h.push_back(help_line(shape + "KIND.offset", vec(unit_m, Shape{}.offset_m)));
+  h.push_back(help_line(shape + "KIND.rotation_deg",
+                        "[rx, ry, rz] [deg] about fixed x, then y, then z; finite, default none"));
+  h.push_back(help_line(body + ".position", vec(unit_m, b.position_m)));
+  h.push_back(help_line(body + ".rotation_deg",
+                        "[rx, ry, rz] [deg] about fixed x, then y, then z; finite, default none"));
+  h.push_back(help_line(body + ".velocity", vec("[m/s]", b.velocity_m_per_s)));
+  h.push_back(help_line(body + ".angular_velocity", vec("[rad/s]", b.angular_velocity_rad_per_s) +
+                                                        ", about the body origin"));
+  h.push_back(help_line(body + ".drive.handle_fraction",
+                        num(kHandleFraction, "", b.drive_handle_fraction) + ", 0: no drive"));
+  h.push_back(help_line(body + ".drive.velocity", vec("[m/s]", b.drive_velocity_m_per_s)));
+  return h;
+}
+
+}  // namespace kudaku::config

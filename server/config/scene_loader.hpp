@@ -1,0 +1,34 @@
+// Scene files (YAML, docs/scenes.md) -> core::SceneDesc, with every field validated.
+//
+// Either a complete, valid SceneDesc comes back or ConfigError is thrown; its message names the
+// file, line and column (or the --set override), the key path, the bad value and what is allowed:
+//   config/scenes/drop.yaml:12:18: bodies[0].material.k1 = -3: out of range, allowed (0, 1e9] N/m
+#pragma once
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "core/scene.hpp"
+
+namespace kudaku::config {
+
+/// Any problem with a configuration file or an override; what() is the full, user-facing message.
+struct ConfigError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+/// Loads a scene file. `overrides` are "PATH=VALUE" strings (the command line's --set), applied
+/// in order to the YAML tree before validation, e.g. "bodies.ball.velocity=[0, 0, -1]".
+core::SceneDesc load_scene_file(const std::string& path,
+                                const std::vector<std::string>& overrides = {});
+
+/// Same, from text; `source_name` stands for the file name in messages.
+core::SceneDesc load_scene_string(const std::string& yaml_text, const std::string& source_name,
+                                  const std::vector<std::string>& overrides = {});
+
+/// The settable paths in --set syntax with type, allowed range, unit and default; one line each,
+/// e.g. "dt    number, (0, 0.01] s, default 0.001".
+std::vector<std::string> scene_paths_help();
+
+}  // namespace kudaku::config

@@ -1,0 +1,7 @@
+kudaku_add_test(test_scenes test_scenes.cpp)
+target_link_libraries(test_scenes PRIVATE kudaku_core kudaku_common kudaku_config
+                      nlohmann_json::nlohmann_json)
+target_compile_definitions(test_scenes PRIVATE
+  KUDAKU_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  KUDAKU_SIM_BIN="$<TARGET_FILE:kudaku-sim>")
+add_dependencies(test_scenes kudaku-sim)
