@@ -641,6 +641,9 @@ constexpr Range kCapsuleLength = Range::closed(0, 10);
 constexpr Range kBoxSize = Range::open_closed(0, 10);
 constexpr IntRange kBoxMasses{1, 1000};
 constexpr Range kHandleFraction = Range::closed(0, 1);
+constexpr Range kToolHandleFraction = Range::open_closed(0, 1);
+constexpr Range kToolStiffness = Range::open_closed(0, 1e6);
+constexpr Range kToolDamping = Range::closed(0, 1e4);
 
 /// More masses than this (estimated before building anything) is refused as a likely typo.
 constexpr long long kMaxSceneMasses = 2'000'000;
@@ -817,7 +820,7 @@ using NamedMaterials = std::map<std::string, core::Material, std::less<>>;
 core::BodyDesc read_body(const Field& f, const NamedMaterials& materials) {
   core::BodyDesc b;
   const MapFields m = f.map({"name", "material", "spacing", "shape", "position", "rotation_deg",
-                             "velocity", "angular_velocity", "drive"});
+                             "velocity", "angular_velocity", "drive", "tool"});
   b.name = m.require("name").string();
   if (const Field mat = m.get("material"); mat.present()) {
     if (mat.is_map()) {
@@ -855,6 +858,16 @@ core::BodyDesc read_body(const Field& f, const NamedMaterials& materials) {
     drive.read("handle_fraction", b.drive_handle_fraction, kHandleFraction);
     if (const Field dv = drive.get("velocity"); dv.present()) {
       b.drive_velocity_m_per_s = to_vec3(dv.vec3(kAny, "m/s"));
+    }
+  }
+  if (const Field v = m.get("tool"); v.present()) {
+    const MapFields tool = v.map({"handle_fraction", "stiffness", "damping"});
+    b.tool.enabled = true;
+    tool.read("handle_fraction", b.tool.handle_fraction, kToolHandleFraction);
+    tool.read("stiffness", b.tool.stiffness_n_per_m, kToolStiffness, "N/m");
+    tool.read("damping", b.tool.damping_ns_per_m, kToolDamping, "N s/m");
+    if (b.drive_handle_fraction > 0.0) {
+      v.fail("a body cannot have both a drive and a tool coupling");
     }
   }
   return b;
@@ -1072,6 +1085,11 @@ std::vector<std::string> scene_paths_help() {
   h.push_back(help_line(body + ".drive.handle_fraction",
                         num(kHandleFraction, "", b.drive_handle_fraction) + ", 0: no drive"));
   h.push_back(help_line(body + ".drive.velocity", vec("[m/s]", b.drive_velocity_m_per_s)));
+  h.push_back(help_line(body + ".tool.handle_fraction",
+                        num(kToolHandleFraction, "", b.tool.handle_fraction) +
+                            "; the key 'tool' makes the body a haptic tool"));
+  h.push_back(help_line(body + ".tool.stiffness", num(kToolStiffness, "N/m", b.tool.stiffness_n_per_m)));
+  h.push_back(help_line(body + ".tool.damping", num(kToolDamping, "N s/m", b.tool.damping_ns_per_m)));
   return h;
 }
 

@@ -11,6 +11,19 @@
 
 namespace kudaku::core {
 
+/// A body held by a haptic device: its handle is coupled to the commanded pose by a virtual
+/// coupling, a spring-damper from each handle mass to where the pose puts it. Together the springs
+/// are a linear spring-damper of the given totals and an angular one that follows from the
+/// handle's shape (docs/model.md, "Tools"). The force and torque the device renders are the
+/// coupling's reaction. Tools point along -z of their body frame; the handle is the given
+/// fraction of the masses highest along +z of the body frame.
+struct ToolCouplingDesc {
+  bool enabled = false;
+  double handle_fraction = 0.3;
+  double stiffness_n_per_m = 300.0;   ///< total linear stiffness of the coupling [N/m]
+  double damping_ns_per_m = 1.0;      ///< total linear damping of the coupling [N s/m]
+};
+
 struct BodyDesc {
   std::string name;
   std::string material_name;        ///< for reports only
@@ -28,6 +41,7 @@ struct BodyDesc {
   /// forces, the floor, and act as infinitely heavy in contacts.
   double drive_handle_fraction = 0.0;
   Vec3 drive_velocity_m_per_s = Vec3::Zero();
+  ToolCouplingDesc tool;
 };
 
 struct FloorDesc {
@@ -42,6 +56,14 @@ struct ContactDesc {
   double distance_ratio = std::sqrt(3.0) / 3.0;
   /// Capacity of the candidate-pair array, per mass; pairs past it are dropped and counted.
   int max_pairs_per_mass = 8;
+  /// Contacts of a haptic tool's masses are unilateral springs solved implicitly with the body
+  /// (docs/model.md, "Tools"), so the device feels a force that grows smoothly with depth.
+  /// Rest length of those springs as a ratio of the smallest lattice spacing. 1.0 keeps a tool's
+  /// masses out of the voids of a body's lattice (a void's masses are 0.61 L to 0.71 L away,
+  /// beyond d_c), where they would sit without any force.
+  double tool_distance_ratio = 1.0;
+  double tool_stiffness_n_per_m = 500.0;
+  double tool_damping_ns_per_m = 0.05;
 };
 
 struct SolverDesc {

@@ -43,6 +43,8 @@ World::World(const SceneDesc& scene) {
   model_.gravity_m_per_s2 = scene.gravity_m_per_s2;
   model_.floor = scene.floor;
   model_.contact_enabled = scene.contact.enabled;
+  model_.tool_contact_k = scene.contact.tool_stiffness_n_per_m;
+  model_.tool_contact_c = scene.contact.tool_damping_ns_per_m;
   model_.solver = scene.solver;
   model_.classifier = scene.classifier;
 
@@ -76,14 +78,39 @@ World::World(const SceneDesc& scene) {
           std::ceil(std::min(1.0, bd.drive_handle_fraction) * static_cast<double>(order.size())));
       for (std::size_t k = 0; k < count; ++k) driven[order[k]] = 1;
     }
-    model_.body_driven.push_back(bd.drive_handle_fraction > 0.0 ? 1 : 0);
+    model_.body_driven.push_back(bd.drive_handle_fraction > 0.0 || bd.tool.enabled ? 1 : 0);
+    model_.tool_of_body.push_back(-1);
+    if (bd.tool.enabled && !lat.positions_m.empty()) {
+      // The handle: the masses highest along +z of the body frame (ties by index).
+      std::vector<Index> order(lat.positions_m.size());
+      for (Index i = 0; i < order.size(); ++i) order[i] = i;
+      std::stable_sort(order.begin(), order.end(), [&](Index a, Index b) {
+        return lat.positions_m[a].z() > lat.positions_m[b].z();
+      });
+      const auto count = std::max<std::size_t>(
+          1, static_cast<std::size_t>(std::ceil(std::min(1.0, bd.tool.handle_fraction) *
+                                                static_cast<double>(order.size()))));
+      Model::Tool tool;
+      tool.body = body_index;
+      for (std::size_t k = 0; k < count; ++k) {
+        tool.handle.push_back(info.first_mass + order[k]);
+        tool.handle_offset_m.push_back(lat.positions_m[order[k]]);
+      }
+      tool.k_per_mass = bd.tool.stiffness_n_per_m / static_cast<double>(count);
+      tool.c_per_mass = bd.tool.damping_ns_per_m / static_cast<double>(count);
+      model_.tool_of_body.back() = static_cast<std::int32_t>(model_.tools.size());
+      model_.tools.push_back(std::move(tool));
+      state_.tool_target_position_m.push_back(bd.position_m);
+      state_.tool_previous_position_m.push_back(bd.position_m);
+      state_.tool_target_orientation.push_back(bd.orientation.normalized());
+      state_.tool_previous_orientation.push_back(bd.orientation.normalized());
+    }
     for (std::size_t m = 0; m < lat.positions_m.size(); ++m) {
       const Vec3& p = lat.positions_m[m];
       const Vec3 rel = R * p;
       model_.mass_kg.push_back(bd.material.mass_kg);
       model_.inv_mass.push_back(driven[m] ? 0.0 : 1.0 / bd.material.mass_kg);
       model_.free_dof.push_back(driven[m] ? 0.0 : 1.0);
-      model_.drive_velocity.push_back(bd.drive_velocity_m_per_s);
       model_.body_of_mass.push_back(body_index);
       state_.position_m.push_back(bd.position_m + rel);
       state_.velocity_m_per_s.push_back(driven[m] ? bd.drive_velocity_m_per_s
@@ -108,6 +135,8 @@ World::World(const SceneDesc& scene) {
   const Index ns = model_.spring_count();
   model_.contact_distance_m =
       std::isfinite(min_spacing) ? scene.contact.distance_ratio * min_spacing : 0.0;
+  model_.tool_contact_distance_m =
+      std::isfinite(min_spacing) ? scene.contact.tool_distance_ratio * min_spacing : 0.0;
 
   // Adjacency in CSR form.
   model_.adj_offset.assign(n + 1, 0);
@@ -133,7 +162,15 @@ World::World(const SceneDesc& scene) {
   force_.assign(n, Vec3::Zero());
   rhs_ = dv_ = r_ = z_ = p_ = ap_ = force_;
   precond_.assign(n, Mat3::Identity());
-  blocks_.assign(ns, SpringBlock{0, 0, Vec3::Zero(), 0.0, 0.0});
+  diag_extra_.assign(n, 0.0);
+  for (const Model::Tool& t : model_.tools) {
+    for (Index i : t.handle) diag_extra_[i] = scene.dt_s * t.c_per_mass + scene.dt_s * scene.dt_s * t.k_per_mass;
+  }
+  tool_wrench_.assign(model_.tools.size(), ToolWrench{});
+  const std::size_t pair_capacity =
+      static_cast<std::size_t>(std::max(1, scene.contact.max_pairs_per_mass)) * n + 16;
+  tool_pairs_.resize(model_.tools.empty() ? 0 : pair_capacity);
+  blocks_.assign(ns + tool_pairs_.size(), SpringBlock{0, 0, Vec3::Zero(), 0.0, 0.0});
   mass_spring_count_.assign(n, 0);
   for (Index i = 0; i < n; ++i) {
     mass_spring_count_[i] = static_cast<std::uint8_t>(model_.adj_offset[i + 1] - model_.adj_offset[i]);
@@ -153,7 +190,7 @@ World::World(const SceneDesc& scene) {
   bucket_start_.assign(buckets + 1, 0);
   bucket_fill_.assign(buckets, 0);
   bucket_entries_.assign(n, 0);
-  pairs_.resize(static_cast<std::size_t>(std::max(1, scene.contact.max_pairs_per_mass)) * n + 16);
+  pairs_.resize(pair_capacity);
   in_contact_.assign(n, 0);
 
   has_driven_ = std::any_of(model_.body_driven.begin(), model_.body_driven.end(),
@@ -166,7 +203,10 @@ void World::set_state(const State& s) {
   if (s.position_m.size() != n || s.velocity_m_per_s.size() != n ||
       s.solver_warm_start.size() != n || s.spring_yield_ratio.size() != ns ||
       s.spring_plastic_m.size() != ns || s.spring_connected.size() != ns ||
-      s.spring_loading.size() != ns) {
+      s.spring_loading.size() != ns || s.tool_target_position_m.size() != model_.tools.size() ||
+      s.tool_previous_position_m.size() != model_.tools.size() ||
+      s.tool_target_orientation.size() != model_.tools.size() ||
+      s.tool_previous_orientation.size() != model_.tools.size()) {
     throw std::invalid_argument("state does not match the model's sizes");
   }
   state_ = s;
@@ -180,10 +220,16 @@ void World::set_state(const State& s) {
   update_fragments();
 }
 
+void World::set_tool_target(Index tool, const Vec3& position_m, const Quat& orientation) {
+  state_.tool_target_position_m[tool] = position_m;
+  state_.tool_target_orientation[tool] = orientation;
+}
+
 void World::step() {
   const auto t_start = Clock::now();
   profile_ = StepProfile{};
   broken_event_count_ = 0;
+  for (ToolWrench& w : tool_wrench_) w.contacts = 0;
 
   auto t = Clock::now();
   assemble();
@@ -210,6 +256,11 @@ void World::step() {
   if (broken_event_count_ > 0) update_fragments();
   profile_.fragments_us = micros_since(t);
 
+  compute_tool_wrenches();
+  for (std::size_t k = 0; k < model_.tools.size(); ++k) {
+    state_.tool_previous_position_m[k] = state_.tool_target_position_m[k];
+    state_.tool_previous_orientation[k] = state_.tool_target_orientation[k];
+  }
   ++state_.tick;
   profile_.total_us = micros_since(t_start);
 }
@@ -256,14 +307,54 @@ void World::assemble() {
 
     blocks_[nb++] = SpringBlock{a, b, u, h * gamma + h * h * (kt - g), h * h * g};
   }
+  // Tool contacts: compression-only springs between the pairs found in the last contact phase
+  // (no adhesion: a pulling force is dropped).
+  const double dc = model_.tool_contact_distance_m;
+  for (std::size_t k = 0; k < tool_pair_count_; ++k) {
+    const Index a = tool_pairs_[k].a, b = tool_pairs_[k].b;
+    const Vec3 d = x[b] - x[a];
+    const double l = d.norm();
+    if (l >= dc || l < kMinSpringLength) continue;
+    const Vec3 u = d / l;
+    const Vec3 dvel = v[b] - v[a];
+    const double rate = u.dot(dvel);
+    const double tension = std::min(0.0, model_.tool_contact_k * (l - dc) + model_.tool_contact_c * rate);
+    force_[a] += tension * u;
+    force_[b] -= tension * u;
+    const Vec3 kv = (model_.tool_contact_k * rate) * u;
+    rhs_[a] += (h * h) * kv;
+    rhs_[b] -= (h * h) * kv;
+    blocks_[nb++] = SpringBlock{a, b, u, h * model_.tool_contact_c + h * h * model_.tool_contact_k, 0.0};
+    for (const Index m : {a, b}) {
+      const std::int32_t t = model_.tool_of_body[model_.body_of_mass[m]];
+      if (t >= 0) ++tool_wrench_[static_cast<std::size_t>(t)].contacts;
+    }
+  }
   block_count_ = nb;
+  // Tool couplings: a spring-damper from each handle mass to where the commanded pose puts it,
+  // moving with the commanded velocity (the pose's change over this step).
+  for (std::size_t k = 0; k < model_.tools.size(); ++k) {
+    const Model::Tool& tool = model_.tools[k];
+    const Vec3& pos = state_.tool_target_position_m[k];
+    const Mat3 R = state_.tool_target_orientation[k].toRotationMatrix();
+    const Vec3& pos0 = state_.tool_previous_position_m[k];
+    const Mat3 R0 = state_.tool_previous_orientation[k].toRotationMatrix();
+    for (std::size_t m = 0; m < tool.handle.size(); ++m) {
+      const Index i = tool.handle[m];
+      const Vec3 target = pos + R * tool.handle_offset_m[m];
+      const Vec3 target_v = (target - (pos0 + R0 * tool.handle_offset_m[m])) / h;
+      force_[i] += tool.k_per_mass * (target - x[i]) + tool.c_per_mass * (target_v - v[i]);
+      rhs_[i] -= (h * h * tool.k_per_mass) * v[i];  // h * (df/dx) v with df/dx = -k I
+    }
+  }
+
   // Driven masses are Dirichlet rows: their velocity change is zero (filtered PCG).
   for (Index i = 0; i < n; ++i) rhs_[i] = model_.free_dof[i] * (rhs_[i] + h * force_[i]);
 }
 
 void World::apply_A(const std::vector<Vec3>& p, std::vector<Vec3>& out) const {
   const Index n = model_.mass_count();
-  for (Index i = 0; i < n; ++i) out[i] = model_.mass_kg[i] * p[i];
+  for (Index i = 0; i < n; ++i) out[i] = (model_.mass_kg[i] + diag_extra_[i]) * p[i];
   for (std::size_t k = 0; k < block_count_; ++k) {
     const SpringBlock& s = blocks_[k];
     const Vec3 d = p[s.a] - p[s.b];
@@ -290,7 +381,7 @@ double dot_all(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
 void World::solve() {
   const Index n = model_.mass_count();
 
-  for (Index i = 0; i < n; ++i) precond_[i] = model_.mass_kg[i] * Mat3::Identity();
+  for (Index i = 0; i < n; ++i) precond_[i] = (model_.mass_kg[i] + diag_extra_[i]) * Mat3::Identity();
   for (std::size_t k = 0; k < block_count_; ++k) {
     const SpringBlock& s = blocks_[k];
     Mat3 B = s.alpha * (s.u * s.u.transpose());
@@ -342,7 +433,8 @@ void World::solve() {
   profile_.cg_relative_residual = bnorm2 > 0.0 ? std::sqrt(rr / bnorm2) : 0.0;
 
   for (std::size_t bi = 0; bi < model_.bodies.size(); ++bi) {
-    // With a drive A no longer acts as M on a translation; the drive sets the momentum anyway.
+    // With a drive or a tool coupling A no longer acts as M on a translation; the drive or the
+    // coupling sets the momentum anyway.
     if (model_.body_driven[bi]) continue;
     const BodyInfo& body = model_.bodies[bi];
     Vec3 rsum = Vec3::Zero();
@@ -390,10 +482,17 @@ void World::collide_floor() {
 void World::collide_masses() {
   const double dc = model_.contact_distance_m;
   if (!(dc > 0.0)) return;
-  const double dc2 = dc * dc;
-  // Cells of edge 2 d_c: the ball of radius d_c around a mass overlaps at most 2 cells per axis,
-  // so 8 cells hold every mass that can touch it.
-  const double inv_cell = 1.0 / (2.0 * dc);
+  // A mass passing exactly through a face's centroid is exactly d_c from the face's three masses;
+  // a relative tolerance keeps that grazing case a contact despite rounding.
+  const double dc2 = dc * dc * (1.0 + 1e-9);
+  const bool has_tools = !model_.tools.empty();
+  const double dt_c = model_.tool_contact_distance_m;
+  const double dt2 = dt_c * dt_c * (1.0 + 1e-9);
+  const double reach = has_tools ? std::max(dc, dt_c) : dc;
+  const double reach2 = reach * reach * (1.0 + 1e-9);
+  // Cells of edge 2 r (r: the largest contact distance): the ball of radius r around a mass
+  // overlaps at most 2 cells per axis, so 8 cells hold every mass that can touch it.
+  const double inv_cell = 1.0 / (2.0 * reach);
   const Index n = model_.mass_count();
   const auto& x = state_.position_m;
 
@@ -419,6 +518,7 @@ void World::collide_masses() {
   std::copy(bucket_start_.begin(), bucket_start_.end() - 1, bucket_fill_.begin());
   for (Index c = 0; c < nc; ++c) bucket_entries_[bucket_fill_[cand_bucket_[c]]++] = c;
 
+  tool_pair_count_ = 0;
   // Narrow phase. A pair is taken from its lower candidate; two of the 8 cells may share a bucket,
   // so a pair can be found twice: duplicates are dropped after the sort.
   std::size_t np = 0;
@@ -426,9 +526,9 @@ void World::collide_masses() {
   for (Index c = 0; c < nc; ++c) {
     const Vec3 pi = cand_pos_[c];
     const Index i = cand_mass_[c];
-    const std::int32_t x0 = static_cast<std::int32_t>(std::floor((pi.x() - dc) * inv_cell));
-    const std::int32_t y0 = static_cast<std::int32_t>(std::floor((pi.y() - dc) * inv_cell));
-    const std::int32_t z0 = static_cast<std::int32_t>(std::floor((pi.z() - dc) * inv_cell));
+    const std::int32_t x0 = static_cast<std::int32_t>(std::floor((pi.x() - reach) * inv_cell));
+    const std::int32_t y0 = static_cast<std::int32_t>(std::floor((pi.y() - reach) * inv_cell));
+    const std::int32_t z0 = static_cast<std::int32_t>(std::floor((pi.z() - reach) * inv_cell));
     for (std::int32_t k = 0; k < 8; ++k) {
       const std::array<std::int32_t, 3> cell{x0 + (k & 1), y0 + ((k >> 1) & 1), z0 + ((k >> 2) & 1)};
       const std::uint32_t bk = cell_hash(cell) & bucket_mask_;
@@ -436,7 +536,7 @@ void World::collide_masses() {
         const Index o = bucket_entries_[e];
         if (o <= c) continue;
         const double d2 = (cand_pos_[o] - pi).squaredNorm();
-        if (d2 > dc2) continue;
+        if (d2 > reach2) continue;
         const Index j = cand_mass_[o];
         bool joined = false;
         for (Index q = model_.adj_offset[i]; q < model_.adj_offset[i + 1]; ++q) {
@@ -446,6 +546,17 @@ void World::collide_masses() {
           }
         }
         if (joined) continue;
+        if (has_tools && (model_.tool_of_body[model_.body_of_mass[i]] >= 0 ||
+                          model_.tool_of_body[model_.body_of_mass[j]] >= 0)) {
+          if (d2 > dt2) continue;
+          if (tool_pair_count_ < tool_pairs_.size()) {
+            tool_pairs_[tool_pair_count_++] = {d2, std::min(i, j), std::max(i, j)};
+          } else {
+            ++overflow;
+          }
+          continue;
+        }
+        if (d2 > dc2) continue;
         if (np < pairs_.size()) {
           pairs_[np++] = {d2, i, j};
         } else {
@@ -453,6 +564,18 @@ void World::collide_masses() {
         }
       }
     }
+  }
+  if (tool_pair_count_ > 1) {
+    // Drop the duplicates a shared bucket can produce; keep a fixed order for the solve.
+    const auto first = tool_pairs_.begin();
+    const auto last = first + static_cast<std::ptrdiff_t>(tool_pair_count_);
+    std::sort(first, last, [](const ContactPair& p, const ContactPair& q) {
+      return p.a != q.a ? p.a < q.a : p.b < q.b;
+    });
+    tool_pair_count_ = static_cast<std::size_t>(
+        std::unique(first, last, [](const ContactPair& p, const ContactPair& q) {
+          return p.a == q.a && p.b == q.b;
+        }) - first);
   }
   profile_.contact_pairs = static_cast<Index>(np);
   profile_.contact_overflow = overflow;
@@ -564,6 +687,31 @@ void World::update_fragments() {
     body_fragments_[b] = count;
     body_largest_fragment_[b] = largest;
     body_debris_[b] = debris;
+  }
+}
+
+void World::compute_tool_wrenches() {
+  const double h = model_.dt_s;
+  for (std::size_t k = 0; k < model_.tools.size(); ++k) {
+    const Model::Tool& tool = model_.tools[k];
+    const Vec3& pos = state_.tool_target_position_m[k];
+    const Mat3 R = state_.tool_target_orientation[k].toRotationMatrix();
+    const Vec3& pos0 = state_.tool_previous_position_m[k];
+    const Mat3 R0 = state_.tool_previous_orientation[k].toRotationMatrix();
+    ToolWrench w;
+    w.contacts = tool_wrench_[k].contacts;
+    for (std::size_t m = 0; m < tool.handle.size(); ++m) {
+      const Index i = tool.handle[m];
+      const Vec3 arm = R * tool.handle_offset_m[m];
+      const Vec3 target = pos + arm;
+      const Vec3 target_v = (target - (pos0 + R0 * tool.handle_offset_m[m])) / h;
+      // The reaction on the device: the coupling pulls the device toward the tool.
+      const Vec3 f = tool.k_per_mass * (state_.position_m[i] - target) +
+                     tool.c_per_mass * (state_.velocity_m_per_s[i] - target_v);
+      w.force_n += f;
+      w.torque_nm += arm.cross(f);
+    }
+    tool_wrench_[k] = w;
   }
 }
 

@@ -33,6 +33,9 @@ struct Model {
   FloorDesc floor;
   bool contact_enabled = true;
   double contact_distance_m = 0.0;
+  double tool_contact_distance_m = 0.0;  // rest length of a tool contact spring
+  double tool_contact_k = 0.0;           // [N/m]
+  double tool_contact_c = 0.0;           // [N s/m]
   SolverDesc solver;
   ClassifierDesc classifier;
 
@@ -41,13 +44,22 @@ struct Model {
   std::vector<double> mass_kg;           // per mass
   std::vector<double> inv_mass;          // per mass; 0 for driven (kinematic) masses
   std::vector<double> free_dof;          // per mass: 1 when the solve moves it, 0 when driven
-  std::vector<Vec3> drive_velocity;      // per mass; used where free_dof is 0
   std::vector<std::uint8_t> body_driven; // per body: 1 when it has a drive
   std::vector<Index> body_of_mass;       // per mass
   std::vector<Index> spring_a, spring_b; // per spring, a < b, both in the same body
   std::vector<SpringParams> spring_params;
   std::vector<double> spring_gamma;
   std::vector<double> spring_initial_yield_ratio;
+  struct Tool {
+    Index body = 0;
+    std::vector<Index> handle;           // handle masses
+    std::vector<Vec3> handle_offset_m;   // their positions in the body frame
+    double k_per_mass = 0.0;             // [N/m]
+    double c_per_mass = 0.0;             // [N s/m]
+  };
+  std::vector<Tool> tools;
+  std::vector<std::int32_t> tool_of_body;  // per body: tool index, or -1
+
   // Adjacency (CSR): for mass i, entries [adj_offset[i], adj_offset[i+1]) hold a neighbour mass
   // and the spring joining them.
   std::vector<Index> adj_offset, adj_mass, adj_spring;
@@ -69,6 +81,18 @@ struct State {
   std::vector<std::uint8_t> spring_loading;
   /// The last step's velocity change, the CG warm start of the next step.
   std::vector<Vec3> solver_warm_start;
+  /// Per tool: the commanded pose for the coming step, and the one of the step before (their
+  /// difference over dt is the commanded velocity).
+  std::vector<Vec3> tool_target_position_m, tool_previous_position_m;
+  std::vector<Quat> tool_target_orientation, tool_previous_orientation;
+};
+
+/// The coupling's reaction on the device after a step: what the device should render before any
+/// clamping (world frame; torque about the commanded position).
+struct ToolWrench {
+  Vec3 force_n = Vec3::Zero();
+  Vec3 torque_nm = Vec3::Zero();
+  Index contacts = 0;  ///< contacts the tool body's masses took part in this step
 };
 
 /// Per-phase timing and counters of the last step.
@@ -112,6 +136,11 @@ class World {
   /// Advance by exactly dt. Never allocates.
   void step();
 
+  /// Command the pose of tool `tool` (an index into model().tools) for the next step. A tool not
+  /// commanded keeps its last pose. Never allocates.
+  void set_tool_target(Index tool, const Vec3& position_m, const Quat& orientation);
+  const ToolWrench& tool_wrench(Index tool) const { return tool_wrench_[tool]; }
+
   const Model& model() const { return model_; }
   const State& state() const { return state_; }
   /// For restoring a saved state; sizes must match the model.
@@ -142,6 +171,7 @@ class World {
   void update_springs();
   void update_fragments();
   void apply_A(const std::vector<Vec3>& p, std::vector<Vec3>& out) const;
+  void compute_tool_wrenches();
 
   Model model_;
   State state_;
@@ -150,6 +180,8 @@ class World {
   // Scratch, sized in the constructor.
   std::vector<Vec3> force_, rhs_, dv_, r_, z_, p_, ap_;
   std::vector<Mat3> precond_;
+  std::vector<double> diag_extra_;        // per mass: h c + h^2 k of a tool coupling, else 0
+  std::vector<ToolWrench> tool_wrench_;
   // A's spring blocks alpha u u^T + beta I of the connected springs, packed for the CG loop.
   struct SpringBlock {
     Index a, b;
@@ -175,9 +207,12 @@ class World {
   std::vector<std::uint32_t> cand_bucket_;
   std::vector<Index> bucket_start_, bucket_fill_, bucket_entries_;
   std::vector<ContactPair> pairs_;
+  // Pairs with a tool mass found in the last contact phase: springs of the next solve.
+  std::vector<ContactPair> tool_pairs_;
+  std::size_t tool_pair_count_ = 0;
   std::vector<std::uint8_t> in_contact_;
   std::uint32_t bucket_mask_ = 0;
-  bool has_driven_ = false;
+  bool has_driven_ = false;  // a drive or a tool: some body is not free
 };
 
 }  // namespace kudaku::core

@@ -2,7 +2,8 @@ kudaku_add_test(test_core
   test_lattice.cpp
   test_spring_law.cpp
   test_world.cpp
-  test_classify.cpp)
+  test_classify.cpp
+  test_tool.cpp)
 target_link_libraries(test_core PRIVATE kudaku_core)
 # test_world.cpp replaces operator new/delete with malloc/free to count allocations; GCC cannot
 # see that the pair matches.

@@ -267,6 +267,43 @@ TEST(World, FragmentsFollowBreaks) {
   EXPECT_EQ(*std::max_element(size.begin(), size.end()), bs.largest_fragment);
 }
 
+TEST(World, DriveHoldsTheHandleAtConstantVelocity) {
+  SceneDesc s;
+  s.floor.enabled = false;
+  BodyDesc pusher = ball("pusher", 1.01, 1.03, Vec3(0, 0, 0), Vec3::Zero());
+  pusher.shape = Shape::sphere(0.02);
+  pusher.drive_handle_fraction = 0.5;
+  pusher.drive_velocity_m_per_s = Vec3(0.5, 0, 0);
+  s.bodies.push_back(pusher);
+  s.bodies.push_back(ball("target", 1.01, 1.03, Vec3(0.075, 0, 0), Vec3::Zero()));
+  World w(s);
+  const Index n0 = w.model().bodies[0].mass_count;
+  std::vector<Vec3> x0(w.state().position_m.begin(), w.state().position_m.begin() + n0);
+  Index driven = 0;
+  for (Index i = 0; i < n0; ++i) {
+    if (w.model().free_dof[i] == 0.0) {
+      ++driven;
+      EXPECT_LE(x0[i].x(), 1e-12);  // the handle is the back half along +x
+    }
+  }
+  EXPECT_EQ(driven, (n0 + 1) / 2);
+  Index contacts = 0;
+  for (int k = 0; k < 100; ++k) {
+    w.step();
+    contacts += w.profile().contacts;
+  }
+  ASSERT_GT(contacts, 0u);
+  for (Index i = 0; i < n0; ++i) {
+    if (w.model().free_dof[i] != 0.0) continue;
+    EXPECT_NEAR(w.state().position_m[i].x(), x0[i].x() + 0.05, 1e-12);
+    EXPECT_EQ(w.state().velocity_m_per_s[i], Vec3(0.5, 0, 0));
+  }
+  // The target was pushed along +x.
+  Vec3 p = Vec3::Zero();
+  for (Index i = n0; i < w.model().mass_count(); ++i) p += w.state().velocity_m_per_s[i];
+  EXPECT_GT(p.x(), 0.0);
+}
+
 TEST(World, SpringCountsTrackBreaks) {
   World w = spinning_world(1.01, 1.03);
   for (int k = 0; k < 200; ++k) w.step();

@@ -1,0 +1,93 @@
+// The virtual coupling of a haptic tool (core/world.hpp, ToolCouplingDesc).
+#include <gtest/gtest.h>
+
+#include "core/world.hpp"
+
+namespace kudaku::core {
+namespace {
+
+// A capsule tool pointing down (-z) above a box resting on the floor.
+SceneDesc tool_over_box(double tool_z) {
+  SceneDesc s;
+  BodyDesc box;
+  box.name = "box";
+  box.material.yield_ratio = 1.5;
+  box.material.break_ratio = 2.0;
+  box.shape = Shape::box_by_masses(6, 6, 4);
+  box.position_m = Vec3(0, 0, 0.0081650);  // bottom layer (one layer below the origin) on the floor
+  s.bodies.push_back(box);
+  BodyDesc tool;
+  tool.name = "tool";
+  tool.material.yield_ratio = 1.5;
+  tool.material.break_ratio = 2.0;
+  tool.material.k1_n_per_m = 200.0;
+  tool.shape = Shape::capsule(0.01, 0.04);
+  // Off the lattice's symmetry lines, as a hand would be.
+  tool.position_m = Vec3(0.0021, -0.0013, tool_z);
+  tool.tool.enabled = true;
+  s.bodies.push_back(tool);
+  return s;
+}
+
+double box_top(const World& w) {
+  const BodyStats st = w.body_stats(0);
+  return st.bounds_max_m.z();
+}
+
+TEST(Tool, AtRestInFreeSpaceTheForceIsZero) {
+  World w(tool_over_box(0.2));
+  for (int k = 0; k < 100; ++k) w.step();
+  EXPECT_LT(w.tool_wrench(0).force_n.norm(), 1e-12);
+  EXPECT_LT(w.tool_wrench(0).torque_nm.norm(), 1e-12);
+  EXPECT_EQ(w.tool_wrench(0).contacts, 0u);
+}
+
+TEST(Tool, FollowsACommandedMotionInFreeSpace) {
+  World w(tool_over_box(0.2));
+  const Vec3 start = w.state().tool_target_position_m[0];
+  for (int k = 1; k <= 200; ++k) {
+    w.set_tool_target(0, start + Vec3(0.1 * k * 1e-3, 0, 0), Quat::Identity());  // 0.1 m/s
+    w.step();
+  }
+  const BodyStats st = w.body_stats(1);
+  EXPECT_NEAR(st.velocity_m_per_s.x(), 0.1, 0.01);
+  EXPECT_NEAR(st.center_of_mass_m.x() - start.x(), 0.02, 0.002);
+  // Small in free space: it only drags the tool's own inertia and damping along.
+  EXPECT_LT(w.tool_wrench(0).force_n.norm(), 0.05);
+}
+
+// Lower the tool into the box to a depth below the box's top and hold; return the settled force.
+Vec3 settled_force(double depth_m) {
+  SceneDesc s = tool_over_box(0.2);
+  World probe(s);
+  EXPECT_NEAR(probe.body_stats(0).bounds_min_m.z(), 0.0, 1e-6);
+  const double top = box_top(probe);
+  // Where the tool's lowest mass would be level with the box's top layer (it can reach that far
+  // without a contact: a mass resting in the hollow of a face is d_c from the face's masses).
+  const double below_origin = 0.2 - probe.body_stats(1).bounds_min_m.z();
+  const double z_touch = top + below_origin;
+  s.bodies[1].position_m.z() = z_touch + 0.005;
+  World w(s);
+  const Vec3 start = w.state().tool_target_position_m[0];
+  const double target_z = z_touch - depth_m;  // commanded depth below the top layer
+  double z = start.z();
+  for (int k = 0; k < 1500; ++k) {
+    z = std::max(target_z, z - 0.05e-3);  // down at 0.05 m/s, then hold
+    w.set_tool_target(0, Vec3(start.x(), start.y(), z), Quat::Identity());
+    w.step();
+  }
+  return w.tool_wrench(0).force_n;
+}
+
+TEST(Tool, InContactTheForcePushesBackAndGrowsWithDepth) {
+  const Vec3 f1 = settled_force(0.003);
+  const Vec3 f2 = settled_force(0.006);
+  // Against the penetration direction (the tool went down: the device is pushed up).
+  EXPECT_GT(f1.z(), 0.0);
+  EXPECT_GT(f2.z(), f1.z());
+  EXPECT_GT(f2.z(), 2.0 * std::abs(f2.x()));
+  EXPECT_GT(f2.z(), 2.0 * std::abs(f2.y()));
+}
+
+}  // namespace
+}  // namespace kudaku::core
