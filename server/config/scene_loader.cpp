@@ -641,6 +641,7 @@ constexpr Range kCapsuleLength = Range::closed(0, 10);
 constexpr Range kBoxSize = Range::open_closed(0, 10);
 constexpr IntRange kBoxMasses{1, 1000};
 constexpr Range kHandleFraction = Range::closed(0, 1);
+constexpr Range kDriveDuration = Range::closed(0, 86400);
 constexpr Range kToolHandleFraction = Range::open_closed(0, 1);
 constexpr Range kToolStiffness = Range::open_closed(0, 1e6);
 constexpr Range kToolDamping = Range::closed(0, 1e4);
@@ -854,8 +855,9 @@ core::BodyDesc read_body(const Field& f, const NamedMaterials& materials) {
     b.angular_velocity_rad_per_s = to_vec3(v.vec3(kAny, "rad/s"));
   }
   if (const Field v = m.get("drive"); v.present()) {
-    const MapFields drive = v.map({"handle_fraction", "velocity"});
+    const MapFields drive = v.map({"handle_fraction", "velocity", "duration"});
     drive.read("handle_fraction", b.drive_handle_fraction, kHandleFraction);
+    drive.read("duration", b.drive_duration_s, kDriveDuration, "s");
     if (const Field dv = drive.get("velocity"); dv.present()) {
       b.drive_velocity_m_per_s = to_vec3(dv.vec3(kAny, "m/s"));
     }
@@ -1085,6 +1087,9 @@ std::vector<std::string> scene_paths_help() {
   h.push_back(help_line(body + ".drive.handle_fraction",
                         num(kHandleFraction, "", b.drive_handle_fraction) + ", 0: no drive"));
   h.push_back(help_line(body + ".drive.velocity", vec("[m/s]", b.drive_velocity_m_per_s)));
+  h.push_back(help_line(body + ".drive.duration",
+                        std::string("[s] ") + kDriveDuration.str() +
+                            ", default: held for the whole run"));
   h.push_back(help_line(body + ".tool.handle_fraction",
                         num(kToolHandleFraction, "", b.tool.handle_fraction) +
                             "; the key 'tool' makes the body a haptic tool"));

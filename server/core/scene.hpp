@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -41,6 +42,8 @@ struct BodyDesc {
   /// forces, the floor, and act as infinitely heavy in contacts.
   double drive_handle_fraction = 0.0;
   Vec3 drive_velocity_m_per_s = Vec3::Zero();
+  /// How long the drive holds the handle [s]; then the whole body is free. Infinite: for good.
+  double drive_duration_s = std::numeric_limits<double>::infinity();
   ToolCouplingDesc tool;
 };
 

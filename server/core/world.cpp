@@ -78,7 +78,10 @@ World::World(const SceneDesc& scene) {
           std::ceil(std::min(1.0, bd.drive_handle_fraction) * static_cast<double>(order.size())));
       for (std::size_t k = 0; k < count; ++k) driven[order[k]] = 1;
     }
-    model_.body_driven.push_back(bd.drive_handle_fraction > 0.0 || bd.tool.enabled ? 1 : 0);
+    model_.drive_release_tick.push_back(
+        std::isfinite(bd.drive_duration_s)
+            ? static_cast<std::uint64_t>(std::llround(std::max(0.0, bd.drive_duration_s) / scene.dt_s))
+            : std::numeric_limits<std::uint64_t>::max());
     model_.tool_of_body.push_back(-1);
     if (bd.tool.enabled && !lat.positions_m.empty()) {
       // The handle: the masses highest along +z of the body frame (ties by index).
@@ -109,8 +112,8 @@ World::World(const SceneDesc& scene) {
       const Vec3& p = lat.positions_m[m];
       const Vec3 rel = R * p;
       model_.mass_kg.push_back(bd.material.mass_kg);
-      model_.inv_mass.push_back(driven[m] ? 0.0 : 1.0 / bd.material.mass_kg);
-      model_.free_dof.push_back(driven[m] ? 0.0 : 1.0);
+      model_.inv_mass.push_back(1.0 / bd.material.mass_kg);
+      model_.driven.push_back(driven[m]);
       model_.body_of_mass.push_back(body_index);
       state_.position_m.push_back(bd.position_m + rel);
       state_.velocity_m_per_s.push_back(driven[m] ? bd.drive_velocity_m_per_s
@@ -193,9 +196,32 @@ World::World(const SceneDesc& scene) {
   pairs_.resize(pair_capacity);
   in_contact_.assign(n, 0);
 
-  has_driven_ = std::any_of(model_.body_driven.begin(), model_.body_driven.end(),
-                            [](std::uint8_t d) { return d != 0; });
+  free_dof_.assign(n, 1.0);
+  inv_mass_eff_ = model_.inv_mass;
+  body_held_.assign(model_.bodies.size(), 0);
+  refresh_drives();
   update_fragments();
+}
+
+// Which masses a drive holds at the current tick (a drive lets go at its release tick).
+void World::refresh_drives() {
+  const Index n = model_.mass_count();
+  for (Index i = 0; i < n; ++i) {
+    const Index b = model_.body_of_mass[i];
+    const bool held = model_.driven[i] && state_.tick < model_.drive_release_tick[b];
+    free_dof_[i] = held ? 0.0 : 1.0;
+    inv_mass_eff_[i] = held ? 0.0 : model_.inv_mass[i];
+  }
+  has_driven_ = !model_.tools.empty();
+  for (std::size_t b = 0; b < model_.bodies.size(); ++b) {
+    const BodyInfo& body = model_.bodies[b];
+    bool held = model_.tool_of_body[b] >= 0;
+    for (Index i = body.first_mass; i < body.first_mass + body.mass_count && !held; ++i) {
+      held = free_dof_[i] == 0.0;
+    }
+    body_held_[b] = held ? 1 : 0;
+    has_driven_ = has_driven_ || held;
+  }
 }
 
 void World::set_state(const State& s) {
@@ -210,6 +236,7 @@ void World::set_state(const State& s) {
     throw std::invalid_argument("state does not match the model's sizes");
   }
   state_ = s;
+  refresh_drives();
   for (Index i = 0; i < n; ++i) {
     std::uint8_t c = 0;
     for (Index e = model_.adj_offset[i]; e < model_.adj_offset[i + 1]; ++e) {
@@ -262,6 +289,12 @@ void World::step() {
     state_.tool_previous_orientation[k] = state_.tool_target_orientation[k];
   }
   ++state_.tick;
+  for (const std::uint64_t release : model_.drive_release_tick) {
+    if (release == state_.tick) {
+      refresh_drives();
+      break;
+    }
+  }
   profile_.total_us = micros_since(t_start);
 }
 
@@ -349,28 +382,51 @@ void World::assemble() {
   }
 
   // Driven masses are Dirichlet rows: their velocity change is zero (filtered PCG).
-  for (Index i = 0; i < n; ++i) rhs_[i] = model_.free_dof[i] * (rhs_[i] + h * force_[i]);
+  for (Index i = 0; i < n; ++i) rhs_[i] = free_dof_[i] * (rhs_[i] + h * force_[i]);
 }
 
+// The CG's hot loop, written on raw doubles: Eigen's 3-vectors cost about twice the instructions
+// here (partial SSE packets, measured with callgrind).
 void World::apply_A(const std::vector<Vec3>& p, std::vector<Vec3>& out) const {
   const Index n = model_.mass_count();
-  for (Index i = 0; i < n; ++i) out[i] = (model_.mass_kg[i] + diag_extra_[i]) * p[i];
+  const double* P = p.data()->data();
+  double* O = out.data()->data();
+  for (Index i = 0; i < n; ++i) {
+    const double m = model_.mass_kg[i] + diag_extra_[i];
+    O[3 * i] = m * P[3 * i];
+    O[3 * i + 1] = m * P[3 * i + 1];
+    O[3 * i + 2] = m * P[3 * i + 2];
+  }
   for (std::size_t k = 0; k < block_count_; ++k) {
     const SpringBlock& s = blocks_[k];
-    const Vec3 d = p[s.a] - p[s.b];
-    const Vec3 t = (s.alpha * s.u.dot(d)) * s.u + s.beta * d;
-    out[s.a] += t;
-    out[s.b] -= t;
+    const std::size_t ia = 3 * static_cast<std::size_t>(s.a), ib = 3 * static_cast<std::size_t>(s.b);
+    const double dx = P[ia] - P[ib], dy = P[ia + 1] - P[ib + 1], dz = P[ia + 2] - P[ib + 2];
+    const double ux = s.u.x(), uy = s.u.y(), uz = s.u.z();
+    const double q = s.alpha * (ux * dx + uy * dy + uz * dz);
+    const double tx = q * ux + s.beta * dx, ty = q * uy + s.beta * dy, tz = q * uz + s.beta * dz;
+    O[ia] += tx;
+    O[ia + 1] += ty;
+    O[ia + 2] += tz;
+    O[ib] -= tx;
+    O[ib + 1] -= ty;
+    O[ib + 2] -= tz;
   }
   if (has_driven_) {
-    for (Index i = 0; i < n; ++i) out[i] *= model_.free_dof[i];
+    for (Index i = 0; i < n; ++i) {
+      const double f = free_dof_[i];
+      O[3 * i] *= f;
+      O[3 * i + 1] *= f;
+      O[3 * i + 2] *= f;
+    }
   }
 }
 
 namespace {
 double dot_all(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
+  const double* A = a.data()->data();
+  const double* B = b.data()->data();
   double s = 0.0;
-  for (std::size_t i = 0; i < a.size(); ++i) s += a[i].dot(b[i]);
+  for (std::size_t k = 0; k < 3 * a.size(); ++k) s += A[k] * B[k];
   return s;
 }
 }  // namespace
@@ -389,10 +445,10 @@ void World::solve() {
     precond_[s.a] += B;
     precond_[s.b] += B;
   }
-  for (Index i = 0; i < n; ++i) precond_[i] = model_.free_dof[i] * precond_[i].inverse().eval();
+  for (Index i = 0; i < n; ++i) precond_[i] = free_dof_[i] * precond_[i].inverse().eval();
 
   std::vector<Vec3>& x = dv_;
-  for (Index i = 0; i < n; ++i) x[i] = model_.free_dof[i] * state_.solver_warm_start[i];
+  for (Index i = 0; i < n; ++i) x[i] = free_dof_[i] * state_.solver_warm_start[i];
   apply_A(x, ap_);
   for (Index i = 0; i < n; ++i) r_[i] = rhs_[i] - ap_[i];  // zero on driven rows
 
@@ -417,16 +473,33 @@ void World::solve() {
     const double alpha = rz / pap;
     double rz_new = 0.0;
     rr = 0.0;
+    double* X = x.data()->data();
+    double* R = r_.data()->data();
+    double* Z = z_.data()->data();
+    double* Pp = p_.data()->data();
+    const double* AP = ap_.data()->data();
     for (Index i = 0; i < n; ++i) {
-      x[i] += alpha * p_[i];
-      r_[i] -= alpha * ap_[i];
-      z_[i] = precond_[i] * r_[i];
-      rz_new += r_[i].dot(z_[i]);
-      rr += r_[i].squaredNorm();
+      const std::size_t o = 3 * static_cast<std::size_t>(i);
+      X[o] += alpha * Pp[o];
+      X[o + 1] += alpha * Pp[o + 1];
+      X[o + 2] += alpha * Pp[o + 2];
+      R[o] -= alpha * AP[o];
+      R[o + 1] -= alpha * AP[o + 1];
+      R[o + 2] -= alpha * AP[o + 2];
+      const Mat3& M = precond_[i];  // column-major
+      const double r0 = R[o], r1 = R[o + 1], r2 = R[o + 2];
+      const double z0 = M(0, 0) * r0 + M(0, 1) * r1 + M(0, 2) * r2;
+      const double z1 = M(1, 0) * r0 + M(1, 1) * r1 + M(1, 2) * r2;
+      const double z2 = M(2, 0) * r0 + M(2, 1) * r1 + M(2, 2) * r2;
+      Z[o] = z0;
+      Z[o + 1] = z1;
+      Z[o + 2] = z2;
+      rz_new += r0 * z0 + r1 * z1 + r2 * z2;
+      rr += r0 * r0 + r1 * r1 + r2 * r2;
     }
     const double beta = rz_new / rz;
     rz = rz_new;
-    for (Index i = 0; i < n; ++i) p_[i] = z_[i] + beta * p_[i];
+    for (std::size_t k = 0; k < 3 * static_cast<std::size_t>(n); ++k) Pp[k] = Z[k] + beta * Pp[k];
     ++it;
   }
   profile_.cg_iterations = it;
@@ -435,7 +508,7 @@ void World::solve() {
   for (std::size_t bi = 0; bi < model_.bodies.size(); ++bi) {
     // With a drive or a tool coupling A no longer acts as M on a translation; the drive or the
     // coupling sets the momentum anyway.
-    if (model_.body_driven[bi]) continue;
+    if (body_held_[bi]) continue;
     const BodyInfo& body = model_.bodies[bi];
     Vec3 rsum = Vec3::Zero();
     double msum = 0.0;
@@ -467,7 +540,7 @@ void World::collide_floor() {
   Index hits = 0;
   for (Index i = 0; i < n; ++i) {
     Vec3& x = state_.position_m[i];
-    if (x.z() >= zf || model_.free_dof[i] == 0.0) continue;
+    if (x.z() >= zf || free_dof_[i] == 0.0) continue;
     x.z() = zf;
     Vec3& v = state_.velocity_m_per_s[i];
     if (v.z() < 0.0) v.z() = -v.z();
@@ -598,7 +671,7 @@ void World::collide_masses() {
     Vec3& va = state_.velocity_m_per_s[cp.a];
     Vec3& vb = state_.velocity_m_per_s[cp.b];
     // Inverse masses: a driven mass is kinematic (inverse mass 0).
-    const double wa = model_.inv_mass[cp.a], wb = model_.inv_mass[cp.b];
+    const double wa = inv_mass_eff_[cp.a], wb = inv_mass_eff_[cp.b];
     if (wa + wb == 0.0) continue;
     const double d = std::sqrt(cp.dist2);
     Vec3 nrm;

@@ -42,9 +42,9 @@ struct Model {
   std::vector<BodyInfo> bodies;
   std::vector<std::string> body_names;   // cold
   std::vector<double> mass_kg;           // per mass
-  std::vector<double> inv_mass;          // per mass; 0 for driven (kinematic) masses
-  std::vector<double> free_dof;          // per mass: 1 when the solve moves it, 0 when driven
-  std::vector<std::uint8_t> body_driven; // per body: 1 when it has a drive
+  std::vector<double> inv_mass;          // per mass
+  std::vector<std::uint8_t> driven;      // per mass: 1 for a drive's handle mass
+  std::vector<std::uint64_t> drive_release_tick;  // per body: the tick its drive lets go
   std::vector<Index> body_of_mass;       // per mass
   std::vector<Index> spring_a, spring_b; // per spring, a < b, both in the same body
   std::vector<SpringParams> spring_params;
@@ -160,6 +160,8 @@ class World {
   Vec3 linear_momentum() const;
   /// Springs still connected at mass i.
   std::uint8_t spring_count_at(Index i) const { return mass_spring_count_[i]; }
+  /// Whether mass i is held by a drive in the coming step.
+  bool held_by_drive(Index i) const { return free_dof_[i] == 0.0; }
   bool all_finite() const;
 
  private:
@@ -172,6 +174,7 @@ class World {
   void update_fragments();
   void apply_A(const std::vector<Vec3>& p, std::vector<Vec3>& out) const;
   void compute_tool_wrenches();
+  void refresh_drives();
 
   Model model_;
   State state_;
@@ -180,6 +183,9 @@ class World {
   // Scratch, sized in the constructor.
   std::vector<Vec3> force_, rhs_, dv_, r_, z_, p_, ap_;
   std::vector<Mat3> precond_;
+  std::vector<double> free_dof_;          // per mass: 1 when the solve moves it, 0 when held
+  std::vector<double> inv_mass_eff_;      // per mass: 0 when held (kinematic in contacts)
+  std::vector<std::uint8_t> body_held_;   // per body: a drive holds it, or it is a tool
   std::vector<double> diag_extra_;        // per mass: h c + h^2 k of a tool coupling, else 0
   std::vector<ToolWrench> tool_wrench_;
   // A's spring blocks alpha u u^T + beta I of the connected springs, packed for the CG loop.

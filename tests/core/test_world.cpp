@@ -281,7 +281,7 @@ TEST(World, DriveHoldsTheHandleAtConstantVelocity) {
   std::vector<Vec3> x0(w.state().position_m.begin(), w.state().position_m.begin() + n0);
   Index driven = 0;
   for (Index i = 0; i < n0; ++i) {
-    if (w.model().free_dof[i] == 0.0) {
+    if (w.held_by_drive(i)) {
       ++driven;
       EXPECT_LE(x0[i].x(), 1e-12);  // the handle is the back half along +x
     }
@@ -294,7 +294,7 @@ TEST(World, DriveHoldsTheHandleAtConstantVelocity) {
   }
   ASSERT_GT(contacts, 0u);
   for (Index i = 0; i < n0; ++i) {
-    if (w.model().free_dof[i] != 0.0) continue;
+    if (!w.held_by_drive(i)) continue;
     EXPECT_NEAR(w.state().position_m[i].x(), x0[i].x() + 0.05, 1e-12);
     EXPECT_EQ(w.state().velocity_m_per_s[i], Vec3(0.5, 0, 0));
   }
@@ -302,6 +302,23 @@ TEST(World, DriveHoldsTheHandleAtConstantVelocity) {
   Vec3 p = Vec3::Zero();
   for (Index i = n0; i < w.model().mass_count(); ++i) p += w.state().velocity_m_per_s[i];
   EXPECT_GT(p.x(), 0.0);
+}
+
+TEST(World, DriveLetsGoAfterItsDuration) {
+  SceneDesc s;
+  s.floor.enabled = false;
+  s.contact.enabled = false;
+  BodyDesc b = ball("pusher", 1.5, 2.0, Vec3::Zero(), Vec3(0.5, 0, 0));
+  b.drive_handle_fraction = 0.5;
+  b.drive_velocity_m_per_s = Vec3(0.5, 0, 0);
+  b.drive_duration_s = 0.01;
+  s.bodies.push_back(b);
+  World w(s);
+  Index held = 0;
+  for (Index i = 0; i < w.model().mass_count(); ++i) held += w.held_by_drive(i);
+  EXPECT_GT(held, 0u);
+  for (int k = 0; k < 10; ++k) w.step();
+  for (Index i = 0; i < w.model().mass_count(); ++i) EXPECT_FALSE(w.held_by_drive(i));
 }
 
 TEST(World, SpringCountsTrackBreaks) {
