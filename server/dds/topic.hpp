@@ -1,0 +1,37 @@
+// Topic<T>: one kudaku topic on a participant.
+#pragma once
+
+#include "dds/domain.hpp"
+#include "dds/entity.hpp"
+#include "dds/error.hpp"
+#include "dds/qos.hpp"
+#include "dds/topic_traits.hpp"
+
+namespace kudaku::dds {
+
+/// The topic of generated type T (name and descriptor from TopicTraits<T>), created on a
+/// participant with the topic's preset QoS. Writers and readers are made from it.
+template <TopicType T>
+class Topic {
+ public:
+  using Traits = TopicTraits<T>;
+
+  explicit Topic(const Participant& participant) : Topic(participant, preset_qos(Traits::preset)) {}
+
+  /// Explicit QoS: readers and writers created with a null QoS inherit it.
+  Topic(const Participant& participant, const Qos& qos)
+      : participant_(participant.handle()),
+        topic_(check_entity(dds_create_topic(participant.handle(), Traits::descriptor,
+                                             Traits::name, qos.get(), nullptr),
+                            "dds_create_topic", Traits::name)) {}
+
+  static constexpr const char* name() noexcept { return Traits::name; }
+  dds_entity_t handle() const noexcept { return topic_.get(); }
+  dds_entity_t participant() const noexcept { return participant_; }
+
+ private:
+  dds_entity_t participant_;  // not owned
+  Entity topic_;
+};
+
+}  // namespace kudaku::dds

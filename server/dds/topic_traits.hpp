@@ -1,0 +1,80 @@
+// What the templates need to know about each generated type: topic name, descriptor, preset.
+#pragma once
+
+#include "dds/qos.hpp"
+
+#include "kudaku.h"
+
+#include <concepts>
+
+namespace kudaku::dds {
+
+/// Specialised below for every topic type of idl/kudaku.idl, and nowhere else.
+template <typename T>
+struct TopicTraits;
+
+/// A generated C type that has a TopicTraits specialisation.
+template <typename T>
+concept TopicType = requires {
+  { TopicTraits<T>::name } -> std::convertible_to<const char*>;
+  { TopicTraits<T>::descriptor } -> std::convertible_to<const dds_topic_descriptor_t*>;
+  { TopicTraits<T>::preset } -> std::convertible_to<QosPreset>;
+};
+
+template <>
+struct TopicTraits<kudaku_ToolCommand> {
+  static constexpr const char* name = kudaku_TOPIC_TOOL_COMMAND;
+  static constexpr const dds_topic_descriptor_t* descriptor = &kudaku_ToolCommand_desc;
+  static constexpr QosPreset preset = QosPreset::kCommand;
+};
+
+template <>
+struct TopicTraits<kudaku_ToolFeedback> {
+  static constexpr const char* name = kudaku_TOPIC_TOOL_FEEDBACK;
+  static constexpr const dds_topic_descriptor_t* descriptor = &kudaku_ToolFeedback_desc;
+  static constexpr QosPreset preset = QosPreset::kFeedback;
+};
+
+template <>
+struct TopicTraits<kudaku_BodyTopology> {
+  static constexpr const char* name = kudaku_TOPIC_BODY_TOPOLOGY;
+  static constexpr const dds_topic_descriptor_t* descriptor = &kudaku_BodyTopology_desc;
+  static constexpr QosPreset preset = QosPreset::kTopology;
+};
+
+template <>
+struct TopicTraits<kudaku_BodyState> {
+  static constexpr const char* name = kudaku_TOPIC_BODY_STATE;
+  static constexpr const dds_topic_descriptor_t* descriptor = &kudaku_BodyState_desc;
+  static constexpr QosPreset preset = QosPreset::kStream;
+};
+
+template <>
+struct TopicTraits<kudaku_SimStatus> {
+  static constexpr const char* name = kudaku_TOPIC_SIM_STATUS;
+  static constexpr const dds_topic_descriptor_t* descriptor = &kudaku_SimStatus_desc;
+  static constexpr QosPreset preset = QosPreset::kStream;
+};
+
+template <>
+struct TopicTraits<kudaku_SimProfile> {
+  static constexpr const char* name = kudaku_TOPIC_SIM_PROFILE;
+  static constexpr const dds_topic_descriptor_t* descriptor = &kudaku_SimProfile_desc;
+  static constexpr QosPreset preset = QosPreset::kStream;
+};
+
+template <>
+struct TopicTraits<kudaku_SimControlRequest> {
+  static constexpr const char* name = kudaku_TOPIC_SIM_CONTROL_REQUEST;
+  static constexpr const dds_topic_descriptor_t* descriptor = &kudaku_SimControlRequest_desc;
+  static constexpr QosPreset preset = QosPreset::kControl;
+};
+
+template <>
+struct TopicTraits<kudaku_SimControlReply> {
+  static constexpr const char* name = kudaku_TOPIC_SIM_CONTROL_REPLY;
+  static constexpr const dds_topic_descriptor_t* descriptor = &kudaku_SimControlReply_desc;
+  static constexpr QosPreset preset = QosPreset::kControl;
+};
+
+}  // namespace kudaku::dds
