@@ -31,7 +31,7 @@ add_subdirectory(server/config)
 add_subdirectory(server/app)
 
 # Parts that are built when present (the DDS contract and adapter, the clients).
-foreach(dir idl server/dds server/rt client_examples)
+foreach(dir idl server/dds server/rt server/haptics client_examples)
   if(EXISTS ${PROJECT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()
