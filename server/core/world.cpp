@@ -174,6 +174,7 @@ World::World(const SceneDesc& scene) {
       static_cast<std::size_t>(std::max(1, scene.contact.max_pairs_per_mass)) * n + 16;
   tool_pairs_.resize(model_.tools.empty() ? 0 : pair_capacity);
   blocks_.assign(ns + tool_pairs_.size(), SpringBlock{0, 0, Vec3::Zero(), 0.0, 0.0});
+  geo_blocks_.assign(ns, SpringBlock{0, 0, Vec3::Zero(), 0.0, 0.0});
   mass_spring_count_.assign(n, 0);
   for (Index i = 0; i < n; ++i) {
     mass_spring_count_[i] = static_cast<std::uint8_t>(model_.adj_offset[i + 1] - model_.adj_offset[i]);
@@ -312,7 +313,7 @@ void World::assemble() {
     force_[i] = model_.mass_kg[i] * model_.gravity_m_per_s2;
     rhs_[i].setZero();
   }
-  std::size_t nb = 0;
+  std::size_t nb = 0, ng = 0;
   for (Index s = 0; s < ns; ++s) {
     if (!state_.spring_connected[s]) continue;
     const Index a = model_.spring_a[s], b = model_.spring_b[s];
@@ -338,7 +339,12 @@ void World::assemble() {
     rhs_[a] += (h * h) * kv;
     rhs_[b] -= (h * h) * kv;
 
-    blocks_[nb++] = SpringBlock{a, b, u, h * gamma + h * h * (kt - g), h * h * g};
+    const SpringBlock block{a, b, u, h * gamma + h * h * (kt - g), h * h * g};
+    if (g > 0.0) {
+      geo_blocks_[ng++] = block;
+    } else {
+      blocks_[nb++] = block;
+    }
   }
   // Tool contacts: compression-only springs between the pairs found in the last contact phase
   // (no adhesion: a pulling force is dropped).
@@ -364,6 +370,7 @@ void World::assemble() {
     }
   }
   block_count_ = nb;
+  geo_block_count_ = ng;
   // Tool couplings: a spring-damper from each handle mass to where the commanded pose puts it,
   // moving with the commanded velocity (the pose's change over this step).
   for (std::size_t k = 0; k < model_.tools.size(); ++k) {
@@ -399,6 +406,20 @@ void World::apply_A(const std::vector<Vec3>& p, std::vector<Vec3>& out) const {
   }
   for (std::size_t k = 0; k < block_count_; ++k) {
     const SpringBlock& s = blocks_[k];
+    const std::size_t ia = 3 * static_cast<std::size_t>(s.a), ib = 3 * static_cast<std::size_t>(s.b);
+    const double ux = s.u.x(), uy = s.u.y(), uz = s.u.z();
+    const double q =
+        s.alpha * (ux * (P[ia] - P[ib]) + uy * (P[ia + 1] - P[ib + 1]) + uz * (P[ia + 2] - P[ib + 2]));
+    const double tx = q * ux, ty = q * uy, tz = q * uz;
+    O[ia] += tx;
+    O[ia + 1] += ty;
+    O[ia + 2] += tz;
+    O[ib] -= tx;
+    O[ib + 1] -= ty;
+    O[ib + 2] -= tz;
+  }
+  for (std::size_t k = 0; k < geo_block_count_; ++k) {
+    const SpringBlock& s = geo_blocks_[k];
     const std::size_t ia = 3 * static_cast<std::size_t>(s.a), ib = 3 * static_cast<std::size_t>(s.b);
     const double dx = P[ia] - P[ib], dy = P[ia + 1] - P[ib + 1], dz = P[ia + 2] - P[ib + 2];
     const double ux = s.u.x(), uy = s.u.y(), uz = s.u.z();
@@ -438,13 +459,14 @@ void World::solve() {
   const Index n = model_.mass_count();
 
   for (Index i = 0; i < n; ++i) precond_[i] = (model_.mass_kg[i] + diag_extra_[i]) * Mat3::Identity();
-  for (std::size_t k = 0; k < block_count_; ++k) {
-    const SpringBlock& s = blocks_[k];
+  auto add_block = [this](const SpringBlock& s) {
     Mat3 B = s.alpha * (s.u * s.u.transpose());
     B.diagonal().array() += s.beta;
     precond_[s.a] += B;
     precond_[s.b] += B;
-  }
+  };
+  for (std::size_t k = 0; k < block_count_; ++k) add_block(blocks_[k]);
+  for (std::size_t k = 0; k < geo_block_count_; ++k) add_block(geo_blocks_[k]);
   for (Index i = 0; i < n; ++i) precond_[i] = free_dof_[i] * precond_[i].inverse().eval();
 
   std::vector<Vec3>& x = dv_;

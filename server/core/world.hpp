@@ -195,8 +195,12 @@ class World {
     double alpha;  // h gamma + h^2 (k_t - g)
     double beta;   // h^2 g, g = tension / length (geometric stiffness, tension only)
   };
-  std::vector<SpringBlock> blocks_;
+  // Springs without the geometric term (beta = 0: compressed, or tool contacts) cost fewer
+  // operations in the CG loop, so they are kept apart.
+  std::vector<SpringBlock> blocks_;       // beta == 0
   std::size_t block_count_ = 0;
+  std::vector<SpringBlock> geo_blocks_;   // beta > 0
+  std::size_t geo_block_count_ = 0;
   std::vector<std::uint8_t> mass_spring_count_;
   std::vector<Index> broken_events_;
   std::size_t broken_event_count_ = 0;
