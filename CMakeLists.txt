@@ -5,6 +5,7 @@ project(kudaku VERSION 0.1.0 LANGUAGES C CXX)
 # whether their packages are present.
 option(KUDAKU_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(KUDAKU_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(KUDAKU_BUILD_CLIENTS "Build the client programs in client_examples/" ON)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -31,7 +32,11 @@ add_subdirectory(server/config)
 add_subdirectory(server/app)
 
 # Parts that are built when present (the DDS contract and adapter, the clients).
-foreach(dir idl server/dds server/rt server/haptics client_examples)
+set(optional_dirs idl server/dds server/rt server/haptics)
+if(KUDAKU_BUILD_CLIENTS)
+  list(APPEND optional_dirs client_examples)
+endif()
+foreach(dir ${optional_dirs})
   if(EXISTS ${PROJECT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

@@ -641,6 +641,8 @@ constexpr Range kCapsuleLength = Range::closed(0, 10);
 constexpr Range kBoxSize = Range::open_closed(0, 10);
 constexpr IntRange kBoxMasses{1, 1000};
 constexpr Range kHandleFraction = Range::closed(0, 1);
+constexpr Range kToolDistanceRatio = Range::open_closed(0, 2);
+constexpr Range kToolContactStiffness = Range::open_closed(0, 1e6);
 constexpr Range kDriveDuration = Range::closed(0, 86400);
 constexpr Range kToolHandleFraction = Range::open_closed(0, 1);
 constexpr Range kToolStiffness = Range::open_closed(0, 1e6);
@@ -892,10 +894,14 @@ core::SceneDesc read_scene(const Field& root) {
     floor.read("height", scene.floor.height_m, kAny, "m");
   }
   if (const Field f = m.get("contact"); f.present()) {
-    const MapFields contact = f.map({"enabled", "distance_ratio", "max_pairs_per_mass"});
+    const MapFields contact = f.map({"enabled", "distance_ratio", "max_pairs_per_mass",
+                                     "tool_distance_ratio", "tool_stiffness", "tool_damping"});
     contact.read("enabled", scene.contact.enabled);
     contact.read("distance_ratio", scene.contact.distance_ratio, kDistanceRatio);
     contact.read("max_pairs_per_mass", scene.contact.max_pairs_per_mass, kMaxPairs);
+    contact.read("tool_distance_ratio", scene.contact.tool_distance_ratio, kToolDistanceRatio);
+    contact.read("tool_stiffness", scene.contact.tool_stiffness_n_per_m, kToolContactStiffness, "N/m");
+    contact.read("tool_damping", scene.contact.tool_damping_ns_per_m, kToolDamping, "N s/m");
   }
   if (const Field f = m.get("solver"); f.present()) {
     const MapFields solver = f.map({"max_iterations", "tolerance"});
@@ -1029,6 +1035,12 @@ std::vector<std::string> scene_paths_help() {
   h.push_back(help_line("contact.enabled", boolean(s.contact.enabled)));
   h.push_back(help_line("contact.distance_ratio", num(kDistanceRatio, "", s.contact.distance_ratio)));
   h.push_back(help_line("contact.max_pairs_per_mass", integer(kMaxPairs, s.contact.max_pairs_per_mass)));
+  h.push_back(help_line("contact.tool_distance_ratio",
+                        num(kToolDistanceRatio, "", s.contact.tool_distance_ratio) +
+                            "; rest length of a tool contact / smallest spacing"));
+  h.push_back(help_line("contact.tool_stiffness",
+                        num(kToolContactStiffness, "N/m", s.contact.tool_stiffness_n_per_m)));
+  h.push_back(help_line("contact.tool_damping", num(kToolDamping, "N s/m", s.contact.tool_damping_ns_per_m)));
   h.push_back(help_line("solver.max_iterations", integer(kMaxIterations, s.solver.max_iterations)));
   h.push_back(help_line("solver.tolerance", num(kTolerance, "", s.solver.tolerance)));
   const core::ClassifierDesc& c = s.classifier;

@@ -182,6 +182,46 @@ TEST(ConfigSceneLoader, FullSceneInlineMaterialDifferenceAndDrive) {
   EXPECT_EQ(block.drive_velocity_m_per_s, Vec3(0, 0, 0.5));
 }
 
+TEST(ConfigSceneLoader, ToolDriveDurationAndToolContactKeys) {
+  const core::SceneDesc s = load_scene_string(R"(name: t
+contact: {tool_distance_ratio: 0.9, tool_stiffness: 250, tool_damping: 0.1}
+bodies:
+  - name: probe
+    shape: {capsule: {radius: 0.01, length: 0.04}}
+    tool: {handle_fraction: 0.4, stiffness: 150, damping: 0.5}
+  - name: pusher
+    shape: {sphere: {radius: 0.02}}
+    drive: {handle_fraction: 0.5, velocity: [0, 0, -0.1], duration: 0.25}
+)", "t.yaml");
+  EXPECT_DOUBLE_EQ(s.contact.tool_distance_ratio, 0.9);
+  EXPECT_DOUBLE_EQ(s.contact.tool_stiffness_n_per_m, 250);
+  EXPECT_DOUBLE_EQ(s.contact.tool_damping_ns_per_m, 0.1);
+  ASSERT_EQ(s.bodies.size(), 2u);
+  EXPECT_TRUE(s.bodies[0].tool.enabled);
+  EXPECT_DOUBLE_EQ(s.bodies[0].tool.handle_fraction, 0.4);
+  EXPECT_DOUBLE_EQ(s.bodies[0].tool.stiffness_n_per_m, 150);
+  EXPECT_DOUBLE_EQ(s.bodies[0].tool.damping_ns_per_m, 0.5);
+  EXPECT_FALSE(s.bodies[1].tool.enabled);
+  EXPECT_DOUBLE_EQ(s.bodies[1].drive_duration_s, 0.25);
+  EXPECT_TRUE(std::isinf(core::BodyDesc{}.drive_duration_s));
+}
+
+TEST(ConfigSceneLoader, ToolErrors) {
+  const std::string both = R"(bodies:
+  - name: b
+    shape: {sphere: {radius: 0.02}}
+    drive: {handle_fraction: 0.5}
+    tool: {}
+)";
+  expect_contains(error_of(both), {"test.yaml:5", "bodies[0].tool", "both a drive and a tool"});
+  const std::string zero = R"(bodies:
+  - name: b
+    shape: {sphere: {radius: 0.02}}
+    tool: {handle_fraction: 0}
+)";
+  expect_contains(error_of(zero), {"test.yaml:4", "bodies[0].tool.handle_fraction", "(0, 1]"});
+}
+
 TEST(ConfigSceneLoader, RotationsAreAboutFixedXThenYThenZ) {
   const core::SceneDesc s = load_scene_string(kFull, "full.yaml");
   ASSERT_EQ(s.bodies.size(), 3u);
