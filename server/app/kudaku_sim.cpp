@@ -32,7 +32,62 @@ struct Options {
   std::string json_path;
   bool quiet = false;
   bool list_paths = false;
+  std::string commands_path;
 };
+
+// A command log of kudaku-server --log-commands: the scene overrides it ran with and, per tick,
+// the commanded pose of each tool before that step.
+struct CommandLog {
+  std::vector<std::string> overrides;
+  struct Entry {
+    std::uint64_t tick;
+    std::uint32_t tool;
+    double p[3];
+    double q[4];
+  };
+  std::vector<Entry> entries;  // in file order (ascending tick)
+  std::uint64_t ticks = 0;     // last tick + 1
+};
+
+bool read_command_log(const std::string& path, CommandLog& log, std::string& error) {
+  std::ifstream f(path);
+  if (!f) {
+    error = path + ": cannot open";
+    return false;
+  }
+  std::string line;
+  for (int line_no = 1; std::getline(f, line); ++line_no) {
+    if (line.empty() || line[0] == '#') {
+      if (line.rfind("# dropped", 0) == 0) {
+        error = path + ":" + std::to_string(line_no) + ": the server dropped records; not replayable";
+        return false;
+      }
+      continue;
+    }
+    if (line.rfind("set ", 0) == 0) {
+      log.overrides.push_back(line.substr(4));
+      continue;
+    }
+    if (line.rfind("scene ", 0) == 0 || line.rfind("tools ", 0) == 0) continue;
+    CommandLog::Entry e{};
+    unsigned long long tick = 0;
+    unsigned tool = 0, engaged = 0;
+    if (std::sscanf(line.c_str(), "%llu %u %u %lf %lf %lf %lf %lf %lf %lf", &tick, &tool, &engaged,
+                    &e.p[0], &e.p[1], &e.p[2], &e.q[0], &e.q[1], &e.q[2], &e.q[3]) != 10) {
+      error = path + ":" + std::to_string(line_no) + ": expected 'tick tool engaged px py pz qw qx qy qz'";
+      return false;
+    }
+    e.tick = tick;
+    e.tool = tool;
+    if (!log.entries.empty() && e.tick < log.entries.back().tick) {
+      error = path + ":" + std::to_string(line_no) + ": ticks must not decrease";
+      return false;
+    }
+    log.entries.push_back(e);
+    log.ticks = e.tick + 1;
+  }
+  return true;
+}
 
 void print_progress(const std::string& name, double t, double total, double last_us, bool final) {
   const int width = 30;
@@ -64,6 +119,9 @@ int main(int argc, char** argv) {
   app.add_option("--json", opt.json_path, "write the JSON summary to FILE, or - for stdout");
   app.add_flag("--quiet,-q", opt.quiet, "no progress display and no human summary");
   app.add_flag("--paths", opt.list_paths, "list the scene paths that --set accepts and exit");
+  app.add_option("--commands", opt.commands_path,
+                 "feed the per-tick tool poses of a kudaku-server --log-commands FILE into the "
+                 "world (with its scene overrides); the default duration is the file's ticks");
   CLI11_PARSE(app, argc, argv);
 
   if (opt.list_paths) {
@@ -75,6 +133,19 @@ int main(int argc, char** argv) {
     return 1;
   }
 
+  CommandLog command_log;
+  if (!opt.commands_path.empty()) {
+    std::string error;
+    if (!read_command_log(opt.commands_path, command_log, error)) {
+      std::cerr << "kudaku-sim: " << error << '\n';
+      return 2;
+    }
+    // The server's overrides first, the user's after them (they win).
+    command_log.overrides.insert(command_log.overrides.end(), opt.overrides.begin(),
+                                 opt.overrides.end());
+    opt.overrides = command_log.overrides;
+  }
+
   core::SceneDesc scene;
   try {
     scene = config::load_scene_file(opt.scene_path, opt.overrides);
@@ -82,10 +153,21 @@ int main(int argc, char** argv) {
     std::cerr << "kudaku-sim: " << e.what() << '\n';
     return 2;
   }
-  const double duration = opt.duration_s >= 0.0 ? opt.duration_s : scene.duration_s;
+  const double duration =
+      opt.duration_s >= 0.0          ? opt.duration_s
+      : opt.commands_path.empty()    ? scene.duration_s
+                                     : static_cast<double>(command_log.ticks) * scene.dt_s;
   const auto steps = static_cast<std::uint64_t>(std::llround(duration / scene.dt_s));
 
   core::World world(scene);
+  for (const CommandLog::Entry& e : command_log.entries) {
+    if (e.tool >= world.model().tools.size()) {
+      std::cerr << "kudaku-sim: " << opt.commands_path << ": tool " << e.tool
+                << " does not exist in this scene\n";
+      return 2;
+    }
+  }
+  std::size_t next_command = 0;
   std::vector<double> step_us;
   step_us.reserve(steps);
 
@@ -99,6 +181,12 @@ int main(int argc, char** argv) {
   std::uint64_t contacts = 0, overflow = 0;
   core::StepProfile phase_sum;
   for (std::uint64_t k = 0; k < steps && !g_interrupted.load(); ++k) {
+    for (; next_command < command_log.entries.size() && command_log.entries[next_command].tick <= k;
+         ++next_command) {
+      const CommandLog::Entry& e = command_log.entries[next_command];
+      world.set_tool_target(e.tool, core::Vec3(e.p[0], e.p[1], e.p[2]),
+                            core::Quat(e.q[0], e.q[1], e.q[2], e.q[3]));
+    }
     world.step();
     const core::StepProfile& p = world.profile();
     step_us.push_back(p.total_us);

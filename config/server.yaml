@@ -1,0 +1,32 @@
+# kudaku-server's configuration (docs/server.md, "Configuration"). Every key is optional; the
+# values below are the defaults. Command-line options override them (--scene, --period,
+# --device, --domain, --dds-config, --priority, --cpu, --mlock, --log-level), and so does
+# --set PATH=VALUE for any key, e.g. --set safety.watchdog_timeout=0.02.
+scene: scenes/poke.yaml        # relative to this file's directory
+period: 0.001                  # [s] tick period; simulated time is tick x the scene's dt
+state_every: 10                # BodyState every N ticks (100 Hz); 1: every tick
+profile_every: 100             # SimProfile window [ticks] (10 Hz)
+log_level: info                # trace, debug, info, warn, error
+device:
+  profile: touch               # touch, omni (3.3 N), falcon (8 N), omega (12 N), none (0 N)
+  # Any of these overrides the profile's value:
+  # max_force: 3.3             # [N]
+  # max_torque: 0              # [N m]
+  # stiffness: 300             # [N/m] coupling stiffness, applied to every tool of the scene
+  # damping: 1.0               # [N s/m] coupling damping
+  # max_force_rate: 1000       # [N/s]
+  # max_tool_speed: 2.0        # [m/s]
+safety:
+  watchdog_timeout: 0.010      # [s] no valid command for this long: ramp the force to zero
+  watchdog_ramp: 0.010         # [s] duration of that ramp
+  quaternion_tolerance: 0.001  # |norm - 1| up to this is normalised, above it rejected
+  speed_policy: limit          # a jump faster than max_tool_speed: limit, or reject
+  workspace: {min: [-0.5, -0.5, -0.1], max: [0.5, 0.5, 0.8]}  # [m] world frame
+dds:
+  domain: 0
+  config: cyclonedds.xml       # relative to this file; "" to use CYCLONEDDS_URI
+  max_tools: 8
+rt:
+  priority: 0                  # SCHED_FIFO 1..99 for the tick thread; 0: SCHED_OTHER
+  cpu: -1                      # pin the tick thread to a CPU; -1: no
+  mlock: false                 # mlockall at start (warns when not permitted)

@@ -1,0 +1,133 @@
+#include "config/server_config.hpp"
+
+#include <filesystem>
+
+#include "config/yaml_fields.hpp"
+
+namespace kudaku::config {
+
+namespace {
+
+constexpr Range kPeriod = Range::open_closed(0.0, 0.1);           // s
+constexpr IntRange kEvery{1, 100000};                              // ticks
+constexpr Range kPositive = Range::open(0.0, 1e9);
+constexpr Range kNonNegative = Range::closed_open(0.0, 1e9);
+constexpr Range kWatchdog = Range::open_closed(0.0, 10.0);         // s
+constexpr Range kRamp = Range::closed(0.0, 10.0);                  // s
+constexpr Range kQuatTol = Range::open_closed(0.0, 0.5);
+constexpr Range kWorkspace = Range::closed(-100.0, 100.0);          // m
+constexpr IntRange kDomain{0, 231};
+constexpr IntRange kMaxTools{1, 256};
+constexpr IntRange kPriority{0, 99};
+constexpr IntRange kCpu{-1, 1023};
+
+void read_choice(const MapFields& m, std::string_view key, std::string& out,
+                 std::initializer_list<std::string_view> allowed) {
+  const Field f = m.get(key);
+  if (!f.present()) return;
+  const std::string v = f.string();
+  std::string list;
+  for (std::string_view a : allowed) {
+    if (v == a) {
+      out = v;
+      return;
+    }
+    if (!list.empty()) list += ", ";
+    list += a;
+  }
+  f.fail("allowed values: " + list);
+}
+
+ServerConfig read(const Field& root) {
+  ServerConfig c;
+  if (root.is_null() || !root.present()) return c;  // an empty file: all defaults
+  if (!root.is_map()) root.fail_type("a map of server keys (scene, period, device, ...)");
+  const MapFields m = root.map({"scene", "period", "state_every", "profile_every", "log_level",
+                                "device", "safety", "dds", "rt"});
+  m.read("scene", c.scene);
+  m.read("period", c.period_s, kPeriod, "s");
+  m.read("state_every", c.state_every_ticks, kEvery, "ticks");
+  m.read("profile_every", c.profile_every_ticks, kEvery, "ticks");
+  read_choice(m, "log_level", c.log_level, {"trace", "debug", "info", "warn", "error"});
+
+  if (const Field f = m.get("device"); f.present()) {
+    const MapFields d = f.map({"profile", "max_force", "max_torque", "stiffness", "damping",
+                               "max_force_rate", "max_tool_speed"});
+    read_choice(d, "profile", c.device.profile, {"touch", "omni", "falcon", "omega", "none"});
+    d.read("max_force", c.device.max_force_n, kNonNegative, "N");
+    d.read("max_torque", c.device.max_torque_nm, kNonNegative, "N m");
+    d.read("stiffness", c.device.coupling_stiffness_n_per_m, kPositive, "N/m");
+    d.read("damping", c.device.coupling_damping_ns_per_m, kNonNegative, "N s/m");
+    d.read("max_force_rate", c.device.max_force_rate_n_per_s, kNonNegative, "N/s");
+    d.read("max_tool_speed", c.device.max_tool_speed_m_per_s, kPositive, "m/s");
+  }
+  if (const Field f = m.get("safety"); f.present()) {
+    const MapFields s = f.map({"watchdog_timeout", "watchdog_ramp", "quaternion_tolerance",
+                               "speed_policy", "workspace"});
+    s.read("watchdog_timeout", c.safety.watchdog_timeout_s, kWatchdog, "s");
+    s.read("watchdog_ramp", c.safety.watchdog_ramp_s, kRamp, "s");
+    s.read("quaternion_tolerance", c.safety.quaternion_tolerance, kQuatTol);
+    read_choice(s, "speed_policy", c.safety.speed_policy, {"limit", "reject"});
+    if (const Field w = s.get("workspace"); w.present()) {
+      const MapFields ws = w.map({"min", "max"});
+      if (const Field v = ws.get("min"); v.present()) c.safety.workspace_min_m = v.vec3(kWorkspace, "m");
+      if (const Field v = ws.get("max"); v.present()) c.safety.workspace_max_m = v.vec3(kWorkspace, "m");
+      for (int i = 0; i < 3; ++i) {
+        if (c.safety.workspace_min_m[i] >= c.safety.workspace_max_m[i]) {
+          const Field blame = ws.get("max").present() ? ws.get("max") : ws.get("min");
+          blame.fail("workspace min must be below max on every axis (axis " +
+                     std::string(1, "xyz"[i]) + ": " + format_number(c.safety.workspace_min_m[i]) +
+                     " >= " + format_number(c.safety.workspace_max_m[i]) + ")");
+        }
+      }
+    }
+  }
+  if (const Field f = m.get("dds"); f.present()) {
+    const MapFields d = f.map({"domain", "config", "max_tools"});
+    d.read("domain", c.dds.domain_id, kDomain);
+    d.read("config", c.dds.config_file, /*allow_empty=*/true);
+    d.read("max_tools", c.dds.max_tools, kMaxTools);
+  }
+  if (const Field f = m.get("rt"); f.present()) {
+    const MapFields r = f.map({"priority", "cpu", "mlock"});
+    r.read("priority", c.rt.priority, kPriority);
+    r.read("cpu", c.rt.cpu, kCpu);
+    r.read("mlock", c.rt.mlock);
+  }
+  return c;
+}
+
+ServerConfig load(Document doc, const std::vector<std::string>& overrides) {
+  for (const std::string& o : overrides) doc.apply_override(o);
+  return read(doc.root());
+}
+
+bool overridden(const std::vector<std::string>& overrides, std::string_view prefix) {
+  for (const std::string& o : overrides)
+    if (o.rfind(prefix, 0) == 0) return true;
+  return false;
+}
+
+}  // namespace
+
+ServerConfig load_server_config_file(const std::string& path,
+                                     const std::vector<std::string>& overrides) {
+  ServerConfig c = load(Document::load_file(path), overrides);
+  namespace fs = std::filesystem;
+  if (!overridden(overrides, "scene=") && fs::path(c.scene).is_relative()) {
+    c.scene = (fs::path(path).parent_path() / c.scene).lexically_normal().string();
+  }
+  if (!overridden(overrides, "dds.config=") && !c.dds.config_file.empty() &&
+      fs::path(c.dds.config_file).is_relative()) {
+    c.dds.config_file = (fs::path(path).parent_path() / c.dds.config_file).lexically_normal().string();
+  }
+  return c;
+}
+
+ServerConfig load_server_config_string(const std::string& yaml_text,
+                                       const std::string& source_name,
+                                       const std::vector<std::string>& overrides) {
+  return load(Document::parse(yaml_text, source_name), overrides);
+}
+
+}  // namespace kudaku::config

@@ -1,0 +1,69 @@
+// config/server.yaml -> ServerConfig: what kudaku-server runs (docs/server.md, "Configuration").
+//
+// Same contract as the scene loader: a complete, valid ServerConfig or a ConfigError whose
+// message names file:line:col (or the --set override), the key path, the value and what is
+// allowed. Defaults live in the struct initialisers below and nowhere else.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+namespace kudaku::config {
+
+struct DeviceConfig {
+  std::string profile = "touch";      ///< haptics::builtin_profile name
+  // Overrides of the profile's values; negative: keep the profile's.
+  double max_force_n = -1;
+  double max_torque_nm = -1;
+  double coupling_stiffness_n_per_m = -1;
+  double coupling_damping_ns_per_m = -1;
+  double max_force_rate_n_per_s = -1;
+  double max_tool_speed_m_per_s = -1;
+};
+
+struct SafetyConfig {
+  double watchdog_timeout_s = 0.010;
+  double watchdog_ramp_s = 0.010;
+  double quaternion_tolerance = 1e-3;
+  std::string speed_policy = "limit";  ///< "limit" or "reject"
+  std::array<double, 3> workspace_min_m{-0.5, -0.5, -0.1};
+  std::array<double, 3> workspace_max_m{0.5, 0.5, 0.8};
+};
+
+struct DdsConfig {
+  int domain_id = 0;
+  /// Cyclone configuration file; empty: CYCLONEDDS_URI (or Cyclone's defaults).
+  std::string config_file;
+  int max_tools = 8;  ///< ToolCommand reader capacity (instances per take)
+};
+
+struct RtConfig {
+  int priority = 0;    ///< SCHED_FIFO 1..99; 0: SCHED_OTHER
+  int cpu = -1;        ///< pin the tick thread; -1: no affinity
+  bool mlock = false;  ///< mlockall in the init phase
+};
+
+struct ServerConfig {
+  std::string scene = "scenes/poke.yaml";  ///< relative paths: to the server.yaml's directory
+  double period_s = 0.001;                 ///< tick period [s]
+  int state_every_ticks = 10;              ///< BodyState every N ticks (N = 1: every tick)
+  int profile_every_ticks = 100;           ///< SimProfile window [ticks]
+  std::string log_level = "info";          ///< trace, debug, info, warn, error
+  DeviceConfig device;
+  SafetyConfig safety;
+  DdsConfig dds;
+  RtConfig rt;
+};
+
+/// Loads a server.yaml. `overrides` are "PATH=VALUE" (the server's --set), applied before
+/// validation. A relative `scene` is resolved against the file's directory (a scene given by an
+/// override stays relative to the working directory).
+ServerConfig load_server_config_file(const std::string& path,
+                                     const std::vector<std::string>& overrides = {});
+/// Same from text; relative scene paths are left as they are.
+ServerConfig load_server_config_string(const std::string& yaml_text,
+                                       const std::string& source_name,
+                                       const std::vector<std::string>& overrides = {});
+
+}  // namespace kudaku::config

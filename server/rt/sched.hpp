@@ -1,0 +1,30 @@
+// Scheduling, CPU affinity and memory locking for the real-time thread (init phase only).
+//
+// Each call returns an empty string on success or a one-line explanation of what failed and
+// why (errno text, and the usual remedy), so the caller can log a clear warning and go on: on a
+// machine without CAP_SYS_NICE / CAP_IPC_LOCK the server still runs, just without the guarantee.
+#pragma once
+
+#include <cstddef>
+#include <string>
+
+namespace kudaku::rt {
+
+/// Puts the calling thread under SCHED_FIFO at `priority` (1..99). 0: leave it SCHED_OTHER.
+std::string set_fifo_priority(int priority);
+
+/// Pins the calling thread to CPU `cpu` (>= 0). -1: leave the affinity alone.
+std::string set_cpu_affinity(int cpu);
+
+/// mlockall(MCL_CURRENT | MCL_FUTURE) and glibc tuning so that freed memory is not returned to
+/// the kernel (no trim, no mmap for big blocks): later page faults and munmap calls cannot stall
+/// the tick.
+std::string lock_memory();
+
+/// Touches `bytes` of stack now so the pages exist (and are locked) before the loop runs.
+void prefault_stack(std::size_t bytes = 256 * 1024) noexcept;
+
+/// Names the calling thread (visible in top -H, gdb); at most 15 characters are kept.
+void set_thread_name(const char* name) noexcept;
+
+}  // namespace kudaku::rt

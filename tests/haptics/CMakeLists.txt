@@ -1,0 +1,3 @@
+# tests/haptics: device profiles, command validation, output shaping.
+kudaku_add_test(test_haptics test_device_profile.cpp test_command_validator.cpp test_output_shaper.cpp)
+target_link_libraries(test_haptics PRIVATE kudaku_haptics)

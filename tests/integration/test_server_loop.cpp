@@ -1,0 +1,295 @@
+// ServerLoop driven tick by tick over an in-process loopback domain: the safety contract, the
+// allocation-free tick, topology for late joiners.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <memory>
+
+#include "alloc_probe.hpp"
+#include "app/server_loop.hpp"
+#include "dds/kudaku_dds.hpp"
+
+namespace kudaku::server {
+namespace {
+
+namespace kd = kudaku::dds;
+
+// Distinct per test (tests/dds uses 100 and up).
+enum Domain : dds_domainid_t {
+  kFreeSpace = 60,
+  kContact,
+  kClamp,
+  kDisengaged,
+  kWatchdog,
+  kGarbage,
+  kAllocFree,
+  kLateTopology,
+};
+
+constexpr std::uint32_t kToolId = 1;  // poke.yaml: block is body 0, the tool body 1
+constexpr double kTouchZ = 0.059;     // tool origin height where its tip meets the block [m]
+
+struct Rig {
+  explicit Rig(dds_domainid_t id, std::vector<std::string> sets = {})
+      : domain(id, kd::loopback_config()), participant(domain) {
+    config::ServerConfig cfg = config::load_server_config_file(
+        std::string(KUDAKU_SOURCE_DIR) + "/config/server.yaml", sets);
+    profile = make_profile(cfg.device);
+    loop = std::make_unique<ServerLoop>(cfg, profile,
+                                        load_scene_for_device(cfg.scene, {}, profile), participant);
+    cmd_topic = std::make_unique<kd::Topic<kudaku_ToolCommand>>(participant);
+    fb_topic = std::make_unique<kd::Topic<kudaku_ToolFeedback>>(participant);
+    status_topic = std::make_unique<kd::Topic<kudaku_SimStatus>>(participant);
+    cmd = std::make_unique<kd::Writer<kudaku_ToolCommand>>(*cmd_topic);
+    fb = std::make_unique<kd::Reader<kudaku_ToolFeedback>>(*fb_topic);
+    status = std::make_unique<kd::Reader<kudaku_SimStatus>>(*status_topic);
+    start = loop->world().state().tool_target_position_m[0];
+  }
+
+  void send(double x, double y, double z, bool engaged = true, std::array<double, 4> q = {1, 0, 0, 0},
+            std::uint64_t seq = 0) {
+    kudaku_ToolCommand c{};
+    c.tool_id = kToolId;
+    c.seq = seq != 0 ? seq : ++next_seq;
+    c.client_time_ns = static_cast<std::int64_t>(c.seq);
+    c.position[0] = x;
+    c.position[1] = y;
+    c.position[2] = z;
+    for (int i = 0; i < 4; ++i) c.orientation[i] = q[static_cast<std::size_t>(i)];
+    c.engaged = engaged;
+    ASSERT_EQ(cmd->write(c), DDS_RETCODE_OK);
+    // Local delivery: wait (generously) until the server's reader has it, not a sleep.
+  }
+
+  /// One tick; returns its feedback (waits for the in-process delivery).
+  kudaku_ToolFeedback tick() {
+    loop->tick(0);
+    kudaku_ToolFeedback out{};
+    const dds_time_t deadline = dds_time() + DDS_SECS(10);
+    while (fb->take_latest(out) != 1) {
+      if (dds_time() > deadline) {
+        ADD_FAILURE() << "no feedback";
+        break;
+      }
+      fb->wait(DDS_MSECS(100));
+    }
+    return out;
+  }
+
+  kudaku_SimStatus last_status() {
+    kudaku_SimStatus s{};
+    status->take_latest(s);
+    return s;
+  }
+
+  kd::Domain domain;
+  kd::Participant participant;
+  haptics::DeviceProfile profile;
+  std::unique_ptr<ServerLoop> loop;
+  std::unique_ptr<kd::Topic<kudaku_ToolCommand>> cmd_topic;
+  std::unique_ptr<kd::Topic<kudaku_ToolFeedback>> fb_topic;
+  std::unique_ptr<kd::Topic<kudaku_SimStatus>> status_topic;
+  std::unique_ptr<kd::Writer<kudaku_ToolCommand>> cmd;
+  std::unique_ptr<kd::Reader<kudaku_ToolFeedback>> fb;
+  std::unique_ptr<kd::Reader<kudaku_SimStatus>> status;
+  core::Vec3 start;
+  std::uint64_t next_seq = 0;
+};
+
+double norm3(const double* v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
+
+// Lowers the tool at 0.05 m/s to `z` and holds it there; returns the feedback of the last tick.
+kudaku_ToolFeedback press_to(Rig& r, double z, int hold_ticks) {
+  double cz = r.loop->world().state().tool_target_position_m[0].z();
+  kudaku_ToolFeedback fb{};
+  while (cz > z) {
+    cz = std::max(z, cz - 0.05e-3);
+    r.send(r.start.x(), r.start.y(), cz);
+    fb = r.tick();
+  }
+  for (int i = 0; i < hold_ticks; ++i) {
+    r.send(r.start.x(), r.start.y(), z);
+    fb = r.tick();
+  }
+  return fb;
+}
+
+TEST(ServerLoop, FreeSpaceGivesZeroForceAndEchoesTheSeq) {
+  Rig r(kFreeSpace);
+  kudaku_ToolFeedback fb{};
+  for (int k = 0; k < 200; ++k) {
+    r.send(r.start.x(), r.start.y(), r.start.z());
+    fb = r.tick();
+    EXPECT_EQ(fb.applied_seq, r.next_seq);  // the command received before the tick
+    EXPECT_EQ(fb.tick, static_cast<std::uint64_t>(k + 1));
+    EXPECT_LT(norm3(fb.force), 1e-9);
+    EXPECT_EQ(fb.contact_count, 0u);
+  }
+  EXPECT_EQ(fb.flags, 0u);
+  EXPECT_EQ(fb.applied_client_time_ns, static_cast<std::int64_t>(r.next_seq));
+}
+
+TEST(ServerLoop, InContactTheForcePushesBackAndGrowsWithDepth) {
+  Rig r(kContact);
+  const kudaku_ToolFeedback shallow = press_to(r, kTouchZ - 0.003, 300);
+  const kudaku_ToolFeedback deep = press_to(r, kTouchZ - 0.006, 300);
+  EXPECT_GT(shallow.contact_count, 0u);
+  EXPECT_GT(shallow.force[2], 0.0);  // the tool went down (-z): pushed back up
+  EXPECT_GT(deep.force[2], shallow.force[2]);
+  EXPECT_GT(deep.force[2], 2.0 * std::abs(deep.force[0]));
+  EXPECT_GT(deep.force[2], 2.0 * std::abs(deep.force[1]));
+  EXPECT_LE(norm3(deep.force), r.profile.max_force_n + 1e-9);
+  std::printf("force at 3 mm: %.3f N, at 6 mm: %.3f N\n", shallow.force[2], deep.force[2]);
+}
+
+TEST(ServerLoop, NeverAboveTheClamp) {
+  Rig r(kClamp, {"device.max_force=0.1"});
+  double worst = 0;
+  bool clamped = false;
+  double cz = r.start.z();
+  for (int k = 0; k < 800; ++k) {
+    cz = std::max(kTouchZ - 0.006, cz - 0.05e-3);
+    r.send(r.start.x(), r.start.y(), cz);
+    const kudaku_ToolFeedback fb = r.tick();
+    worst = std::max(worst, norm3(fb.force));
+    clamped = clamped || (fb.flags & kudaku_TOOL_FLAG_CLAMPED);
+  }
+  EXPECT_TRUE(clamped);
+  EXPECT_LE(worst, 0.1 + 1e-12);
+  EXPECT_GT(worst, 0.09);
+}
+
+TEST(ServerLoop, DisengagedGivesZero) {
+  Rig r(kDisengaged);
+  kudaku_ToolFeedback fb = press_to(r, kTouchZ - 0.005, 100);
+  ASSERT_GT(fb.force[2], 0.05);
+  r.send(r.start.x(), r.start.y(), kTouchZ - 0.005, /*engaged=*/false);
+  fb = r.tick();
+  EXPECT_EQ(norm3(fb.force), 0.0);
+  EXPECT_EQ(norm3(fb.torque), 0.0);
+  EXPECT_TRUE(fb.flags & kudaku_TOOL_FLAG_DISENGAGED);
+}
+
+TEST(ServerLoop, WatchdogRampsToZeroWhenCommandsStop) {
+  Rig r(kWatchdog);
+  kudaku_ToolFeedback fb = press_to(r, kTouchZ - 0.005, 100);
+  const double pressed = fb.force[2];
+  ASSERT_GT(pressed, 0.05);
+  // No more commands: 10 ms of full output, then a 10 ms ramp to zero.
+  double prev = pressed;
+  for (int k = 1; k <= 40; ++k) {
+    fb = r.tick();
+    if (k > 11) {
+      EXPECT_TRUE(fb.flags & kudaku_TOOL_FLAG_WATCHDOG) << k;
+      EXPECT_LE(norm3(fb.force), prev + 1e-12) << k;
+    }
+    prev = norm3(fb.force);
+  }
+  EXPECT_EQ(norm3(fb.force), 0.0);
+  EXPECT_EQ(r.loop->watchdog_events(), 1u);
+  r.loop->tick(0);
+  EXPECT_EQ(r.last_status().watchdog_events, 1u);
+}
+
+TEST(ServerLoop, GarbageCommandsAreCountedAndNeverReachThePhysics) {
+  Rig r(kGarbage);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  r.send(r.start.x(), r.start.y(), r.start.z());
+  r.tick();
+  const std::uint64_t good_seq = r.next_seq;
+  r.send(nan, 0, 0.05);
+  kudaku_ToolFeedback fb = r.tick();
+  EXPECT_TRUE(fb.flags & kudaku_TOOL_FLAG_REJECTED_INPUT);
+  EXPECT_EQ(fb.applied_seq, good_seq);
+  r.send(0, inf, 0.05);
+  r.tick();
+  r.send(0, 0, 0.05, true, {0, 0, 0, 0});  // zero quaternion
+  r.tick();
+  r.send(0, 0, 0.05, true, {0.7, 0.7, 0.7, 0});  // far from unit
+  r.tick();
+  r.send(5.0, 0, 0.05);  // outside the workspace
+  r.tick();
+  r.send(0, 0, 0.05, true, {1, 0, 0, 0}, 1);  // stale seq
+  r.tick();
+  // Garbage for a tool that does not exist.
+  kudaku_ToolCommand bogus{};
+  bogus.tool_id = 0;  // the block, not a tool
+  bogus.seq = 99;
+  bogus.orientation[0] = 1;
+  ASSERT_EQ(r.cmd->write(bogus), DDS_RETCODE_OK);
+  r.tick();
+  const core::Vec3 target = r.loop->world().state().tool_target_position_m[0];
+  EXPECT_EQ(target, r.start);  // none of it moved the tool
+  EXPECT_TRUE(r.loop->world().all_finite());
+  r.loop->tick(0);
+  EXPECT_EQ(r.last_status().rejected_commands, 7u);
+  // And it keeps serving a good client.
+  r.send(r.start.x(), r.start.y(), r.start.z() - 0.0005);
+  fb = r.tick();
+  EXPECT_EQ(fb.applied_seq, r.next_seq);
+  EXPECT_FALSE(fb.flags & kudaku_TOOL_FLAG_REJECTED_INPUT);
+}
+
+TEST(ServerLoop, TheTickDoesNotAllocate) {
+  Rig r(kAllocFree, {"state_every=10", "profile_every=50"});
+  r.loop->start_worker();
+  double cz = r.start.z();
+  auto step = [&](bool probe, dds::test::AllocCounts& total) {
+    cz = std::max(kTouchZ - 0.004, cz - 0.05e-3);  // into contact: contacts, the snapshot, all
+    r.send(r.start.x(), r.start.y(), cz);
+    if (probe) {
+      dds::test::AllocProbe p;
+      r.loop->tick(0);
+      total.allocations += p.counts().allocations;
+      total.frees += p.counts().frees;
+    } else {
+      r.loop->tick(0);
+    }
+    kudaku_ToolFeedback fb{};
+    r.fb->take_latest(fb);
+  };
+  dds::test::AllocCounts warm, counted;
+  for (int k = 0; k < 300; ++k) step(false, warm);
+  constexpr int kTicks = 1000;
+  for (int k = 0; k < kTicks; ++k) step(true, counted);
+  r.loop->stop_worker();
+  // The only heap calls seen in the tick are Cyclone's serdata-pool fallbacks inside dds_write
+  // (a try-locked freelist: when the worker thread's BodyState write holds it, the tick's write
+  // mallocs once; docs/protocol.md, "Real-time use"). Each tick makes two writes; allow 1 in 100.
+  EXPECT_LE(counted.allocations, static_cast<std::uint64_t>(kTicks / 100)) << counted.allocations;
+  EXPECT_LE(counted.frees, static_cast<std::uint64_t>(kTicks / 100)) << counted.frees;
+  std::printf("heap calls in %d ticks: %llu allocations, %llu frees\n", kTicks,
+              static_cast<unsigned long long>(counted.allocations),
+              static_cast<unsigned long long>(counted.frees));
+  EXPECT_GT(r.loop->world().tool_wrench(0).contacts, 0u);
+}
+
+TEST(ServerLoop, ALateSubscriberReceivesTheTopology) {
+  Rig r(kLateTopology);
+  for (int k = 0; k < 50; ++k) r.loop->tick(0);
+  // A second participant joining after the server published.
+  kd::Participant late(r.domain);
+  kd::Topic<kudaku_BodyTopology> topic(late);
+  kd::Reader<kudaku_BodyTopology> reader(topic, 8);
+  std::vector<bool> seen(2, false);
+  bool tool_flag = false;
+  const dds_time_t deadline = dds_time() + DDS_SECS(10);
+  while (!(seen[0] && seen[1]) && dds_time() < deadline) {
+    reader.wait(DDS_MSECS(200));
+    if (reader.take_latest_per_key() > 0) {
+      for (const kudaku_BodyTopology& t : reader.latest()) {
+        if (t.body_id < 2) seen[t.body_id] = true;
+        if (t.body_id == kToolId) tool_flag = t.is_tool;
+        EXPECT_EQ(t.rest_lengths._length, t.springs._length);
+      }
+    }
+  }
+  EXPECT_TRUE(seen[0]);
+  EXPECT_TRUE(seen[1]);
+  EXPECT_TRUE(tool_flag);
+}
+
+}  // namespace
+}  // namespace kudaku::server

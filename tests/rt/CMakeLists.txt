@@ -1,0 +1,3 @@
+# tests/rt: the real-time building blocks (clock, histogram, queue, scheduling helpers).
+kudaku_add_test(test_rt test_periodic_clock.cpp test_histogram.cpp test_spsc_queue.cpp test_sched.cpp)
+target_link_libraries(test_rt PRIVATE kudaku_rt)
