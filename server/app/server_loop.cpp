@@ -470,18 +470,21 @@ void ServerLoop::announce_stopping() {
 }
 
 void ServerLoop::write_reply(const kudaku_SimControlRequest& req, bool ok,
-                             const std::string& message) {
-  ClientRecord& rec = clients_[req.client_id];
-  rec.request_id = req.request_id;
-  rec.ok = ok;
-  rec.effective_tick = ok ? world_->state().tick : 0;
-  rec.generation = generation_;
-  rec.message = message;
+                             const std::string& message, bool remember) {
+  const std::uint64_t effective_tick = ok ? world_->state().tick : 0;
+  if (remember) {  // the answer a retry of this request gets
+    ClientRecord& rec = clients_[req.client_id];
+    rec.request_id = req.request_id;
+    rec.ok = ok;
+    rec.effective_tick = effective_tick;
+    rec.generation = generation_;
+    rec.message = message;
+  }
   kudaku_SimControlReply r{};
   copy_text(r.client_id, req.client_id);
   r.request_id = req.request_id;
   r.ok = ok;
-  r.effective_tick = rec.effective_tick;
+  r.effective_tick = effective_tick;
   r.generation = generation_;
   copy_text(r.message, message);
   (void)reply_writer_.write(r);
@@ -492,98 +495,117 @@ void ServerLoop::write_reply(const kudaku_SimControlRequest& req, bool ok,
 }
 
 void ServerLoop::service_control() {
-  if (req_reader_.take_latest_per_key() <= 0) return;
-  for (const kudaku_SimControlRequest& req : req_reader_.latest()) {
-    const std::string client(req.client_id);
-    if (const auto it = clients_.find(client); it != clients_.end()) {
-      const ClientRecord& rec = it->second;
-      if (req.request_id == rec.request_id) {  // a retry: answer again, do not run it twice
-        kudaku_SimControlReply r{};
-        copy_text(r.client_id, client);
-        r.request_id = rec.request_id;
-        r.ok = rec.ok;
-        r.effective_tick = rec.effective_tick;
-        r.generation = rec.generation;
-        copy_text(r.message, rec.message);
-        (void)reply_writer_.write(r);
-        continue;
-      }
-      if (req.request_id < rec.request_id) {
-        write_reply(req, false,
-                    "request_id " + std::to_string(req.request_id) + " is below the last one seen (" +
-                        std::to_string(rec.request_id) + ")");
-        continue;
-      }
+  // Every request, not only the newest per client: a client may queue several (up to the
+  // control preset's depth) between two calls, and each must be carried out and answered, in
+  // the order it sent them. dds_take returns an instance's (a client's) samples oldest first.
+  // The type is fixed-size (bounded strings inline), so it is taken into stack samples.
+  constexpr std::size_t kBatch = 16;
+  kudaku_SimControlRequest batch[kBatch]{};
+  void* ptrs[kBatch];
+  dds_sample_info_t infos[kBatch];
+  for (std::size_t i = 0; i < kBatch; ++i) ptrs[i] = &batch[i];
+  for (;;) {
+    const dds_return_t n = dds_take(req_reader_.handle(), ptrs, infos, kBatch, kBatch);
+    if (n <= 0) return;
+    for (dds_return_t i = 0; i < n; ++i)
+      if (infos[i].valid_data) handle_request(batch[i]);  // else a client left: nothing to do
+    if (static_cast<std::size_t>(n) < kBatch) return;
+  }
+}
+
+void ServerLoop::handle_request(const kudaku_SimControlRequest& req) {
+  const std::string client(req.client_id);
+  if (const auto it = clients_.find(client); it != clients_.end()) {
+    const ClientRecord& rec = it->second;
+    if (req.request_id == rec.request_id) {  // a retry: answer again, do not run it twice
+      kudaku_SimControlReply r{};
+      copy_text(r.client_id, client);
+      r.request_id = rec.request_id;
+      r.ok = rec.ok;
+      r.effective_tick = rec.effective_tick;
+      r.generation = rec.generation;
+      copy_text(r.message, rec.message);
+      (void)reply_writer_.write(r);
+      return;
     }
-    auto stop_command_log = [&] {
-      if (command_log_active_.exchange(false))
-        spdlog::warn("command log: stopped at the scene's rebuild (it covers generation {} only)",
-                     generation_);
-    };
-    switch (req.command) {
-      case kudaku_CONTROL_PAUSE:
-        paused_ = true;
-        write_reply(req, true, "paused");
-        break;
-      case kudaku_CONTROL_RESUME:
-        paused_ = false;
-        write_reply(req, true, "running");
-        break;
-      case kudaku_CONTROL_RESET:
-      case kudaku_CONTROL_LOAD_SCENE: {
-        const bool load = req.command == kudaku_CONTROL_LOAD_SCENE;
-        LoadedScene next;
-        try {
-          if (load) {
-            if (req.argument[0] == '\0') {
-              write_reply(req, false, "LOAD_SCENE needs a scene file path as its argument");
-              break;
-            }
-            next = load_scene_for_device(req.argument, {}, profile_);
-          } else {
-            next = scene_;
+    if (req.request_id < rec.request_id) {
+      // Not remembered: the record must keep the newest request, or a retry of that one
+      // would look new and run a second time.
+      write_reply(req, false,
+                  "request_id " + std::to_string(req.request_id) + " is below the last one seen (" +
+                      std::to_string(rec.request_id) + ")",
+                  /*remember=*/false);
+      return;
+    }
+  }
+  auto stop_command_log = [&] {
+    if (command_log_active_.exchange(false))
+      spdlog::warn("command log: stopped at the scene's rebuild (it covers generation {} only)",
+                   generation_);
+  };
+  switch (req.command) {
+    case kudaku_CONTROL_PAUSE:
+      paused_ = true;
+      write_reply(req, true, "paused");
+      break;
+    case kudaku_CONTROL_RESUME:
+      paused_ = false;
+      write_reply(req, true, "running");
+      break;
+    case kudaku_CONTROL_RESET:
+    case kudaku_CONTROL_LOAD_SCENE: {
+      const bool load = req.command == kudaku_CONTROL_LOAD_SCENE;
+      LoadedScene next;
+      try {
+        if (load) {
+          if (req.argument[0] == '\0') {
+            write_reply(req, false, "LOAD_SCENE needs a scene file path as its argument");
+            break;
           }
-        } catch (const std::exception& e) {
-          write_reply(req, false, e.what());
-          break;
-        }
-        stop_command_log();
-        build(std::move(next));
-        ++generation_;
-        publish_topology();
-        write_reply(req, true,
-                    (load ? "loaded " + scene_.path : std::string("reset")) + ", generation " +
-                        std::to_string(generation_));
-        break;
-      }
-      case kudaku_CONTROL_SET_PARAMETER: {
-        const std::string name(req.argument);
-        const std::string value(req.value);
-        if (name == "state_every") {
-          char* end = nullptr;
-          const long v = std::strtol(value.c_str(), &end, 10);
-          if (end == value.c_str() || *end != '\0' || v < 1 || v > 100000) {
-            write_reply(req, false, "state_every = '" + value + "': an integer in [1, 100000]");
-          } else {
-            config_.state_every_ticks = static_cast<int>(v);
-            write_reply(req, true, "state_every = " + std::to_string(v));
-          }
-        } else if (name == "log_level") {
-          const auto lvl = spdlog::level::from_str(value);
-          if (lvl == spdlog::level::off && value != "off") {
-            write_reply(req, false, "log_level = '" + value + "': trace, debug, info, warn, error");
-          } else {
-            spdlog::set_level(lvl);
-            write_reply(req, true, "log_level = " + value);
-          }
+          next = load_scene_for_device(req.argument, {}, profile_);
         } else {
-          write_reply(req, false, "unknown parameter '" + name + "'; settable: state_every, log_level");
+          next = scene_;
         }
+      } catch (const std::exception& e) {
+        write_reply(req, false, e.what());
         break;
       }
-      default:
-        write_reply(req, false, "unknown command " + std::to_string(static_cast<int>(req.command)));
+      stop_command_log();
+      build(std::move(next));
+      ++generation_;
+      publish_topology();
+      write_reply(req, true,
+                  (load ? "loaded " + scene_.path : std::string("reset")) + ", generation " +
+                      std::to_string(generation_));
+      break;
     }
+    case kudaku_CONTROL_SET_PARAMETER: {
+      const std::string name(req.argument);
+      const std::string value(req.value);
+      if (name == "state_every") {
+        char* end = nullptr;
+        const long v = std::strtol(value.c_str(), &end, 10);
+        if (end == value.c_str() || *end != '\0' || v < 1 || v > 100000) {
+          write_reply(req, false, "state_every = '" + value + "': an integer in [1, 100000]");
+        } else {
+          config_.state_every_ticks = static_cast<int>(v);
+          write_reply(req, true, "state_every = " + std::to_string(v));
+        }
+      } else if (name == "log_level") {
+        const auto lvl = spdlog::level::from_str(value);
+        if (lvl == spdlog::level::off && value != "off") {
+          write_reply(req, false, "log_level = '" + value + "': trace, debug, info, warn, error");
+        } else {
+          spdlog::set_level(lvl);
+          write_reply(req, true, "log_level = " + value);
+        }
+      } else {
+        write_reply(req, false, "unknown parameter '" + name + "'; settable: state_every, log_level");
+      }
+      break;
+    }
+    default:
+      write_reply(req, false, "unknown command " + std::to_string(static_cast<int>(req.command)));
   }
 }
 

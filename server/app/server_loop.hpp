@@ -138,7 +138,9 @@ class ServerLoop {
   void publish_snapshot(const Snapshot& s);
   void publish_profile(const ProfileWindow& w);
   void drain_logs();
-  void write_reply(const kudaku_SimControlRequest& req, bool ok, const std::string& message);
+  void handle_request(const kudaku_SimControlRequest& req);  // one request of service_control()
+  void write_reply(const kudaku_SimControlRequest& req, bool ok, const std::string& message,
+                   bool remember = true);
 
   config::ServerConfig config_;
   haptics::DeviceProfile profile_;

@@ -54,7 +54,13 @@ ShapedOutput OutputShaper::shape(const Vec3& force_n, const Vec3& torque_nm, boo
     out.flags |= kFlagClamped;
   }
   if (clamp_length(f, profile_.max_force_n)) out.flags |= kFlagClamped;
-  if (clamp_length(t, profile_.max_torque_nm)) out.flags |= kFlagClamped;
+  if (profile_.max_torque_nm <= 0.0) {
+    // A device without torque output (3-DOF: Touch, Omni, Falcon): the torque is dropped; that is
+    // what the device is, not a clamp to report every tick.
+    t = {0, 0, 0};
+  } else if (clamp_length(t, profile_.max_torque_nm)) {
+    out.flags |= kFlagClamped;
+  }
 
   const double age_s = static_cast<double>(ticks_since_command) * config_.tick_s;
   if (age_s > config_.watchdog_timeout_s) {

@@ -76,6 +76,20 @@ TEST(OutputShaper, WatchdogRampsToZeroAndCountsOneTrip) {
   EXPECT_EQ(s.watchdog_trips(), 2u);
 }
 
+TEST(OutputShaper, ADeviceWithoutTorqueDropsItWithoutFlaggingAClamp) {
+  const DeviceProfile touch = *builtin_profile("touch");
+  ASSERT_EQ(touch.max_torque_nm, 0.0);
+  OutputShaper s(touch, ShaperConfig{});
+  ShapedOutput o;
+  for (int i = 0; i < 10; ++i) o = s.shape({0.5, 0, 0}, {1e-3, 2e-3, 0}, true, 0);
+  EXPECT_EQ(o.torque_nm, (Vec3{0, 0, 0}));
+  EXPECT_FALSE(o.flags & kFlagClamped);
+  EXPECT_NEAR(o.force_n[0], 0.5, 1e-12);
+  // A force beyond the device's limit is still a clamp.
+  for (int i = 0; i < 10000; ++i) o = s.shape({30, 0, 0}, {0, 0, 0}, true, 0);
+  EXPECT_TRUE(o.flags & kFlagClamped);
+}
+
 TEST(OutputShaper, NonFiniteWrenchGivesZero) {
   OutputShaper s(profile(), ShaperConfig{});
   const double nan = std::numeric_limits<double>::quiet_NaN();

@@ -1,0 +1,13 @@
+# kudaku_client_common: what every client program needs and nothing more: the monotonic clock and
+# absolute-deadline sleeping, small vector/quaternion math, statistics for summaries, stop-signal
+# handling, and the --domain / --dds-config options that open the DDS participant.
+# Headers are included as "kudaku_client/<name>.hpp" (distinct from server/'s "common/...").
+add_library(kudaku_client_common STATIC
+  clock.cpp
+  dds_options.cpp
+  signals.cpp
+  stats.cpp)
+target_include_directories(kudaku_client_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(kudaku_client_common PUBLIC kudaku_dds kudaku_idl CLI11::CLI11
+                      PRIVATE spdlog::spdlog)
+target_compile_features(kudaku_client_common PUBLIC cxx_std_20)

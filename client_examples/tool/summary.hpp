@@ -1,0 +1,132 @@
+// What kudaku-tool measures while it runs, and the summary it prints and writes as JSON.
+// Pure bookkeeping (no clock, no DDS): the client feeds it samples and receive times.
+#pragma once
+
+#include "kudaku_client/stats.hpp"
+#include "kudaku_client/vec.hpp"
+
+#include "kudaku.h"
+
+#include <nlohmann/json.hpp>
+
+#include <array>
+#include <cstdint>
+#include <cstdio>
+#include <string>
+
+namespace kudaku::tool {
+
+/// The ToolFeedback flag bits, in bit order, with their protocol names.
+inline constexpr std::array<std::pair<uint32_t, const char*>, 5> kFlagNames = {{
+    {kudaku_TOOL_FLAG_CLAMPED, "CLAMPED"},
+    {kudaku_TOOL_FLAG_WATCHDOG, "WATCHDOG"},
+    {kudaku_TOOL_FLAG_REJECTED_INPUT, "REJECTED_INPUT"},
+    {kudaku_TOOL_FLAG_DISENGAGED, "DISENGAGED"},
+    {kudaku_TOOL_FLAG_RATE_LIMITED, "RATE_LIMITED"},
+}};
+
+/// "CLAMPED|WATCHDOG", "" for 0; unknown bits as "0x..".
+std::string flag_string(uint32_t flags);
+
+/// Commands the client wrote.
+struct CommandCounters {
+  uint64_t sent = 0;            // written successfully
+  uint64_t write_errors = 0;    // dds_write failed
+  uint64_t disengaged = 0;      // of those sent, with engaged = false
+  uint64_t skipped_deadlines = 0;  // schedule deadlines skipped after late wake-ups
+  uint64_t last_seq = 0;
+  int64_t first_ns = 0;         // client_time_ns of the first and last command
+  int64_t last_ns = 0;
+};
+
+/// Feedback of the client's tool: counts, rate, force, contacts, flags, latency, seq echo.
+class FeedbackStats {
+ public:
+  /// `fb` arrived at `receive_ns` (CLOCK_MONOTONIC); `last_sent_seq` is the newest seq the client
+  /// had written by then (an applied_seq above it is an echo error).
+  void add(const kudaku_ToolFeedback& fb, int64_t receive_ns, uint64_t last_sent_seq) noexcept;
+
+  uint64_t received() const noexcept { return received_; }
+  /// Feedback samples per second between the first and the last one; 0 with fewer than 2.
+  double rate_hz() const noexcept;
+  /// Ticks missing between consecutive samples (tick gaps; a lower tick, e.g. after a reset,
+  /// starts over and is counted in tick_restarts()).
+  uint64_t ticks_lost() const noexcept { return ticks_lost_; }
+  uint64_t tick_restarts() const noexcept { return tick_restarts_; }
+  uint64_t first_tick() const noexcept { return first_tick_; }
+  uint64_t last_tick() const noexcept { return last_tick_; }
+
+  /// |force| [N] over all samples; |torque| [N m].
+  const client::RunningStats& force() const noexcept { return force_; }
+  const client::RunningStats& torque() const noexcept { return torque_; }
+  /// Samples with contact_count > 0, and the largest contact_count.
+  uint64_t contact_ticks() const noexcept { return contact_ticks_; }
+  uint32_t max_contacts() const noexcept { return max_contacts_; }
+
+  /// Command-to-feedback latency: receive time - applied_client_time_ns, taken once per applied
+  /// seq (at the first feedback that echoes it; later ticks re-applying the same command would
+  /// only add the client's own period).
+  const client::LatencyHistogram& latency() const noexcept { return latency_; }
+  int64_t last_latency_ns() const noexcept { return last_latency_ns_; }
+
+  /// Samples with each flag of kFlagNames (same order), and every bit seen.
+  const std::array<uint64_t, kFlagNames.size()>& flag_counts() const noexcept { return flag_counts_; }
+  uint32_t flags_seen() const noexcept { return flags_seen_; }
+
+  uint64_t last_applied_seq() const noexcept { return last_applied_seq_; }
+  /// Samples whose applied_seq went backwards or named a seq the client had not sent.
+  uint64_t seq_echo_errors() const noexcept { return seq_echo_errors_; }
+  /// Samples with applied_seq 0 (the server had applied no command of ours yet).
+  uint64_t no_command_yet() const noexcept { return no_command_yet_; }
+
+  /// The newest sample (undefined while received() == 0).
+  const kudaku_ToolFeedback& last() const noexcept { return last_; }
+
+ private:
+  uint64_t received_ = 0;
+  int64_t first_receive_ns_ = 0, last_receive_ns_ = 0;
+  uint64_t first_tick_ = 0, last_tick_ = 0, ticks_lost_ = 0, tick_restarts_ = 0;
+  client::RunningStats force_, torque_;
+  uint64_t contact_ticks_ = 0;
+  uint32_t max_contacts_ = 0;
+  client::LatencyHistogram latency_{200'000};
+  int64_t last_latency_ns_ = 0;
+  std::array<uint64_t, kFlagNames.size()> flag_counts_{};
+  uint32_t flags_seen_ = 0;
+  uint64_t last_applied_seq_ = 0, seq_echo_errors_ = 0, no_command_yet_ = 0;
+  kudaku_ToolFeedback last_{};
+};
+
+/// The stdin source's counters.
+struct StdinCounters {
+  uint64_t lines = 0;          // lines read (including comments and blanks)
+  uint64_t poses = 0;          // valid pose lines
+  uint64_t bad_lines = 0;      // reported and skipped
+  uint64_t renormalized = 0;   // poses whose quaternion was normalized
+  uint64_t stale_ticks = 0;    // ticks sent disengaged because no fresh line arrived in time
+  uint64_t underruns = 0;      // paced mode: ticks with no queued line (last pose repeated)
+};
+
+struct RunSummary {
+  uint32_t tool_id = 0;
+  std::string motion;          // the motion's describe()
+  double rate_hz = 0;
+  std::string end_reason;      // "motion finished", "duration reached", "interrupted (SIGINT)", ...
+  bool interrupted = false;
+  CommandCounters commands;
+  FeedbackStats feedback;
+  uint64_t feedback_deadline_missed = 0;  // requested_deadline_missed on the feedback reader
+  bool stdin_mode = false;
+  StdinCounters stdin_counters;
+};
+
+/// Wall time [s] from the first to the last command.
+double command_span_s(const CommandCounters& c);
+
+/// The JSON form (documented in docs/devices.md, "The summary"). Units are in the key names.
+nlohmann::json summary_json(const RunSummary& s);
+
+/// The human form, a few lines.
+void print_summary(std::FILE* out, const RunSummary& s);
+
+}  // namespace kudaku::tool

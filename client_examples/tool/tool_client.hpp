@@ -1,0 +1,39 @@
+// The kudaku-tool loop: publishes ToolCommand at a fixed rate with absolute deadlines, receives
+// ToolFeedback of its tool on a second thread, shows a live status line, and returns the summary.
+// main.cpp parses options into ToolOptions; tests call run_tool() directly.
+#pragma once
+
+#include "tool/pose_source.hpp"
+#include "tool/summary.hpp"
+
+#include "dds/kudaku_dds.hpp"
+
+#include <cstdint>
+#include <cstdio>
+#include <stdexcept>
+
+namespace kudaku::tool {
+
+struct ToolOptions {
+  uint32_t tool_id = 0;
+  double rate_hz = 1000.0;              // command rate [Hz]
+  double duration_s = kForever;         // stop after this long [s] (whatever the motion)
+  double disengage_after_s = kForever;  // release the dead-man switch this long after the start
+  bool engaged = true;                  // false: every command goes out disengaged (dry run)
+  double wait_server_s = 10.0;          // wait this long for a ToolCommand reader; 0: do not wait
+  double drain_s = 0.1;                 // after the final command, keep receiving this long [s]
+  std::FILE* status = nullptr;          // live status line (~10 Hz) here; nullptr: none
+};
+
+/// No kudaku-server (no reader of kudaku/ToolCommand) matched within wait_server_s.
+class NoServerError : public std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+/// Runs until the source is done, duration_s passes, or client::stop_requested(); then sends one
+/// final disengaged command, drains feedback for drain_s and returns the summary (end_reason
+/// and interrupted set). Throws NoServerError, or dds::DdsError when an entity cannot be created.
+RunSummary run_tool(const dds::Participant& participant, const ToolOptions& options,
+                    PoseSource& source);
+
+}  // namespace kudaku::tool
