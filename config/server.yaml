@@ -26,6 +26,8 @@ dds:
   domain: 0
   config: cyclonedds.xml       # relative to this file; "" to use CYCLONEDDS_URI
   max_tools: 8
+  command_deadline: 0.020      # [s] deadline QoS requested on ToolCommand (clients offer 20 ms)
+  feedback_deadline: 0.005     # [s] deadline QoS offered on ToolFeedback (clients request 5 ms)
 rt:
   priority: 0                  # SCHED_FIFO 1..99 for the tick thread; 0: SCHED_OTHER
   cpu: -1                      # pin the tick thread to a CPU; -1: no

@@ -131,8 +131,13 @@ ServerLoop::ServerLoop(const config::ServerConfig& config, const haptics::Device
       profile_topic_(participant),
       req_topic_(participant),
       reply_topic_(participant),
-      cmd_reader_(cmd_topic_, static_cast<std::size_t>(config.dds.max_tools)),
-      fb_writer_(fb_topic_),
+      cmd_reader_(cmd_topic_,
+                  dds::Qos(dds::preset_qos(dds::QosPreset::kCommand))
+                      .deadline(static_cast<dds_duration_t>(config.dds.command_deadline_s * 1e9)),
+                  static_cast<std::size_t>(config.dds.max_tools)),
+      fb_writer_(fb_topic_,
+                 dds::Qos(dds::preset_qos(dds::QosPreset::kFeedback))
+                     .deadline(static_cast<dds_duration_t>(config.dds.feedback_deadline_s * 1e9))),
       status_writer_(status_topic_),
       topo_writer_(topo_topic_),
       state_writer_(state_topic_),

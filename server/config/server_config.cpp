@@ -18,6 +18,7 @@ constexpr Range kQuatTol = Range::open_closed(0.0, 0.5);
 constexpr Range kWorkspace = Range::closed(-100.0, 100.0);          // m
 constexpr IntRange kDomain{0, 231};
 constexpr IntRange kMaxTools{1, 256};
+constexpr Range kDeadline = Range::closed(0.001, 10.0);
 constexpr IntRange kPriority{0, 99};
 constexpr IntRange kCpu{-1, 1023};
 
@@ -83,10 +84,13 @@ ServerConfig read(const Field& root) {
     }
   }
   if (const Field f = m.get("dds"); f.present()) {
-    const MapFields d = f.map({"domain", "config", "max_tools"});
+    const MapFields d = f.map({"domain", "config", "max_tools", "command_deadline",
+                               "feedback_deadline"});
     d.read("domain", c.dds.domain_id, kDomain);
     d.read("config", c.dds.config_file, /*allow_empty=*/true);
     d.read("max_tools", c.dds.max_tools, kMaxTools);
+    d.read("command_deadline", c.dds.command_deadline_s, kDeadline, "s");
+    d.read("feedback_deadline", c.dds.feedback_deadline_s, kDeadline, "s");
   }
   if (const Field f = m.get("rt"); f.present()) {
     const MapFields r = f.map({"priority", "cpu", "mlock"});

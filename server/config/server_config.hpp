@@ -36,6 +36,12 @@ struct DdsConfig {
   /// Cyclone configuration file; empty: CYCLONEDDS_URI (or Cyclone's defaults).
   std::string config_file;
   int max_tools = 8;  ///< ToolCommand reader capacity (instances per take)
+  /// Deadline QoS (docs/protocol.md, "QoS"): requested on ToolCommand, offered on ToolFeedback.
+  /// Deadlines match when offered <= requested: a client writer offering 20 ms does not match a
+  /// shorter command deadline, and a client reader requesting 5 ms does not match a longer
+  /// feedback deadline.
+  double command_deadline_s = 0.020;
+  double feedback_deadline_s = 0.005;
 };
 
 struct RtConfig {

@@ -33,6 +33,18 @@ TEST(ServerConfig, OverridesApply) {
   EXPECT_EQ(c.rt.priority, 80);
 }
 
+TEST(ServerConfig, DeadlineQos) {
+  const ServerConfig d = load_server_config_string("", "s.yaml");
+  EXPECT_DOUBLE_EQ(d.dds.command_deadline_s, 0.020);
+  EXPECT_DOUBLE_EQ(d.dds.feedback_deadline_s, 0.005);
+  const ServerConfig c = load_server_config_string(
+      "dds: {command_deadline: 0.05, feedback_deadline: 0.002}\n", "s.yaml");
+  EXPECT_DOUBLE_EQ(c.dds.command_deadline_s, 0.05);
+  EXPECT_DOUBLE_EQ(c.dds.feedback_deadline_s, 0.002);
+  EXPECT_EQ(error_of("dds: {command_deadline: 0}\n"),
+            "server.yaml:1:25: dds.command_deadline = 0: out of range, allowed [0.001, 10] s");
+}
+
 TEST(ServerConfig, ErrorsNameTheFileLineKeyValueAndRange) {
   EXPECT_EQ(error_of("period: 0.5\n"),
             "server.yaml:1:9: period = 0.5: out of range, allowed (0, 0.1] s");

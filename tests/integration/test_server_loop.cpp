@@ -293,3 +293,96 @@ TEST(ServerLoop, ALateSubscriberReceivesTheTopology) {
 
 }  // namespace
 }  // namespace kudaku::server
+
+namespace kudaku::server {
+namespace {
+
+// Two tools in one scene: each is driven by its own commands and gets its own feedback.
+TEST(ServerLoop, SeveralToolsAtOnce) {
+  const std::string dir = ::testing::TempDir();
+  const std::string scene = dir + "/two_tools.yaml";
+  {
+    std::FILE* f = std::fopen(scene.c_str(), "w");
+    ASSERT_NE(f, nullptr);
+    std::fputs(R"(name: two_tools
+materials:
+  block: {k1: 45, k2: 0.45, gamma: 0.01, yield_ratio: 1.2, break_ratio: 1.4}
+  stylus: {k1: 200, k2: 2.0, gamma: 0.01, yield_ratio: 1.5, break_ratio: 2.0}
+bodies:
+  - {name: block, material: block, shape: {box: {masses: [6, 6, 4]}}, position: [0, 0, 0.008165]}
+  - name: left
+    material: stylus
+    shape: {capsule: {radius: 0.01, length: 0.04}}
+    position: [0.0021, -0.0013, 0.07]
+    tool: {}
+  - name: right
+    material: stylus
+    shape: {capsule: {radius: 0.01, length: 0.04}}
+    position: [0.3, 0.0, 0.07]
+    tool: {}
+)", f);
+    std::fclose(f);
+  }
+  kd::Domain domain(69, kd::loopback_config());
+  kd::Participant participant(domain);
+  config::ServerConfig cfg = config::load_server_config_file(
+      std::string(KUDAKU_SOURCE_DIR) + "/config/server.yaml", {});
+  cfg.scene = scene;
+  const haptics::DeviceProfile profile = make_profile(cfg.device);
+  ServerLoop loop(cfg, profile, load_scene_for_device(cfg.scene, {}, profile), participant);
+  ASSERT_EQ(loop.world().model().tools.size(), 2u);
+  kd::Topic<kudaku_ToolCommand> cmd_topic(participant);
+  kd::Topic<kudaku_ToolFeedback> fb_topic(participant);
+  kd::Writer<kudaku_ToolCommand> cmd(cmd_topic);
+  kd::Reader<kudaku_ToolFeedback> fb(fb_topic, 8);
+
+  // Tool 1 ("left", body 1) presses 4 mm into the block; tool 2 ("right", body 2) moves in free
+  // space. Each command carries its own seq range.
+  const double touch_z = 0.059;
+  double z1 = 0.07;
+  std::uint64_t seq = 0;
+  kudaku_ToolFeedback last[3]{};
+  for (int k = 0; k < 900; ++k) {
+    z1 = std::max(touch_z - 0.004, z1 - 0.05e-3);
+    for (const std::uint32_t id : {1u, 2u}) {
+      kudaku_ToolCommand c{};
+      c.tool_id = id;
+      c.seq = (id == 1 ? 1000000 : 2000000) + ++seq;
+      c.position[0] = id == 1 ? 0.0021 : 0.3 + 1e-5 * k;
+      c.position[1] = id == 1 ? -0.0013 : 0.0;
+      c.position[2] = id == 1 ? z1 : 0.07;
+      c.orientation[0] = 1;
+      c.engaged = true;
+      ASSERT_EQ(cmd.write(c), DDS_RETCODE_OK);
+    }
+    loop.tick(0);
+    // Wait for both tools' feedback of this tick.
+    bool got[3] = {false, false, false};
+    const dds_time_t deadline = dds_time() + DDS_SECS(10);
+    while (!(got[1] && got[2])) {
+      ASSERT_LT(dds_time(), deadline) << "feedback of both tools at tick " << k;
+      if (fb.take_latest_per_key() > 0) {
+        for (const kudaku_ToolFeedback& s : fb.latest()) {
+          if (s.tool_id == 1 || s.tool_id == 2) {
+            last[s.tool_id] = s;
+            got[s.tool_id] = s.tick == loop.world().state().tick;
+          }
+        }
+      } else {
+        fb.wait(DDS_MSECS(50));
+      }
+    }
+  }
+  // Each feedback echoes the seq of its own tool's command.
+  EXPECT_GE(last[1].applied_seq, 1000000u);
+  EXPECT_LT(last[1].applied_seq, 2000000u);
+  EXPECT_GE(last[2].applied_seq, 2000000u);
+  // The pressing tool is pushed back up; the free one feels (almost) nothing.
+  EXPECT_GT(last[1].force[2], 0.01);
+  EXPECT_GT(last[1].contact_count, 0u);
+  EXPECT_LT(norm3(last[2].force), 1e-3);
+  EXPECT_EQ(last[2].contact_count, 0u);
+}
+
+}  // namespace
+}  // namespace kudaku::server
