@@ -31,6 +31,24 @@ std::uint32_t cell_hash(const std::array<std::int32_t, 3>& c) {
   return (x * 73856093u) ^ (y * 19349663u) ^ (z * 83492791u);
 }
 
+// Where a tool's commanded pose puts a handle mass (its body-frame offset), and how fast that point
+// moves over the step: the commanded velocity of the coupling.
+struct CommandedPose {
+  CommandedPose(const State& s, std::size_t tool, double h)
+      : pos(s.tool_target_position_m[tool]),
+        pos0(s.tool_previous_position_m[tool]),
+        R(s.tool_target_orientation[tool].toRotationMatrix()),
+        R0(s.tool_previous_orientation[tool].toRotationMatrix()),
+        dt(h) {}
+  Vec3 arm(const Vec3& offset) const { return R * offset; }
+  Vec3 velocity(const Vec3& offset, const Vec3& target) const {
+    return (target - (pos0 + R0 * offset)) / dt;
+  }
+  Vec3 pos, pos0;
+  Mat3 R, R0;
+  double dt;
+};
+
 // Below this length a spring has no usable direction this step (only reachable under extreme
 // crushing); it then contributes neither force nor stiffness.
 constexpr double kMinSpringLength = 1e-12;
@@ -375,14 +393,11 @@ void World::assemble() {
   // moving with the commanded velocity (the pose's change over this step).
   for (std::size_t k = 0; k < model_.tools.size(); ++k) {
     const Model::Tool& tool = model_.tools[k];
-    const Vec3& pos = state_.tool_target_position_m[k];
-    const Mat3 R = state_.tool_target_orientation[k].toRotationMatrix();
-    const Vec3& pos0 = state_.tool_previous_position_m[k];
-    const Mat3 R0 = state_.tool_previous_orientation[k].toRotationMatrix();
+    const CommandedPose pose(state_, k, h);
     for (std::size_t m = 0; m < tool.handle.size(); ++m) {
       const Index i = tool.handle[m];
-      const Vec3 target = pos + R * tool.handle_offset_m[m];
-      const Vec3 target_v = (target - (pos0 + R0 * tool.handle_offset_m[m])) / h;
+      const Vec3 target = pose.pos + pose.arm(tool.handle_offset_m[m]);
+      const Vec3 target_v = pose.velocity(tool.handle_offset_m[m], target);
       force_[i] += tool.k_per_mass * (target - x[i]) + tool.c_per_mass * (target_v - v[i]);
       rhs_[i] -= (h * h * tool.k_per_mass) * v[i];  // h * (df/dx) v with df/dx = -k I
     }
@@ -789,17 +804,14 @@ void World::compute_tool_wrenches() {
   const double h = model_.dt_s;
   for (std::size_t k = 0; k < model_.tools.size(); ++k) {
     const Model::Tool& tool = model_.tools[k];
-    const Vec3& pos = state_.tool_target_position_m[k];
-    const Mat3 R = state_.tool_target_orientation[k].toRotationMatrix();
-    const Vec3& pos0 = state_.tool_previous_position_m[k];
-    const Mat3 R0 = state_.tool_previous_orientation[k].toRotationMatrix();
+    const CommandedPose pose(state_, k, h);
     ToolWrench w;
     w.contacts = tool_wrench_[k].contacts;
     for (std::size_t m = 0; m < tool.handle.size(); ++m) {
       const Index i = tool.handle[m];
-      const Vec3 arm = R * tool.handle_offset_m[m];
-      const Vec3 target = pos + arm;
-      const Vec3 target_v = (target - (pos0 + R0 * tool.handle_offset_m[m])) / h;
+      const Vec3 arm = pose.arm(tool.handle_offset_m[m]);
+      const Vec3 target = pose.pos + arm;
+      const Vec3 target_v = pose.velocity(tool.handle_offset_m[m], target);
       // The reaction on the device: the coupling pulls the device toward the tool.
       const Vec3 f = tool.k_per_mass * (state_.position_m[i] - target) +
                      tool.c_per_mass * (state_.velocity_m_per_s[i] - target_v);
