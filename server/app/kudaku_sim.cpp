@@ -153,6 +153,15 @@ int main(int argc, char** argv) {
     std::cerr << "kudaku-sim: " << e.what() << '\n';
     return 2;
   }
+  // Open the JSON file before the run, so a long run is not lost to an unwritable path.
+  std::ofstream json_file;
+  if (!opt.json_path.empty() && opt.json_path != "-") {
+    json_file.open(opt.json_path);
+    if (!json_file) {
+      std::cerr << "kudaku-sim: cannot write " << opt.json_path << " (nothing was run)\n";
+      return 1;
+    }
+  }
   const double duration =
       opt.duration_s >= 0.0          ? opt.duration_s
       : opt.commands_path.empty()    ? scene.duration_s
@@ -289,9 +298,9 @@ int main(int argc, char** argv) {
     if (opt.json_path == "-") {
       std::cout << j.dump(2) << '\n';
     } else {
-      std::ofstream f(opt.json_path);
-      f << j.dump(2) << '\n';
-      if (!f) {
+      json_file << j.dump(2) << '\n';
+      json_file.flush();
+      if (!json_file) {
         std::cerr << "kudaku-sim: cannot write " << opt.json_path << '\n';
         return 1;
       }
