@@ -29,6 +29,7 @@ pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
 add_subdirectory(server/core)
 add_subdirectory(server/common)
 add_subdirectory(server/config)
+add_subdirectory(server/render)
 add_subdirectory(server/app)
 
 # Parts that are built when present (the DDS contract and adapter, the clients).

@@ -5,10 +5,13 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <string>
@@ -18,6 +21,9 @@
 #include "common/stats.hpp"
 #include "config/scene_loader.hpp"
 #include "core/world.hpp"
+#ifdef KUDAKU_HAVE_RENDER
+#include "render/render.hpp"
+#endif
 
 namespace {
 
@@ -33,7 +39,52 @@ struct Options {
   bool quiet = false;
   bool list_paths = false;
   std::string commands_path;
+  // --snapshot: PNG images of the run.
+  std::string snapshot_dir;
+  double snapshot_every_s = -1.0;
+  std::vector<double> snapshot_at_s;
+  std::string snapshot_size = "800x600";
+  std::string snapshot_view = "35,25";
 };
+
+// The ticks to draw: at --snapshot-at's times, or every --snapshot-every seconds from 0 (and
+// the last tick), or by default the first and the last tick. Sorted, unique.
+std::vector<std::uint64_t> snapshot_ticks(const Options& opt, double dt, std::uint64_t steps) {
+  std::vector<std::uint64_t> ticks;
+  auto to_tick = [dt](double t) { return static_cast<std::uint64_t>(std::llround(t / dt)); };
+  if (!opt.snapshot_at_s.empty()) {
+    for (double t : opt.snapshot_at_s) {
+      const std::uint64_t k = to_tick(t);
+      if (k > steps) {
+        std::cerr << "kudaku-sim: --snapshot-at " << t << " s is past the end of the run ("
+                  << steps * dt << " s); skipped\n";
+        continue;
+      }
+      ticks.push_back(k);
+    }
+  } else if (opt.snapshot_every_s > 0.0) {
+    const std::uint64_t every = std::max<std::uint64_t>(1, to_tick(opt.snapshot_every_s));
+    for (std::uint64_t k = 0; k <= steps; k += every) ticks.push_back(k);
+    ticks.push_back(steps);
+  } else {
+    ticks = {0, steps};
+  }
+  std::sort(ticks.begin(), ticks.end());
+  ticks.erase(std::unique(ticks.begin(), ticks.end()), ticks.end());
+  return ticks;
+}
+
+// Parse "WxH" and "az,el".
+bool parse_size(const std::string& s, int& w, int& h) {
+  char x = 0, extra = 0;
+  return std::sscanf(s.c_str(), "%d%c%d%c", &w, &x, &h, &extra) == 3 && (x == 'x' || x == 'X') &&
+         w > 0 && h > 0 && w <= 16384 && h <= 16384;
+}
+bool parse_view(const std::string& s, double& az, double& el) {
+  char extra = 0;
+  return std::sscanf(s.c_str(), "%lf,%lf%c", &az, &el, &extra) == 2 && std::isfinite(az) &&
+         el >= -90.0 && el <= 90.0;
+}
 
 // A command log of kudaku-server --log-commands: the scene overrides it ran with and, per tick,
 // the commanded pose of each tool before that step.
@@ -122,6 +173,28 @@ int main(int argc, char** argv) {
   app.add_option("--commands", opt.commands_path,
                  "feed the per-tick tool poses of a kudaku-server --log-commands FILE into the "
                  "world (with its scene overrides); the default duration is the file's ticks");
+  auto* snap = app.add_option("--snapshot", opt.snapshot_dir,
+                               "write PNG images of the run into DIR (created if missing), named "
+                               "SCENE_tT.TTT.png; by default at the start and the end")
+                   ->group("Snapshots");
+  auto* snap_every = app.add_option("--snapshot-every", opt.snapshot_every_s,
+                                    "draw every SECONDS of simulated time (and the last step)")
+                         ->check(CLI::PositiveNumber)
+                         ->needs(snap)
+                         ->group("Snapshots");
+  app.add_option("--snapshot-at", opt.snapshot_at_s, "draw at these simulated times, e.g. 0,0.1,0.25")
+      ->delimiter(',')
+      ->check(CLI::NonNegativeNumber)
+      ->needs(snap)
+      ->excludes(snap_every)
+      ->group("Snapshots");
+  app.add_option("--snapshot-size", opt.snapshot_size, "image size WxH (default 800x600)")
+      ->needs(snap)
+      ->group("Snapshots");
+  app.add_option("--snapshot-view", opt.snapshot_view,
+                 "camera azimuth,elevation in degrees (default 35,25; z is up)")
+      ->needs(snap)
+      ->group("Snapshots");
   CLI11_PARSE(app, argc, argv);
 
   if (opt.list_paths) {
@@ -132,6 +205,36 @@ int main(int argc, char** argv) {
     std::cerr << "kudaku-sim: a scene file is required (see --help)\n";
     return 1;
   }
+  const bool snapshots = !opt.snapshot_dir.empty();
+  int snap_width = 0, snap_height = 0;
+  double snap_azimuth = 0.0, snap_elevation = 0.0;
+  if (snapshots) {
+    if (!parse_size(opt.snapshot_size, snap_width, snap_height)) {
+      std::cerr << "kudaku-sim: --snapshot-size: expected WxH, e.g. 800x600\n";
+      return 1;
+    }
+    if (!parse_view(opt.snapshot_view, snap_azimuth, snap_elevation)) {
+      std::cerr << "kudaku-sim: --snapshot-view: expected azimuth,elevation in degrees, e.g. 35,25\n";
+      return 1;
+    }
+#ifndef KUDAKU_HAVE_RENDER
+    std::cerr << "kudaku-sim: --snapshot: this build has no renderer (kudaku_render, cairo)\n";
+    return 1;
+#endif
+    std::error_code ec;
+    std::filesystem::create_directories(opt.snapshot_dir, ec);
+    if (ec || !std::filesystem::is_directory(opt.snapshot_dir)) {
+      std::cerr << "kudaku-sim: --snapshot: cannot create directory " << opt.snapshot_dir << '\n';
+      return 1;
+    }
+  }
+#ifdef KUDAKU_HAVE_RENDER
+  render::RenderOptions snap_opt;
+  snap_opt.width = snap_width;
+  snap_opt.height = snap_height;
+  snap_opt.camera.azimuth_deg = snap_azimuth;
+  snap_opt.camera.elevation_deg = snap_elevation;
+#endif
 
   CommandLog command_log;
   if (!opt.commands_path.empty()) {
@@ -177,6 +280,37 @@ int main(int argc, char** argv) {
     }
   }
   std::size_t next_command = 0;
+
+  // Snapshots: drawn before step 0 and after the steps that reach one of the ticks.
+  std::vector<std::uint64_t> snap_ticks;
+  if (snapshots) snap_ticks = snapshot_ticks(opt, scene.dt_s, steps);
+  std::size_t next_snap = 0;
+  std::vector<std::string> snap_files;
+  bool snap_failed = false;
+  auto take_snapshots = [&]() {
+#ifdef KUDAKU_HAVE_RENDER
+    const std::uint64_t tick = world.state().tick;
+    while (next_snap < snap_ticks.size() && snap_ticks[next_snap] < tick) ++next_snap;
+    if (next_snap >= snap_ticks.size() || snap_ticks[next_snap] != tick || snap_failed) return;
+    ++next_snap;
+    render::Frame frame = render::frame_from_world(world);
+    frame.title = scene.name;
+    char name[64];
+    std::snprintf(name, sizeof name, "_t%.3f.png", static_cast<double>(tick) * scene.dt_s);
+    const std::string path =
+        (std::filesystem::path(opt.snapshot_dir) / (scene.name + name)).string();
+    try {
+      render::write_png(frame, snap_opt, path);
+      snap_files.push_back(path);
+    } catch (const std::exception& e) {
+      std::cerr << "kudaku-sim: --snapshot: " << e.what() << '\n';
+      snap_failed = true;
+    }
+#else
+    (void)next_snap;
+#endif
+  };
+  if (snapshots) take_snapshots();
   std::vector<double> step_us;
   step_us.reserve(steps);
 
@@ -209,6 +343,7 @@ int main(int argc, char** argv) {
     phase_sum.plasticity_us += p.plasticity_us;
     phase_sum.fragments_us += p.fragments_us;
     overflow += p.contact_overflow;
+    if (snapshots) take_snapshots();
     if (!world.all_finite()) {
       non_finite = true;
       break;
@@ -251,6 +386,7 @@ int main(int argc, char** argv) {
   j["state_hash"] = hash;
   j["finite"] = !non_finite;
   j["interrupted"] = g_interrupted.load();
+  if (snapshots) j["snapshots"] = snap_files;
   j["bodies"] = nlohmann::json::array();
   for (core::Index b = 0; b < world.model().bodies.size(); ++b) {
     const core::BodyStats st = world.body_stats(b);
@@ -293,6 +429,7 @@ int main(int argc, char** argv) {
                    b["class"].get<std::string>().c_str());
     }
     std::fprintf(out, "  state hash %s\n", hash.c_str());
+    for (const std::string& f : snap_files) std::fprintf(out, "  snapshot %s\n", f.c_str());
   }
   if (!opt.json_path.empty()) {
     if (opt.json_path == "-") {
@@ -311,5 +448,6 @@ int main(int argc, char** argv) {
               << " (a NaN or Inf position or velocity); the summary shows the state then\n";
     return 3;
   }
+  if (snap_failed) return 1;
   return g_interrupted.load() ? 130 : 0;
 }
