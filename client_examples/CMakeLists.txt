@@ -5,3 +5,4 @@ find_package(spdlog REQUIRED)
 
 add_subdirectory(common)
 add_subdirectory(tool)
+add_subdirectory(recorder)

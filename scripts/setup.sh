@@ -10,6 +10,11 @@ missing=()
 for p in "${wanted[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
+# Node.js and npm run the tests' independent MCAP reader (the npm package @mcap/core). A machine
+# may already have them from another source (e.g. a nodesource build that bundles npm); then
+# Debian's packages would conflict, so they are installed only when the commands are missing.
+command -v node >/dev/null 2>&1 || missing+=(nodejs)
+command -v npm >/dev/null 2>&1 || missing+=(npm)
 if [ ${#missing[@]} -gt 0 ]; then
   echo "kudaku setup: installing ${missing[*]}"
   if [ "$(id -u)" -ne 0 ]; then

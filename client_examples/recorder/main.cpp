@@ -1,0 +1,156 @@
+// kudaku-record: records kudaku's DDS topics into an MCAP file, or finishes a file whose
+// recorder was killed (--recover). docs/recording.md.
+#include "kudaku_client/clock.hpp"
+#include "kudaku_client/dds_options.hpp"
+#include "kudaku_client/signals.hpp"
+#include "recorder/recorder.hpp"
+
+#include <CLI/CLI.hpp>
+#include <unistd.h>
+
+#include <cstdio>
+#include <ctime>
+#include <exception>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace {
+
+using kudaku::recorder::TopicStats;
+
+std::string human_bytes(uint64_t b) {
+  char s[32];
+  if (b >= (1u << 20))
+    std::snprintf(s, sizeof s, "%.1f MiB", static_cast<double>(b) / (1 << 20));
+  else if (b >= 1024)
+    std::snprintf(s, sizeof s, "%.1f KiB", static_cast<double>(b) / 1024);
+  else
+    std::snprintf(s, sizeof s, "%llu B", static_cast<unsigned long long>(b));
+  return s;
+}
+
+std::string default_output() {
+  char s[64];
+  const std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  localtime_r(&t, &tm);
+  std::strftime(s, sizeof s, "kudaku-%Y%m%d-%H%M%S.mcap", &tm);
+  return s;
+}
+
+// Redraws the live table on a terminal: moves the cursor back over the previous drawing.
+void draw_progress(const std::vector<TopicStats>& topics, double seconds, uint64_t file_bytes,
+                   int& lines_drawn) {
+  if (lines_drawn > 0) std::fprintf(stderr, "\x1b[%dF", lines_drawn);
+  int lines = 0;
+  std::fprintf(stderr, "\x1b[2Krecording %.1f s, %s\n", seconds, human_bytes(file_bytes).c_str());
+  ++lines;
+  for (const auto& t : topics) {
+    std::fprintf(stderr, "\x1b[2K  %-26s %10llu msgs %12s  writers %u%s\n", t.topic.c_str(),
+                 static_cast<unsigned long long>(t.messages), human_bytes(t.bytes).c_str(),
+                 t.matched_writers, (t.lost + t.rejected) ? "  DROPS" : "");
+    ++lines;
+  }
+  lines_drawn = lines;
+}
+
+void print_summary(const std::string& path, const std::vector<TopicStats>& topics, double seconds,
+                   uint64_t file_bytes) {
+  std::printf("recorded %.2f s into %s (%s)\n", seconds, path.c_str(),
+              human_bytes(file_bytes).c_str());
+  std::printf("  %-26s %10s %10s %12s %8s %8s\n", "topic", "messages", "rate/s", "bytes", "lost",
+              "rejected");
+  uint64_t total = 0, drops = 0;
+  for (const auto& t : topics) {
+    std::printf("  %-26s %10llu %10.1f %12s %8llu %8llu\n", t.topic.c_str(),
+                static_cast<unsigned long long>(t.messages),
+                seconds > 0 ? static_cast<double>(t.messages) / seconds : 0.0,
+                human_bytes(t.bytes).c_str(), static_cast<unsigned long long>(t.lost),
+                static_cast<unsigned long long>(t.rejected));
+    total += t.messages;
+    drops += t.lost + t.rejected;
+  }
+  std::printf("  total %llu messages (%.1f/s), drops %llu\n",
+              static_cast<unsigned long long>(total),
+              seconds > 0 ? static_cast<double>(total) / seconds : 0.0,
+              static_cast<unsigned long long>(drops));
+}
+
+int recover(const std::vector<std::string>& files) {
+  const auto r = kudaku::recorder::mcap::recover_mcap(files[0], files[1]);
+  std::printf("recovered %s -> %s: %llu messages, %llu channels, %llu schemas from %llu chunks; "
+              "%llu of %llu bytes were complete records%s\n",
+              files[0].c_str(), files[1].c_str(), static_cast<unsigned long long>(r.messages),
+              static_cast<unsigned long long>(r.channels),
+              static_cast<unsigned long long>(r.schemas),
+              static_cast<unsigned long long>(r.chunks),
+              static_cast<unsigned long long>(r.used_bytes),
+              static_cast<unsigned long long>(r.input_bytes),
+              r.was_complete ? " (the input was already complete)" : "");
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"kudaku-record: records kudaku DDS topics into an MCAP file (docs/recording.md)"};
+  std::vector<std::string> patterns;
+  std::string output;
+  double duration = 0;
+  bool quiet = false;
+  std::vector<std::string> recover_files;
+  kudaku::client::DdsOptions dds;
+  app.add_option("--topics", patterns,
+                 "Record only topics matching this glob, on the full name (kudaku/Tool*) or the "
+                 "name without kudaku/ (Sim*). Repeatable. Default: every kudaku topic");
+  app.add_option("-o,--output", output, "MCAP file to write (default kudaku-<date>-<time>.mcap)");
+  app.add_option("--duration", duration, "Stop after this many seconds (0: until Ctrl-C)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_flag("-q,--quiet", quiet, "No live display");
+  app.add_option("--recover", recover_files,
+                 "IN.mcap OUT.mcap: finish a file whose recorder was killed, keeping every "
+                 "complete record, and exit")
+      ->expected(2);
+  kudaku::client::add_dds_options(app, dds);
+  CLI11_PARSE(app, argc, argv);
+
+  try {
+    if (!recover_files.empty()) return recover(recover_files);
+    if (output.empty()) output = default_output();
+
+    kudaku::client::install_stop_handlers();
+    auto session = kudaku::client::open_dds(dds);
+    kudaku::recorder::Recorder recorder(session->participant->handle(), patterns, output);
+    std::fprintf(stderr, "kudaku-record: domain %d (%s), writing %s\n", dds.domain_id,
+                 session->config_source.c_str(), output.c_str());
+
+    const bool live = !quiet && isatty(STDERR_FILENO) == 1;
+    const int64_t start = kudaku::client::monotonic_ns();
+    int64_t next_draw = start;
+    int lines = 0;
+    while (!kudaku::client::stop_requested()) {
+      const int64_t now = kudaku::client::monotonic_ns();
+      if (duration > 0 && static_cast<double>(now - start) >= duration * 1e9) break;
+      recorder.poll(DDS_MSECS(20));
+      if (live && now >= next_draw) {
+        draw_progress(recorder.stats(), static_cast<double>(now - start) * 1e-9,
+                      recorder.file_bytes(), lines);
+        next_draw = now + 500'000'000;
+      }
+    }
+    recorder.poll(0);  // what arrived during the last wait
+    const double seconds =
+        static_cast<double>(kudaku::client::monotonic_ns() - start) * 1e-9;
+    recorder.close();
+    auto stats = recorder.stats();
+    if (live) draw_progress(stats, seconds, recorder.file_bytes(), lines);
+    std::error_code ec;
+    const auto size = std::filesystem::file_size(output, ec);
+    print_summary(output, stats, seconds, ec ? recorder.file_bytes() : size);
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "kudaku-record: %s\n", e.what());
+    return 1;
+  }
+}

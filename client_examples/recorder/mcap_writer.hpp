@@ -1,0 +1,182 @@
+// A small MCAP writer (https://mcap.dev/spec, major version 0), written for kudaku-record.
+//
+// File layout it produces:
+//   Magic Header [Schema|Channel]* (Chunk MessageIndex*)* ... DataEnd
+//   Schema* Channel* Statistics ChunkIndex* SummaryOffset* Footer Magic
+// Schemas and channels are written to the data section (outside chunks) as soon as they are
+// added; messages are gathered into an uncompressed chunk that is written, with one Message
+// Index per channel after it, by flush() or when it reaches chunk_size. Every flush() ends with
+// fflush(), so a process killed with -9 leaves a file whose records up to the last flush are
+// complete (recover_mcap() finishes such a file).
+//
+// CRCs: CRC-32 (IEEE 802.3, reflected, as zlib). DataEnd.data_section_crc covers every byte
+// from the start of the file (leading magic included, as the reference writers do) up to the
+// DataEnd record; Footer.summary_crc covers the summary section, the summary offset section and
+// the footer up to and including summary_offset_start; each chunk carries the CRC of its
+// records.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <cstdio>
+#include <map>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace kudaku::recorder::mcap {
+
+inline constexpr uint8_t kMagic[8] = {0x89, 'M', 'C', 'A', 'P', '0', '\r', '\n'};
+
+enum Opcode : uint8_t {
+  kHeader = 0x01,
+  kFooter = 0x02,
+  kSchema = 0x03,
+  kChannel = 0x04,
+  kMessage = 0x05,
+  kChunk = 0x06,
+  kMessageIndex = 0x07,
+  kChunkIndex = 0x08,
+  kStatistics = 0x0B,
+  kSummaryOffset = 0x0E,
+  kDataEnd = 0x0F,
+};
+
+/// CRC-32 (IEEE) of `data`, continuing from `crc` (0 to start).
+uint32_t crc32(std::span<const uint8_t> data, uint32_t crc = 0) noexcept;
+
+/// Little-endian serialisation into a byte vector.
+class Buffer {
+ public:
+  void u8(uint8_t v) { bytes_.push_back(v); }
+  void u16(uint16_t v) { le(v, 2); }
+  void u32(uint32_t v) { le(v, 4); }
+  void u64(uint64_t v) { le(v, 8); }
+  void str(std::string_view s) {
+    u32(static_cast<uint32_t>(s.size()));
+    raw(s.data(), s.size());
+  }
+  void raw(const void* p, std::size_t n) {
+    const auto* b = static_cast<const uint8_t*>(p);
+    bytes_.insert(bytes_.end(), b, b + n);
+  }
+  /// Writes a record: opcode, uint64 content length, content.
+  void record(uint8_t op, const Buffer& content) {
+    u8(op);
+    u64(content.size());
+    raw(content.data(), content.size());
+  }
+  const uint8_t* data() const noexcept { return bytes_.data(); }
+  std::size_t size() const noexcept { return bytes_.size(); }
+  void clear() noexcept { bytes_.clear(); }
+  std::span<const uint8_t> span() const noexcept { return {bytes_.data(), bytes_.size()}; }
+
+ private:
+  void le(uint64_t v, int n) {
+    for (int i = 0; i < n; ++i) bytes_.push_back(static_cast<uint8_t>(v >> (8 * i)));
+  }
+  std::vector<uint8_t> bytes_;
+};
+
+struct WriterOptions {
+  std::string profile;                    // Header.profile ("" = none)
+  std::string library = "kudaku-record";  // Header.library
+  std::size_t chunk_size = 4u << 20;      // a chunk is written once its records reach this
+};
+
+/// Counts of what a writer has written (for the recorder's display and summary).
+struct WriterStats {
+  uint64_t messages = 0;
+  uint64_t chunks = 0;
+  uint64_t file_bytes = 0;  // bytes handed to the file so far (flushed or buffered by stdio)
+};
+
+/// Writes one MCAP file. Not thread-safe. Errors (cannot open, a failed write) throw
+/// std::runtime_error; the destructor closes the file properly if close() was not called.
+class Writer {
+ public:
+  Writer(const std::string& path, WriterOptions options = {});
+  ~Writer();
+  Writer(const Writer&) = delete;
+  Writer& operator=(const Writer&) = delete;
+
+  /// Adds a Schema record; returns its id (1, 2, ...).
+  uint16_t add_schema(std::string_view name, std::string_view encoding,
+                      std::span<const uint8_t> data);
+  /// Adds a Channel record; returns its id (1, 2, ...).
+  uint16_t add_channel(uint16_t schema_id, std::string_view topic,
+                       std::string_view message_encoding,
+                       const std::map<std::string, std::string>& metadata = {});
+  /// Appends a Message to the open chunk (written when it is full or on flush()).
+  void write_message(uint16_t channel_id, uint32_t sequence, uint64_t log_time,
+                     uint64_t publish_time, std::span<const uint8_t> data);
+  /// Writes the open chunk (if any) and its message indexes, then fflush()es the file.
+  void flush();
+  /// Flushes, writes DataEnd, the summary section, summary offsets, footer and magic; closes.
+  void close();
+
+  const WriterStats& stats() const noexcept { return stats_; }
+  /// Messages written per channel id.
+  const std::map<uint16_t, uint64_t>& channel_counts() const noexcept { return channel_counts_; }
+
+ private:
+  struct SchemaInfo {
+    uint16_t id;
+    std::string name, encoding;
+    std::vector<uint8_t> data;
+  };
+  struct ChannelInfo {
+    uint16_t id, schema_id;
+    std::string topic, encoding;
+    std::map<std::string, std::string> metadata;
+  };
+  struct ChunkIndexInfo {
+    uint64_t start_time, end_time, offset, length;
+    std::map<uint16_t, uint64_t> index_offsets;
+    uint64_t index_length, uncompressed_size;
+  };
+
+  void put(const Buffer& b);  // writes to the file, updating offset and data CRC
+  void put_record(uint8_t op, const Buffer& content);
+  void write_chunk();
+  static void schema_content(Buffer& b, const SchemaInfo& s);
+  static void channel_content(Buffer& b, const ChannelInfo& c);
+
+  WriterOptions options_;
+  std::FILE* file_ = nullptr;
+  uint64_t offset_ = 0;
+  uint32_t data_crc_ = 0;
+  bool in_summary_ = false;  // once DataEnd is written, the data CRC stops
+
+  std::vector<SchemaInfo> schemas_;
+  std::vector<ChannelInfo> channels_;
+  std::vector<ChunkIndexInfo> chunk_indexes_;
+  std::map<uint16_t, uint64_t> channel_counts_;
+  WriterStats stats_;
+  uint64_t start_time_ = 0, end_time_ = 0;
+
+  // The open chunk: its records, and per channel (log_time, offset in records) pairs.
+  Buffer chunk_;
+  std::map<uint16_t, std::vector<std::pair<uint64_t, uint64_t>>> chunk_index_;
+  uint64_t chunk_start_ = 0, chunk_end_ = 0;
+  Buffer scratch_;
+};
+
+/// What recover_mcap() found.
+struct RecoverResult {
+  uint64_t messages = 0;
+  uint64_t schemas = 0;
+  uint64_t channels = 0;
+  uint64_t chunks = 0;
+  uint64_t input_bytes = 0;
+  uint64_t used_bytes = 0;   // bytes of the input that were complete records
+  bool was_complete = false; // the input already had a DataEnd record
+};
+
+/// Reads `in` (an MCAP file, possibly truncated by a killed writer), keeps every complete
+/// record (Schema, Channel, Message, and whole uncompressed Chunks), and writes a finished file
+/// `out` with summary and index. Throws std::runtime_error if `in` is not MCAP or cannot be read.
+RecoverResult recover_mcap(const std::string& in, const std::string& out);
+
+}  // namespace kudaku::recorder::mcap
