@@ -6,3 +6,15 @@ find_package(spdlog REQUIRED)
 add_subdirectory(common)
 add_subdirectory(tool)
 add_subdirectory(recorder)
+add_subdirectory(replay)
+
+# The live viewer needs GLFW and OpenGL (scripts/packages.txt: libglfw3-dev, libgl-dev); without
+# them the other clients still build.
+find_package(glfw3 3.3 QUIET)
+set(OpenGL_GL_PREFERENCE GLVND)
+find_package(OpenGL QUIET)
+if(glfw3_FOUND AND OpenGL_FOUND)
+  add_subdirectory(viewer)
+else()
+  message(STATUS "kudaku-view skipped: GLFW 3.3 or OpenGL not found (install libglfw3-dev libgl-dev)")
+endif()

@@ -1,10 +1,12 @@
 # kudaku_client_common: what every client program needs and nothing more: the monotonic clock and
 # absolute-deadline sleeping, small vector/quaternion math, statistics for summaries, stop-signal
-# handling, and the --domain / --dds-config options that open the DDS participant.
+# handling, the --domain / --dds-config options that open the DDS participant, and a small
+# MCAP reader (kudaku-replay, tests).
 # Headers are included as "kudaku_client/<name>.hpp" (distinct from server/'s "common/...").
 add_library(kudaku_client_common STATIC
   clock.cpp
   dds_options.cpp
+  mcap_reader.cpp
   signals.cpp
   stats.cpp)
 target_include_directories(kudaku_client_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -1,0 +1,212 @@
+// kudaku-replay: republishes an MCAP recording of kudaku-record on DDS with its original timing
+// (log_time differences, scaled by --rate), from an offset, for a topic subset, optionally
+// looped; Ctrl-Z (SIGTSTP) toggles pause, SIGCONT resumes. docs/recording.md, "Replay".
+#include "kudaku_client/clock.hpp"
+#include "kudaku_client/dds_options.hpp"
+#include "kudaku_client/mcap_reader.hpp"
+#include "kudaku_client/signals.hpp"
+#include "replayer.hpp"
+
+#include <CLI/CLI.hpp>
+#include <signal.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <exception>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace {
+
+using kudaku::client::monotonic_ns;
+
+std::atomic<bool> g_paused{false};
+
+extern "C" void on_tstp(int) { g_paused.store(!g_paused.load()); }
+extern "C" void on_cont(int) { g_paused.store(false); }
+
+void install_pause_handlers() {
+  struct sigaction sa{};
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESTART;
+  sa.sa_handler = on_tstp;
+  ::sigaction(SIGTSTP, &sa, nullptr);
+  sa.sa_handler = on_cont;
+  ::sigaction(SIGCONT, &sa, nullptr);
+}
+
+struct TopicCount {
+  uint64_t messages = 0, bytes = 0, errors = 0;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"kudaku-replay: republishes an MCAP recording of kudaku-record on DDS with its "
+               "original timing (docs/recording.md)"};
+  std::string file_path;
+  double rate = 1.0, from = 0.0, wait_readers_s = 0.0;
+  std::vector<std::string> patterns;
+  bool loop = false, quiet = false;
+  kudaku::client::DdsOptions dds;
+  app.add_option("FILE", file_path, "MCAP file written by kudaku-record")->required();
+  app.add_option("--rate", rate, "Speed factor: 2 plays twice as fast, 0.5 at half speed")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--from", from, "Start this many seconds after the recording's first message")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--topics", patterns,
+                 "Replay only topics matching this glob, on the full name (kudaku/Tool*) or the "
+                 "name without kudaku/ (Sim*). Repeatable. Default: every recorded kudaku topic")
+      ->allow_extra_args(false);  // one glob per --topics, so FILE may follow it
+  app.add_flag("--loop", loop, "Start again from --from after the last message, until Ctrl-C");
+  app.add_option("--wait-readers", wait_readers_s,
+                 "Before publishing, wait up to this many seconds until every topic's writer has "
+                 "a matched reader (0: start at once)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_flag("-q,--quiet", quiet, "No progress line");
+  kudaku::client::add_dds_options(app, dds);
+  CLI11_PARSE(app, argc, argv);
+
+  try {
+    const auto file = kudaku::client::mcap::read_file(file_path);
+    const auto plan = kudaku::replay::make_plan(file, patterns, from);
+    if (file.truncated)
+      std::fprintf(stderr, "kudaku-replay: %s has no summary (killed recorder?); replaying its "
+                   "complete records (kudaku-record --recover finishes it)\n", file_path.c_str());
+    if (plan.topics.empty()) {
+      std::fprintf(stderr, "kudaku-replay: no recorded message of a kudaku topic matches --topics / --from\n");
+      return 1;
+    }
+    kudaku::client::install_stop_handlers();
+    install_pause_handlers();
+    auto session = kudaku::client::open_dds(dds);
+    std::vector<std::unique_ptr<kudaku::replay::CdrWriter>> writers;
+    for (const auto& t : plan.topics)
+      writers.push_back(
+          std::make_unique<kudaku::replay::CdrWriter>(session->participant->handle(), t));
+    std::fprintf(stderr, "kudaku-replay: domain %d (%s), %s: %zu messages of %zu topics, "
+                 "%.3f s recorded, from %.3f s, rate %g%s\n",
+                 dds.domain_id, session->config_source.c_str(), file_path.c_str(),
+                 plan.steps.size(), plan.topics.size(),
+                 static_cast<double>(plan.file_end - plan.file_start) * 1e-9, from, rate,
+                 loop ? ", looped" : "");
+
+    if (wait_readers_s > 0) {
+      const int64_t until = monotonic_ns() + static_cast<int64_t>(wait_readers_s * 1e9);
+      auto all_matched = [&] {
+        return std::all_of(writers.begin(), writers.end(),
+                           [](const auto& w) { return w->matched_readers() > 0; });
+      };
+      while (!all_matched() && monotonic_ns() < until && !kudaku::client::stop_requested())
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      if (!all_matched())
+        std::fprintf(stderr, "kudaku-replay: not every topic has a reader after %.1f s; "
+                     "publishing anyway\n", wait_readers_s);
+      // The readers' side discovers the writers about when they match here: give it a moment
+      // so the first best-effort samples are not dropped as coming from an unknown writer.
+      std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    }
+
+    const bool live = !quiet && isatty(STDERR_FILENO) == 1;
+    std::vector<TopicCount> counts(writers.size());
+    const uint64_t first = plan.steps.empty() ? plan.file_start : plan.steps.front().log_time;
+    const uint64_t last = plan.steps.empty() ? first : plan.steps.back().log_time;
+    const double span_s = static_cast<double>(last - first) * 1e-9 / rate;
+    const int64_t run_start = monotonic_ns();
+    int64_t next_draw = run_start, paused_total = 0, max_late = 0;
+    uint64_t loops = 0, published = 0;
+    bool paused_shown = false;
+    auto draw = [&](int64_t base, bool paused) {
+      const double pos = static_cast<double>(monotonic_ns() - base) * 1e-9;
+      std::fprintf(stderr, "\r\x1b[2K%s %.1f / %.1f s  loop %llu  %llu msgs published",
+                   paused ? "PAUSED (Ctrl-Z resumes)" : "replaying", std::min(pos, span_s),
+                   span_s, static_cast<unsigned long long>(loops + 1),
+                   static_cast<unsigned long long>(published));
+    };
+
+    while (!kudaku::client::stop_requested()) {
+      int64_t base = monotonic_ns();  // when `first` is due
+      for (const auto& step : plan.steps) {
+        const int64_t offset =
+            static_cast<int64_t>(static_cast<double>(step.log_time - first) / rate);
+        for (;;) {  // wait for the due time; pauses shift the schedule
+          if (kudaku::client::stop_requested()) break;
+          const int64_t now = monotonic_ns();
+          if (g_paused.load()) {
+            if (live && (!paused_shown || now >= next_draw)) {
+              draw(base, true);
+              next_draw = now + 500'000'000;
+              paused_shown = true;
+            }
+            std::this_thread::sleep_for(std::chrono::milliseconds(20));
+            const int64_t slept = monotonic_ns() - now;
+            base += slept;
+            paused_total += slept;
+            continue;
+          }
+          paused_shown = false;
+          const int64_t due = base + offset;
+          if (now >= due) {
+            max_late = std::max(max_late, now - due);
+            break;
+          }
+          kudaku::client::sleep_until_ns(std::min(due, now + 50'000'000));
+        }
+        if (kudaku::client::stop_requested()) break;
+        const auto& m = file.messages[step.message];
+        const auto data = file.data(m);
+        auto& c = counts[step.writer];
+        if (writers[step.writer]->write(data) == DDS_RETCODE_OK) {
+          ++c.messages;
+          c.bytes += data.size();
+          ++published;
+        } else {
+          ++c.errors;
+        }
+        if (live) {
+          const int64_t now = monotonic_ns();
+          if (now >= next_draw) {
+            draw(base, false);
+            next_draw = now + 500'000'000;
+          }
+        }
+      }
+      if (kudaku::client::stop_requested()) break;
+      ++loops;
+      if (!loop || plan.steps.empty()) break;
+    }
+    for (const auto& w : writers) w->wait_for_acks(DDS_SECS(5));
+    const double wall = static_cast<double>(monotonic_ns() - run_start) * 1e-9;
+    if (live) std::fprintf(stderr, "\r\x1b[2K");
+    std::printf("replayed %s: %llu messages in %.2f s (%llu complete pass%s, paused %.2f s, "
+                "latest send %.2f ms after its time)%s\n",
+                file_path.c_str(), static_cast<unsigned long long>(published), wall,
+                static_cast<unsigned long long>(loops), loops == 1 ? "" : "es",
+                static_cast<double>(paused_total) * 1e-9, static_cast<double>(max_late) * 1e-6,
+                kudaku::client::stop_requested() ? " (stopped)" : "");
+    std::printf("  %-26s %10s %12s %8s %8s\n", "topic", "messages", "bytes", "errors",
+                "readers");
+    uint64_t errors = 0;
+    for (std::size_t i = 0; i < writers.size(); ++i) {
+      std::printf("  %-26s %10llu %12llu %8llu %8u\n", writers[i]->topic().c_str(),
+                  static_cast<unsigned long long>(counts[i].messages),
+                  static_cast<unsigned long long>(counts[i].bytes),
+                  static_cast<unsigned long long>(counts[i].errors),
+                  writers[i]->matched_readers());
+      errors += counts[i].errors;
+    }
+    if (plan.skipped_other_channels > 0)
+      std::printf("  %llu messages of other topics not replayed\n",
+                  static_cast<unsigned long long>(plan.skipped_other_channels));
+    return errors > 0 ? 2 : 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "kudaku-replay: %s\n", e.what());
+    return 1;
+  }
+}

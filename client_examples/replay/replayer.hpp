@@ -1,0 +1,68 @@
+// The publishing side of kudaku-replay: one DDS writer per recorded kudaku topic that writes a
+// recorded sample's CDR bytes unchanged (Cyclone's serdata interface, dds_writecdr), and the
+// replay schedule (which messages, when).
+#pragma once
+
+#include "dds/kudaku_dds.hpp"
+#include "kudaku_client/mcap_reader.hpp"
+
+#include <dds/dds.h>
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+struct ddsi_sertype;
+
+namespace kudaku::replay {
+
+/// A writer of one kudaku topic that publishes serialized samples (4-byte encapsulation header
+/// then XCDR, exactly as kudaku-record stores them).
+class CdrWriter {
+ public:
+  /// Throws std::runtime_error for a topic name that is not one of idl/kudaku.idl's.
+  CdrWriter(dds_entity_t participant, const std::string& topic);
+  ~CdrWriter();
+  CdrWriter(const CdrWriter&) = delete;
+  CdrWriter& operator=(const CdrWriter&) = delete;
+
+  /// Writes one serialized sample. DDS_RETCODE_BAD_PARAMETER for bytes Cyclone cannot
+  /// deserialize into this topic's type (it validates them), otherwise dds_writecdr's result.
+  dds_return_t write(std::span<const uint8_t> cdr);
+  uint32_t matched_readers() const;
+  bool reliable() const noexcept { return reliable_; }
+  /// Waits until reliable readers acknowledged everything (no-op for best-effort).
+  void wait_for_acks(dds_duration_t timeout) const;
+  const std::string& topic() const noexcept { return topic_; }
+
+ private:
+  std::string topic_;
+  bool reliable_ = false;
+  dds::Entity topic_entity_;
+  dds::Entity writer_;
+  const ddsi_sertype* sertype_ = nullptr;
+};
+
+/// One message to publish: its index in File::messages and its writer.
+struct Step {
+  std::size_t message;
+  std::size_t writer;
+  uint64_t log_time;
+};
+
+/// The messages a replay publishes, in log_time order: those of the selected kudaku `cdr`
+/// channels with log_time >= first log_time of the file + from_seconds.
+struct Plan {
+  std::vector<std::string> topics;     // one writer each: the selected topics with messages
+  std::vector<Step> steps;
+  uint64_t file_start = 0;             // first log_time in the file
+  uint64_t file_end = 0;               // last log_time in the file
+  uint64_t skipped_other_channels = 0; // messages of unselected or non-kudaku channels
+};
+
+Plan make_plan(const client::mcap::File& file, const std::vector<std::string>& patterns,
+               double from_seconds);
+
+}  // namespace kudaku::replay

@@ -1,0 +1,252 @@
+// kudaku-view --screenshot under Xvfb (software OpenGL) against a real kudaku-server: the PNG is
+// not blank and shows elastic (cyan) springs for the poke scene and yielded (red) springs for the
+// crush drop; without a server it shows the waiting state and no springs. Fails (never skips)
+// when Xvfb is missing.
+#include <cairo.h>
+#include <gtest/gtest.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdint>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+const std::string kSrc = KUDAKU_SOURCE_DIR;
+
+// Loopback domain ids of tests/viewer: config/cyclonedds.xml has ports up to 231 and 200-229 are
+// taken, so 230 and 231 are shared with tests/replay; a discovery tag per test (tagged_config())
+// keeps the processes of different tests from seeing each other.
+constexpr int kDomainPoke = 230, kDomainCrush = 231;
+
+// A child process with stdout+stderr in `log`; killed (SIGTERM, then SIGKILL) on destruction.
+class Child {
+ public:
+  Child(std::vector<std::string> argv, const std::string& log, const std::string& display = "") {
+    pid_ = ::fork();
+    if (pid_ == 0) {
+      const int fd = ::creat(log.c_str(), 0644);
+      if (fd >= 0) {
+        ::dup2(fd, 1);
+        ::dup2(fd, 2);
+      }
+      if (!display.empty()) ::setenv("DISPLAY", display.c_str(), 1);
+      std::vector<char*> a;
+      for (auto& s : argv) a.push_back(s.data());
+      a.push_back(nullptr);
+      ::execv(a[0], a.data());
+      ::_exit(127);
+    }
+  }
+  ~Child() { stop(); }
+  bool running() {
+    if (pid_ <= 0) return false;
+    int st = 0;
+    if (::waitpid(pid_, &st, WNOHANG) == pid_) {
+      status_ = st;
+      pid_ = -1;
+      return false;
+    }
+    return true;
+  }
+  // Waits up to `timeout_s` for the exit; returns the exit code, or -1 (then it is killed).
+  int wait(double timeout_s) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    while (running()) {
+      if (std::chrono::steady_clock::now() > end) {
+        stop();
+        return -1;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return WIFEXITED(status_) ? WEXITSTATUS(status_) : -1;
+  }
+  void stop() {
+    if (!running()) return;
+    ::kill(pid_, SIGTERM);
+    for (int i = 0; i < 150 && running(); ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    if (running()) {
+      ::kill(pid_, SIGKILL);
+      ::waitpid(pid_, &status_, 0);
+      pid_ = -1;
+    }
+  }
+
+ private:
+  pid_t pid_ = -1;
+  int status_ = 0;
+};
+
+std::string slurp(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+// An Xvfb on the first free display number from `first` (no TCP, software GL via Mesa).
+struct Xvfb {
+  std::unique_ptr<Child> child;
+  std::string display;
+  explicit Xvfb(int first, const std::string& dir) {
+    for (int n = first; n < first + 40 && display.empty(); ++n) {
+      const std::string lock = "/tmp/.X" + std::to_string(n) + "-lock";
+      const std::string sock = "/tmp/.X11-unix/X" + std::to_string(n);
+      if (fs::exists(lock) || fs::exists(sock)) continue;
+      child = std::make_unique<Child>(
+          std::vector<std::string>{KUDAKU_XVFB, ":" + std::to_string(n), "-screen", "0",
+                                   "1280x1024x24", "-nolisten", "tcp", "-noreset"},
+          dir + "/xvfb.log");
+      for (int i = 0; i < 500 && child->running(); ++i) {
+        if (fs::exists(sock)) {
+          display = ":" + std::to_string(n);
+          break;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      }
+      if (display.empty()) child.reset();
+    }
+  }
+};
+
+struct Counts {
+  int width = 0, height = 0;
+  long non_background = 0, cyan = 0, red = 0, yellow = 0;
+};
+
+bool near(uint32_t px, int r, int g, int b, int tol) {
+  const int pr = (px >> 16) & 255, pg = (px >> 8) & 255, pb = px & 255;
+  return std::abs(pr - r) <= tol && std::abs(pg - g) <= tol && std::abs(pb - b) <= tol;
+}
+
+// Pixel counts of the PNG above its bottom 40 rows (where the legend's colour swatches are).
+Counts count_colours(const std::string& png) {
+  Counts c;
+  cairo_surface_t* s = cairo_image_surface_create_from_png(png.c_str());
+  if (cairo_surface_status(s) != CAIRO_STATUS_SUCCESS) {
+    cairo_surface_destroy(s);
+    return c;
+  }
+  c.width = cairo_image_surface_get_width(s);
+  c.height = cairo_image_surface_get_height(s);
+  const int stride = cairo_image_surface_get_stride(s);
+  const unsigned char* d = cairo_image_surface_get_data(s);
+  for (int y = 0; y < c.height - 40; ++y)
+    for (int x = 0; x < c.width; ++x) {
+      const uint32_t px = *reinterpret_cast<const uint32_t*>(d + y * stride + 4 * x) & 0xffffff;
+      // The colours of server/render/render.hpp, as kudaku-view draws them.
+      if (!near(px, 20, 23, 28, 6)) ++c.non_background;
+      if (near(px, 0, 199, 209, 30)) ++c.cyan;     // kElasticColour (0, .78, .82)
+      if (near(px, 235, 31, 26, 30)) ++c.red;      // kYieldedColour (.92, .12, .10)
+      if (near(px, 255, 204, 51, 30)) ++c.yellow;  // the "waiting for server" title
+    }
+  cairo_surface_destroy(s);
+  return c;
+}
+
+class ViewerScreenshot : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ASSERT_STRNE(KUDAKU_XVFB, "")
+        << "Xvfb not found: install xvfb and xauth (scripts/packages.txt) and re-run cmake";
+    dir_ = (fs::temp_directory_path() /
+            ("kudaku_viewer_" + std::string(::testing::UnitTest::GetInstance()
+                                                ->current_test_info()
+                                                ->name()) +
+             "_" + std::to_string(::getpid())))
+               .string();
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    // config/cyclonedds.xml with a discovery tag of this test: only participants with the same
+    // tag discover each other.
+    std::string c = slurp(kSrc + "/config/cyclonedds.xml");
+    const auto at = c.find("<Discovery>");
+    ASSERT_NE(at, std::string::npos);
+    c.replace(at, 11, "<Discovery><Tag>kudaku-viewer-test-" + std::to_string(::getpid()) +
+                          "-" + std::to_string(reinterpret_cast<std::uintptr_t>(this)) + "</Tag>");
+    dds_config_ = dir_ + "/cyclonedds.xml";
+    std::ofstream(dds_config_) << c;
+  }
+  void TearDown() override {
+    if (!HasFailure()) fs::remove_all(dir_);
+    else std::cerr << "logs and screenshot kept in " << dir_ << "\n";
+  }
+
+  // Runs kudaku-view --screenshot on `display`; returns its exit code.
+  int screenshot(const std::string& display, int domain, double after_s, const std::string& png) {
+    Child view({KUDAKU_VIEW_BIN, "--domain", std::to_string(domain), "--dds-config", dds_config_,
+                "--screenshot", png, "--after", std::to_string(after_s)},
+               dir_ + "/view.log", display);
+    const int rc = view.wait(after_s + 60);
+    view_log_ = slurp(dir_ + "/view.log");
+    std::cerr << view_log_;
+    return rc;
+  }
+
+  std::unique_ptr<Child> server(int domain, const std::string& scene) {
+    std::vector<std::string> a{KUDAKU_SERVER_BIN, "--config", kSrc + "/config/server.yaml",
+                               "--domain", std::to_string(domain), "--dds-config", dds_config_};
+    if (!scene.empty()) a.insert(a.end(), {"--scene", kSrc + "/config/scenes/" + scene});
+    auto c = std::make_unique<Child>(a, dir_ + "/server.log");
+    // Ready when it logs "running:" (its tick loop has started).
+    for (int i = 0; i < 1500 && c->running(); ++i) {
+      if (slurp(dir_ + "/server.log").find("] running:") != std::string::npos) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    EXPECT_TRUE(c->running()) << slurp(dir_ + "/server.log");
+    return c;
+  }
+
+  std::string dir_, dds_config_, view_log_;
+};
+
+TEST_F(ViewerScreenshot, WaitingForServerThenElasticSprings) {
+  Xvfb x(99, dir_);
+  ASSERT_FALSE(x.display.empty()) << "Xvfb did not start: " << slurp(dir_ + "/xvfb.log");
+
+  const std::string waiting = dir_ + "/waiting.png";
+  ASSERT_EQ(screenshot(x.display, kDomainPoke, 1.0, waiting), 0);
+  const Counts w = count_colours(waiting);
+  ASSERT_EQ(w.width, 1024);
+  EXPECT_GT(w.non_background, 10000) << "blank";
+  EXPECT_GT(w.yellow, 200) << "no 'waiting for server' title";
+  EXPECT_EQ(w.cyan, 0);
+  EXPECT_NE(view_log_.find("waiting for server, 0 bodies"), std::string::npos);
+
+  auto srv = server(kDomainPoke, "");  // server.yaml's scene: poke
+  const std::string live = dir_ + "/poke.png";
+  ASSERT_EQ(screenshot(x.display, kDomainPoke, 2.0, live), 0);
+  const Counts c = count_colours(live);
+  EXPECT_GT(c.non_background, 10000) << "blank";
+  EXPECT_GT(c.cyan, 1000) << "no elastic (cyan) springs";
+  EXPECT_NE(view_log_.find("server live, 2 bodies"), std::string::npos) << "not live";
+}
+
+TEST_F(ViewerScreenshot, CrushDropShowsYieldedSprings) {
+  Xvfb x(140, dir_);
+  ASSERT_FALSE(x.display.empty()) << "Xvfb did not start: " << slurp(dir_ + "/xvfb.log");
+  auto srv = server(kDomainCrush, "classes/crush.yaml");
+  const std::string png = dir_ + "/crush.png";
+  ASSERT_EQ(screenshot(x.display, kDomainCrush, 2.0, png), 0);
+  const Counts c = count_colours(png);
+  EXPECT_GT(c.non_background, 10000) << "blank";
+  EXPECT_GT(c.red, 1000) << "no yielded (red) springs";
+  EXPECT_GT(c.cyan, 100) << "no elastic (cyan) springs";
+  EXPECT_NE(view_log_.find("server live, 1 bodies"), std::string::npos) << "not live";
+}
+
+}  // namespace
