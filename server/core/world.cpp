@@ -255,6 +255,9 @@ void World::set_state(const State& s) {
     throw std::invalid_argument("state does not match the model's sizes");
   }
   state_ = s;
+  // Tool contact pairs carry from one contact phase to the next solve; for a restored state they
+  // are found again in its first step (that step has no tool contact springs).
+  tool_pair_count_ = 0;
   refresh_drives();
   for (Index i = 0; i < n; ++i) {
     std::uint8_t c = 0;
@@ -273,6 +276,11 @@ void World::set_tool_target(Index tool, const Vec3& position_m, const Quat& orie
 
 void World::step() {
   const auto t_start = Clock::now();
+  if (model_.mass_count() == 0) {  // an empty scene: only time passes
+    ++state_.tick;
+    profile_ = StepProfile{};
+    return;
+  }
   profile_ = StepProfile{};
   broken_event_count_ = 0;
   for (ToolWrench& w : tool_wrench_) w.contacts = 0;

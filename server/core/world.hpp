@@ -143,7 +143,8 @@ class World {
 
   const Model& model() const { return model_; }
   const State& state() const { return state_; }
-  /// For restoring a saved state; sizes must match the model.
+  /// For restoring a saved state; sizes must match the model. Tool contacts are found again in the
+  /// first step after it (see set_state in world.cpp).
   void set_state(const State& s);
   const StepProfile& profile() const { return profile_; }
 

@@ -321,6 +321,14 @@ TEST(World, DriveLetsGoAfterItsDuration) {
   for (Index i = 0; i < w.model().mass_count(); ++i) EXPECT_FALSE(w.held_by_drive(i));
 }
 
+TEST(World, AnEmptySceneSteps) {
+  World w{SceneDesc{}};
+  for (int k = 0; k < 3; ++k) w.step();
+  EXPECT_EQ(w.state().tick, 3u);
+  EXPECT_TRUE(w.all_finite());
+  EXPECT_EQ(w.kinetic_energy_j(), 0.0);
+}
+
 TEST(World, SpringCountsTrackBreaks) {
   World w = spinning_world(1.01, 1.03);
   for (int k = 0; k < 200; ++k) w.step();
