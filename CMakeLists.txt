@@ -31,6 +31,7 @@ add_subdirectory(server/common)
 add_subdirectory(server/config)
 add_subdirectory(server/render)
 add_subdirectory(server/app)
+add_subdirectory(tools)
 
 # Parts that are built when present (the DDS contract and adapter, the clients).
 set(optional_dirs idl server/dds server/rt server/haptics)

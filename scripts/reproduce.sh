@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# Regenerates every image of docs/reproduction.md into docs/images/, from the project's own
+# programs: kudaku-sim --snapshot (Fig. 6 analog, pattern strips) and tools/kudaku-map-image (the
+# drop-test maps); prints the measured pattern table (tools/kudaku-patterns) and the map grids.
+#
+#   scripts/reproduce.sh            # builds the three programs in build/ first
+#   BUILD=/path/to/build scripts/reproduce.sh   (NO_BUILD=1: do not build)
+# SIM, MAP and PATTERNS override the programs' paths. Deterministic: the same build gives the
+# same PNG bytes.
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+BUILD="${BUILD:-$ROOT/build}"
+SIM="${SIM:-$BUILD/server/app/kudaku-sim}"
+MAP="${MAP:-$BUILD/tools/kudaku-map-image}"
+PATTERNS="${PATTERNS:-$BUILD/tools/kudaku-patterns}"
+OUT="$ROOT/docs/images"
+SIZE=400x300
+
+if [[ -z "${NO_BUILD:-}" && ( -f "$BUILD/build.ninja" || -f "$BUILD/Makefile" ) ]]; then
+  cmake --build "$BUILD" --target kudaku-sim kudaku-map-image kudaku-patterns ||
+    { echo "reproduce.sh: build failed (is add_subdirectory(tools) in CMakeLists.txt?)" >&2; exit 1; }
+fi
+for p in "$SIM" "$MAP" "$PATTERNS"; do
+  [[ -x "$p" ]] || { echo "reproduce.sh: $p not built (tools/ needs add_subdirectory(tools))" >&2; exit 1; }
+done
+mkdir -p "$OUT"
+rm -f "$OUT"/*.png
+cd "$ROOT"
+
+# (a) Fig. 6 analog: the five class scenes before (t = 0) and after (t = 1 s).
+for c in stability crack crush disunion smash; do
+  "$SIM" "config/scenes/classes/$c.yaml" --quiet --snapshot "$OUT" --snapshot-at 0,1.0 \
+    --snapshot-size "$SIZE" --snapshot-view 35,20
+done
+
+# (b) drop-test outcome maps, shipped damping and the paper's literal value.
+echo "== map, gamma = 0.01 N s/m"
+"$MAP" --scene config/scenes/drop.yaml --gamma 0.01 --out "$OUT/drop_map_gamma0.01.png"
+echo "== map, gamma = 10 N s/m"
+"$MAP" --scene config/scenes/drop.yaml --gamma 10 --out "$OUT/drop_map_gamma10.png"
+
+# (c) patterns (a)-(d) as time strips (side views).
+"$SIM" config/scenes/pattern_a.yaml --quiet --duration 0.6 --snapshot "$OUT" \
+  --snapshot-at 0,0.2,0.4,0.6 --snapshot-size "$SIZE" --snapshot-view -90,15
+"$SIM" config/scenes/pattern_b.yaml --quiet --snapshot "$OUT" \
+  --snapshot-at 0,0.05,0.1,0.2 --snapshot-size "$SIZE" --snapshot-view -90,15
+"$SIM" config/scenes/pattern_c.yaml --quiet --snapshot "$OUT" \
+  --snapshot-at 0,0.3,0.6,1.0 --snapshot-size "$SIZE" --snapshot-view 135,8
+"$SIM" config/scenes/pattern_d.yaml --quiet --snapshot "$OUT" \
+  --snapshot-at 0,0.1,0.2,0.5 --snapshot-size "$SIZE" --snapshot-view -90,10
+
+# The measured table of docs/reproduction.md, "Patterns (a)-(d)".
+"$PATTERNS" config/scenes
+echo "images in $OUT: $(ls "$OUT"/*.png | wc -l), $(du -ch "$OUT"/*.png | tail -1 | cut -f1)"

@@ -1,0 +1,17 @@
+# Helper programs for docs/reproduction.md (scripts/reproduce.sh).
+add_library(kudaku_repro INTERFACE)
+target_include_directories(kudaku_repro INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(kudaku_repro INTERFACE kudaku_core)
+
+# kudaku-patterns: measurements of collision patterns (a)-(d) as Markdown.
+add_executable(kudaku-patterns kudaku_patterns.cpp)
+target_link_libraries(kudaku-patterns PRIVATE kudaku_repro kudaku_config)
+
+find_package(Threads REQUIRED)
+find_package(PkgConfig REQUIRED)
+find_package(CLI11 REQUIRED)
+pkg_check_modules(TOOLS_CAIRO REQUIRED IMPORTED_TARGET cairo)
+# kudaku-map-image: the drop-test outcome over a (y_p, b_p) grid, as a coloured PNG.
+add_executable(kudaku-map-image kudaku_map_image.cpp)
+target_link_libraries(kudaku-map-image PRIVATE kudaku_core kudaku_config PkgConfig::TOOLS_CAIRO
+                      CLI11::CLI11 Threads::Threads)
