@@ -7,6 +7,8 @@ add_subdirectory(common)
 add_subdirectory(tool)
 add_subdirectory(recorder)
 add_subdirectory(replay)
+# Headless PNG snapshots (cairo via kudaku_render; no display needed).
+add_subdirectory(snapshot)
 
 # The live viewer needs GLFW and OpenGL (scripts/packages.txt: libglfw3-dev, libgl-dev); without
 # them the other clients still build.

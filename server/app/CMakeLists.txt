@@ -1,6 +1,6 @@
 # kudaku-sim: the offline runner.
 add_executable(kudaku-sim kudaku_sim.cpp)
-target_link_libraries(kudaku-sim PRIVATE kudaku_core kudaku_common kudaku_config kudaku_render
+target_link_libraries(kudaku-sim PRIVATE kudaku_core kudaku_common kudaku_config kudaku_render_world
                       CLI11::CLI11 nlohmann_json::nlohmann_json)
 
 # kudaku-server: the live real-time server. The loop object is a library so tests can drive it

@@ -22,7 +22,7 @@
 #include "config/scene_loader.hpp"
 #include "core/world.hpp"
 #ifdef KUDAKU_HAVE_RENDER
-#include "render/render.hpp"
+#include "render/render_world.hpp"
 #endif
 
 namespace {

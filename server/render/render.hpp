@@ -6,8 +6,8 @@
 // given). Springs and masses are drawn in painter's order (farthest first). The same Frame and
 // options give the same pixels and the same PNG bytes.
 //
-// The input is plain arrays (Frame), so a DDS subscriber can fill it from BodyTopology/BodyState;
-// frame_from_world() fills it from the physics core for the offline runner.
+// The input is plain arrays (Frame), so a DDS subscriber can fill it from BodyTopology/BodyState
+// without the physics core; render/render_world.hpp fills it from a World for the offline runner.
 #pragma once
 
 #include <cstdint>
@@ -15,12 +15,6 @@
 #include <vector>
 
 #include "core/types.hpp"
-
-namespace kudaku::core {
-struct Model;
-struct State;
-class World;
-}  // namespace kudaku::core
 
 namespace kudaku::render {
 
@@ -117,11 +111,5 @@ Image render(const Frame& frame, const RenderOptions& options);
 std::vector<std::uint8_t> render_png(const Frame& frame, const RenderOptions& options);
 /// Write render_png() to path. Throws std::runtime_error on failure.
 void write_png(const Frame& frame, const RenderOptions& options, const std::string& path);
-
-/// The frame of a model and state: springs not connected are broken, springs whose yield ratio
-/// rose above its initial value are yielded; tools, floor, names from the model.
-Frame frame_from_world(const core::Model& model, const core::State& state);
-/// The same, with each body's outcome class (World::body_stats) and the tick time.
-Frame frame_from_world(const core::World& world);
 
 }  // namespace kudaku::render

@@ -1,5 +1,5 @@
 kudaku_add_test(test_render test_render.cpp test_snapshot_cli.cpp)
-target_link_libraries(test_render PRIVATE kudaku_render kudaku_core kudaku_config
+target_link_libraries(test_render PRIVATE kudaku_render_world kudaku_config
                       nlohmann_json::nlohmann_json)
 target_compile_definitions(test_render PRIVATE
   KUDAKU_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

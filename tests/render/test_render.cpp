@@ -8,7 +8,7 @@
 
 #include "config/scene_loader.hpp"
 #include "core/world.hpp"
-#include "render/render.hpp"
+#include "render/render_world.hpp"
 
 namespace kudaku::render {
 namespace {
