@@ -234,7 +234,6 @@ TEST(ServerLoop, GarbageCommandsAreCountedAndNeverReachThePhysics) {
 
 TEST(ServerLoop, TheTickDoesNotAllocate) {
   Rig r(kAllocFree, {"state_every=10", "profile_every=50"});
-  r.loop->start_worker();
   double cz = r.start.z();
   auto step = [&](bool probe, dds::test::AllocCounts& total) {
     cz = std::max(kTouchZ - 0.004, cz - 0.05e-3);  // into contact: contacts, the snapshot, all
@@ -250,19 +249,33 @@ TEST(ServerLoop, TheTickDoesNotAllocate) {
     kudaku_ToolFeedback fb{};
     r.fb->take_latest(fb);
   };
-  dds::test::AllocCounts warm, counted;
-  for (int k = 0; k < 300; ++k) step(false, warm);
   constexpr int kTicks = 1000;
-  for (int k = 0; k < kTicks; ++k) step(true, counted);
+  dds::test::AllocCounts warm, alone, beside_worker;
+
+  // The tick on its own (the worker stopped; the tick still hands its snapshots and profile
+  // windows over): no heap call at all.
+  for (int k = 0; k < 300; ++k) step(false, warm);
+  for (int k = 0; k < kTicks; ++k) step(true, alone);
+  EXPECT_EQ(alone.allocations, 0u);
+  EXPECT_EQ(alone.frees, 0u);
+
+  // Beside the worker thread, whose BodyState and SimProfile writes run concurrently with the
+  // tick's: Cyclone's dds_write falls back to a malloc when the worker holds its serdata pool's
+  // try-lock (docs/protocol.md, "Real-time use"); measured here 0 to about 100 in 1000 ticks
+  // (2000 writes), depending on how the two threads interleave. The bound stays far above that
+  // and far below a tick that allocates on every write (2000).
+  r.loop->start_worker();
+  for (int k = 0; k < 300; ++k) step(false, warm);
+  for (int k = 0; k < kTicks; ++k) step(true, beside_worker);
   r.loop->stop_worker();
-  // The only heap calls seen in the tick are Cyclone's serdata-pool fallbacks inside dds_write
-  // (a try-locked freelist: when the worker thread's BodyState write holds it, the tick's write
-  // mallocs once; docs/protocol.md, "Real-time use"). Each tick makes two writes; allow 1 in 100.
-  EXPECT_LE(counted.allocations, static_cast<std::uint64_t>(kTicks / 100)) << counted.allocations;
-  EXPECT_LE(counted.frees, static_cast<std::uint64_t>(kTicks / 100)) << counted.frees;
-  std::printf("heap calls in %d ticks: %llu allocations, %llu frees\n", kTicks,
-              static_cast<unsigned long long>(counted.allocations),
-              static_cast<unsigned long long>(counted.frees));
+  EXPECT_LE(beside_worker.allocations, static_cast<std::uint64_t>(kTicks / 2));
+  EXPECT_LE(beside_worker.frees, static_cast<std::uint64_t>(kTicks / 2));
+  std::printf("heap calls in %d ticks: alone %llu/%llu, beside the worker %llu/%llu "
+              "(allocations/frees)\n",
+              kTicks, static_cast<unsigned long long>(alone.allocations),
+              static_cast<unsigned long long>(alone.frees),
+              static_cast<unsigned long long>(beside_worker.allocations),
+              static_cast<unsigned long long>(beside_worker.frees));
   EXPECT_GT(r.loop->world().tool_wrench(0).contacts, 0u);
 }
 
