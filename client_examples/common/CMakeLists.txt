@@ -6,6 +6,7 @@
 add_library(kudaku_client_common STATIC
   clock.cpp
   dds_options.cpp
+  mcap_format.cpp
   mcap_reader.cpp
   signals.cpp
   stats.cpp)

@@ -10,31 +10,6 @@ namespace kudaku::client::mcap {
 
 namespace {
 
-constexpr std::array<uint8_t, 8> kMagic = {0x89, 'M', 'C', 'A', 'P', 0x30, '\r', '\n'};
-
-enum Op : uint8_t {
-  kHeader = 0x01,
-  kFooter = 0x02,
-  kSchema = 0x03,
-  kChannel = 0x04,
-  kMessage = 0x05,
-  kChunk = 0x06,
-  kDataEnd = 0x0F,
-};
-
-const std::array<uint32_t, 256>& crc_table() {
-  static const std::array<uint32_t, 256> t = [] {
-    std::array<uint32_t, 256> r{};
-    for (uint32_t i = 0; i < 256; ++i) {
-      uint32_t c = i;
-      for (int k = 0; k < 8; ++k) c = (c & 1u) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-      r[i] = c;
-    }
-    return r;
-  }();
-  return t;
-}
-
 [[noreturn]] void fail(const std::string& what, uint64_t at) {
   throw std::runtime_error("MCAP: " + what + " at byte " + std::to_string(at));
 }
@@ -176,12 +151,6 @@ struct Parser {
 
 }  // namespace
 
-uint32_t crc32(std::span<const uint8_t> bytes, uint32_t crc) noexcept {
-  const auto& t = crc_table();
-  uint32_t c = crc ^ 0xFFFFFFFFu;
-  for (const uint8_t b : bytes) c = t[(c ^ b) & 0xFFu] ^ (c >> 8);
-  return c ^ 0xFFFFFFFFu;
-}
 
 void File::stable_sort_by_log_time() {
   std::stable_sort(messages.begin(), messages.end(),
@@ -191,11 +160,11 @@ void File::stable_sort_by_log_time() {
 File parse(std::vector<uint8_t> bytes) {
   File f;
   f.bytes = std::move(bytes);
-  if (f.bytes.size() < kMagic.size() ||
-      !std::equal(kMagic.begin(), kMagic.end(), f.bytes.begin()))
+  if (f.bytes.size() < sizeof kMagic ||
+      !std::equal(std::begin(kMagic), std::end(kMagic), f.bytes.begin()))
     fail("not an MCAP file (bad magic)", 0);
   Parser p{f};
-  const bool complete = p.records(kMagic.size(), f.bytes.size(), false);
+  const bool complete = p.records(sizeof kMagic, f.bytes.size(), false);
   f.truncated = !complete || !p.ended;
   return f;
 }

@@ -9,26 +9,6 @@
 
 namespace kudaku::recorder::mcap {
 
-namespace {
-
-constexpr std::array<uint32_t, 256> make_crc_table() {
-  std::array<uint32_t, 256> t{};
-  for (uint32_t i = 0; i < 256; ++i) {
-    uint32_t c = i;
-    for (int k = 0; k < 8; ++k) c = (c & 1u) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-    t[i] = c;
-  }
-  return t;
-}
-constexpr std::array<uint32_t, 256> kCrcTable = make_crc_table();
-
-}  // namespace
-
-uint32_t crc32(std::span<const uint8_t> data, uint32_t crc) noexcept {
-  crc = ~crc;
-  for (uint8_t b : data) crc = kCrcTable[(crc ^ b) & 0xFFu] ^ (crc >> 8);
-  return ~crc;
-}
 
 Writer::Writer(const std::string& path, WriterOptions options) : options_(std::move(options)) {
   file_ = std::fopen(path.c_str(), "wb");

@@ -25,26 +25,15 @@
 #include <string_view>
 #include <vector>
 
+#include "kudaku_client/mcap_format.hpp"
+
 namespace kudaku::recorder::mcap {
 
-inline constexpr uint8_t kMagic[8] = {0x89, 'M', 'C', 'A', 'P', '0', '\r', '\n'};
-
-enum Opcode : uint8_t {
-  kHeader = 0x01,
-  kFooter = 0x02,
-  kSchema = 0x03,
-  kChannel = 0x04,
-  kMessage = 0x05,
-  kChunk = 0x06,
-  kMessageIndex = 0x07,
-  kChunkIndex = 0x08,
-  kStatistics = 0x0B,
-  kSummaryOffset = 0x0E,
-  kDataEnd = 0x0F,
-};
-
-/// CRC-32 (IEEE) of `data`, continuing from `crc` (0 to start).
-uint32_t crc32(std::span<const uint8_t> data, uint32_t crc = 0) noexcept;
+// The magic, the opcodes and the CRC are the clients' shared MCAP format definitions.
+using client::mcap::kMagic;
+using client::mcap::Opcode;
+using enum client::mcap::Opcode;
+using client::mcap::crc32;
 
 /// Little-endian serialisation into a byte vector.
 class Buffer {

@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "kudaku_client/mcap_format.hpp"
+
 namespace kudaku::client::mcap {
 
 struct Schema {
@@ -57,8 +59,6 @@ struct File {
   void stable_sort_by_log_time();
 };
 
-/// CRC-32 (ISO-HDLC, as MCAP uses it).
-uint32_t crc32(std::span<const uint8_t> bytes, uint32_t crc = 0) noexcept;
 
 /// Reads and parses `path`. Throws std::runtime_error (cannot open, not MCAP, malformed record,
 /// compressed chunk, CRC mismatch).
