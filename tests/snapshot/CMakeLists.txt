@@ -17,3 +17,4 @@ target_compile_definitions(test_snapshot PRIVATE
   KUDAKU_SNAPSHOT_BIN="$<TARGET_FILE:kudaku-snapshot>")
 add_dependencies(test_snapshot kudaku-snapshot kudaku-server)
 gtest_discover_tests(test_snapshot DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
+target_include_directories(test_snapshot PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)

@@ -20,6 +20,8 @@
 #include <thread>
 #include <vector>
 
+#include "child_process.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -28,61 +30,7 @@ const std::string kSrc = KUDAKU_SOURCE_DIR;
 // kept apart by the discovery tag.
 constexpr int kDomain = 231;
 
-// A child process with stdout in `out` and stderr in `err`; killed on destruction.
-class Child {
- public:
-  Child(std::vector<std::string> argv, const std::string& out, const std::string& err) {
-    pid_ = ::fork();
-    if (pid_ == 0) {
-      const int fo = ::creat(out.c_str(), 0644), fe = ::creat(err.c_str(), 0644);
-      if (fo >= 0) ::dup2(fo, 1);
-      if (fe >= 0) ::dup2(fe, 2);
-      std::vector<char*> a;
-      for (auto& s : argv) a.push_back(s.data());
-      a.push_back(nullptr);
-      ::execv(a[0], a.data());
-      ::_exit(127);
-    }
-  }
-  ~Child() { stop(); }
-  bool running() {
-    if (pid_ <= 0) return false;
-    int st = 0;
-    if (::waitpid(pid_, &st, WNOHANG) == pid_) {
-      status_ = st;
-      pid_ = -1;
-      return false;
-    }
-    return true;
-  }
-  // Waits up to `timeout_s` for the exit; returns the exit code, or -1 (then it is killed).
-  int wait(double timeout_s) {
-    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-    while (running()) {
-      if (std::chrono::steady_clock::now() > end) {
-        stop();
-        return -1;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-    return WIFEXITED(status_) ? WEXITSTATUS(status_) : -1;
-  }
-  void stop() {
-    if (!running()) return;
-    ::kill(pid_, SIGTERM);
-    for (int i = 0; i < 150 && running(); ++i)
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    if (running()) {
-      ::kill(pid_, SIGKILL);
-      ::waitpid(pid_, &status_, 0);
-      pid_ = -1;
-    }
-  }
-
- private:
-  pid_t pid_ = -1;
-  int status_ = 0;
-};
+using kudaku::test::Child;
 
 std::string slurp(const std::string& path) {
   std::ifstream f(path);

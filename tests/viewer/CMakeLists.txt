@@ -20,3 +20,4 @@ target_compile_definitions(test_viewer PRIVATE
   KUDAKU_SERVER_BIN="$<TARGET_FILE:kudaku-server>"
   KUDAKU_VIEW_BIN="$<TARGET_FILE:kudaku-view>")
 add_dependencies(test_viewer kudaku-view kudaku-server)
+target_include_directories(test_viewer PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)

@@ -22,6 +22,8 @@
 #include <thread>
 #include <vector>
 
+#include "child_process.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -32,64 +34,7 @@ const std::string kSrc = KUDAKU_SOURCE_DIR;
 // keeps the processes of different tests from seeing each other.
 constexpr int kDomainPoke = 230, kDomainCrush = 231;
 
-// A child process with stdout+stderr in `log`; killed (SIGTERM, then SIGKILL) on destruction.
-class Child {
- public:
-  Child(std::vector<std::string> argv, const std::string& log, const std::string& display = "") {
-    pid_ = ::fork();
-    if (pid_ == 0) {
-      const int fd = ::creat(log.c_str(), 0644);
-      if (fd >= 0) {
-        ::dup2(fd, 1);
-        ::dup2(fd, 2);
-      }
-      if (!display.empty()) ::setenv("DISPLAY", display.c_str(), 1);
-      std::vector<char*> a;
-      for (auto& s : argv) a.push_back(s.data());
-      a.push_back(nullptr);
-      ::execv(a[0], a.data());
-      ::_exit(127);
-    }
-  }
-  ~Child() { stop(); }
-  bool running() {
-    if (pid_ <= 0) return false;
-    int st = 0;
-    if (::waitpid(pid_, &st, WNOHANG) == pid_) {
-      status_ = st;
-      pid_ = -1;
-      return false;
-    }
-    return true;
-  }
-  // Waits up to `timeout_s` for the exit; returns the exit code, or -1 (then it is killed).
-  int wait(double timeout_s) {
-    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-    while (running()) {
-      if (std::chrono::steady_clock::now() > end) {
-        stop();
-        return -1;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-    return WIFEXITED(status_) ? WEXITSTATUS(status_) : -1;
-  }
-  void stop() {
-    if (!running()) return;
-    ::kill(pid_, SIGTERM);
-    for (int i = 0; i < 150 && running(); ++i)
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    if (running()) {
-      ::kill(pid_, SIGKILL);
-      ::waitpid(pid_, &status_, 0);
-      pid_ = -1;
-    }
-  }
-
- private:
-  pid_t pid_ = -1;
-  int status_ = 0;
-};
+using kudaku::test::Child;
 
 std::string slurp(const std::string& path) {
   std::ifstream f(path);
@@ -190,7 +135,7 @@ class ViewerScreenshot : public ::testing::Test {
   int screenshot(const std::string& display, int domain, double after_s, const std::string& png) {
     Child view({KUDAKU_VIEW_BIN, "--domain", std::to_string(domain), "--dds-config", dds_config_,
                 "--screenshot", png, "--after", std::to_string(after_s)},
-               dir_ + "/view.log", display);
+               dir_ + "/view.log", "", display);
     const int rc = view.wait(after_s + 60);
     view_log_ = slurp(dir_ + "/view.log");
     std::cerr << view_log_;
