@@ -15,3 +15,8 @@ pkg_check_modules(TOOLS_CAIRO REQUIRED IMPORTED_TARGET cairo)
 add_executable(kudaku-map-image kudaku_map_image.cpp)
 target_link_libraries(kudaku-map-image PRIVATE kudaku_core kudaku_config PkgConfig::TOOLS_CAIRO
                       CLI11::CLI11 Threads::Threads)
+
+# kudaku_chart: line/step charts and histograms as PNG (tools/chart/chart.hpp).
+add_library(kudaku_chart STATIC chart/chart.cpp)
+target_include_directories(kudaku_chart PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})  # "chart/chart.hpp"
+target_link_libraries(kudaku_chart PUBLIC PkgConfig::TOOLS_CAIRO)
