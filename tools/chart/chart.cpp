@@ -118,9 +118,11 @@ std::string tick_label(const Scale& s, double v) {
   if (mag >= 1e6 || (s.step < 1e-4 && mag < 1e-3)) {
     std::snprintf(buf, sizeof buf, "%.3g", v);
   } else {
-    const int decimals = std::max(0, static_cast<int>(std::ceil(-std::log10(s.step) - 1e-9)));
-    const bool quarter = std::abs(s.step / std::pow(10.0, std::floor(std::log10(s.step))) - 2.5) < 1e-9;
-    std::snprintf(buf, sizeof buf, "%.*f", decimals + (quarter ? 1 : 0), v);
+    // As many decimals as the tick step needs to be written exactly (0.25 -> 2, 250 -> 0).
+    int decimals = 0;
+    for (double scaled = s.step; decimals < 10; ++decimals, scaled *= 10)
+      if (std::abs(scaled - std::round(scaled)) < 1e-6 * std::max(1.0, scaled)) break;
+    std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
   }
   return buf;
 }
@@ -277,8 +279,10 @@ struct LegendEntry {
   bool dot = false;   // a dot (point series)
 };
 
+void draw_legend_entry(Painter& p, const LegendEntry& e, double x, double cy);
+
 void draw_legend(Painter& p, const Rect& r, Legend where, const std::vector<LegendEntry>& entries) {
-  if (where == Legend::kNone || entries.empty()) return;
+  if (where == Legend::kNone || where == Legend::kAbove || entries.empty()) return;
   cairo_t* cr = p.cr();
   const double row = kLegendSize + 6, sample = 26, pad = 8;
   double w = 0;
@@ -298,24 +302,53 @@ void draw_legend(Painter& p, const Rect& r, Legend where, const std::vector<Lege
   for (std::size_t i = 0; i < entries.size(); ++i) {
     const auto& e = entries[i];
     const double cy = y + pad / 2 + row * (double(i) + 0.5);
-    p.color(e.color);
-    if (e.box) {
-      cairo_rectangle(cr, x + pad, cy - 5, sample, 10);
-      cairo_fill(cr);
-    } else if (e.dot) {
-      cairo_arc(cr, x + pad + sample / 2, cy, 2.5, 0, 2 * M_PI);
-      cairo_fill(cr);
-    } else {
-      if (e.dashed) {
-        const double d[] = {6, 3};
-        cairo_set_dash(cr, d, 2, 0);
-      }
-      p.line(x + pad, cy, x + pad + sample, cy, std::max(e.width, 1.5));
-      cairo_set_dash(cr, nullptr, 0, 0);
-    }
-    p.color(kTextColor);
-    p.text(e.name, x + 2 * pad + sample, cy, kLegendSize, 0.0, 0.5);
+    draw_legend_entry(p, e, x + pad, cy);
   }
+}
+
+// Legend::kAbove: entries flow left to right in rows across `width`; returns each entry's
+// (row, x offset) and the number of rows.
+struct Flow {
+  std::vector<std::pair<int, double>> at;
+  int rows = 0;
+};
+constexpr double kSample = 26, kPad = 8, kRow = kLegendSize + 6;
+Flow flow_legend(Painter& p, const std::vector<LegendEntry>& entries, double width) {
+  Flow f;
+  double x = 0;
+  int row = 0;
+  for (const auto& e : entries) {
+    const double w = kSample + kPad + p.text_width(e.name, kLegendSize) + 2.5 * kPad;
+    if (x > 0 && x + w > width) {
+      ++row;
+      x = 0;
+    }
+    f.at.emplace_back(row, x);
+    x += w;
+  }
+  f.rows = entries.empty() ? 0 : row + 1;
+  return f;
+}
+
+void draw_legend_entry(Painter& p, const LegendEntry& e, double x, double cy) {
+  cairo_t* cr = p.cr();
+  p.color(e.color);
+  if (e.box) {
+    cairo_rectangle(cr, x, cy - 5, kSample, 10);
+    cairo_fill(cr);
+  } else if (e.dot) {
+    cairo_arc(cr, x + kSample / 2, cy, 2.5, 0, 2 * M_PI);
+    cairo_fill(cr);
+  } else {
+    if (e.dashed) {
+      const double d[] = {6, 3};
+      cairo_set_dash(cr, d, 2, 0);
+    }
+    p.line(x, cy, x + kSample, cy, std::max(e.width, 1.5));
+    cairo_set_dash(cr, nullptr, 0, 0);
+  }
+  p.color(kTextColor);
+  p.text(e.name, x + kPad + kSample, cy, kLegendSize, 0.0, 0.5);
 }
 
 void draw_series(Painter& p, const Rect& r, const Scale& xs, const Scale& ys, const Series& s,
@@ -474,12 +507,29 @@ std::vector<std::uint8_t> render_png(const LineChart& chart) {
   }
 
   Painter p(chart.width_px, chart.height_px);
+  std::vector<Color> colors;
+  std::size_t series_index = 0;
+  for (const Series& s : chart.series) colors.push_back(s.color ? *s.color : palette(series_index++));
+  std::vector<std::vector<LegendEntry>> entries(panels.size());
+  for (std::size_t i = 0; i < chart.series.size(); ++i) {
+    const Series& s = chart.series[i];
+    if (!s.name.empty())
+      entries[s.panel].push_back(
+          {s.name, colors[i], s.line_width_px, s.dashed, false, s.style == Style::kPoints});
+  }
   const bool any_y2 = std::find(has_y2.begin(), has_y2.end(), true) != has_y2.end();
   const double left = 88, right = any_y2 ? 88 : 28;
   const double top = chart.title.empty() ? 20 : 46, bottom = chart.x.label.empty() ? 40 : 62;
   const double gap = 16;
   const double plot_w = chart.width_px - left - right;
-  const double plot_h = chart.height_px - top - bottom - gap * double(panels.size() - 1);
+  std::vector<Flow> flows(panels.size());
+  double above = 0;  // height taken by legends above their panels
+  for (std::size_t k = 0; k < panels.size(); ++k) {
+    if (panels[k].legend != Legend::kAbove) continue;
+    flows[k] = flow_legend(p, entries[k], plot_w);
+    above += kRow * flows[k].rows + 4;
+  }
+  const double plot_h = chart.height_px - top - bottom - gap * double(panels.size() - 1) - above;
   if (plot_w < 50 || plot_h < 30 * double(panels.size()))
     throw std::invalid_argument("kudaku_chart: image too small for its panels");
 
@@ -489,27 +539,25 @@ std::vector<std::uint8_t> render_png(const LineChart& chart) {
   p.text(chart.title, chart.width_px / 2.0, 12, kTitleSize, 0.5, 0.0, true);
 
   double y = top;
-  std::size_t series_index = 0;
-  std::vector<Color> colors;
-  for (const Series& s : chart.series) colors.push_back(s.color ? *s.color : palette(series_index++));
   for (std::size_t k = 0; k < panels.size(); ++k) {
     const Panel& pn = panels[k];
+    if (pn.legend == Legend::kAbove && flows[k].rows > 0) {
+      for (std::size_t i = 0; i < entries[k].size(); ++i)
+        draw_legend_entry(p, entries[k][i], left + flows[k].at[i].second,
+                          y + kRow * (flows[k].at[i].first + 0.5));
+      y += kRow * flows[k].rows + 4;
+    }
     const Rect r{left, y, plot_w, plot_h * pn.height_weight / total_weight};
     const int yt = std::max(2, static_cast<int>(r.h / 55));
     const Scale ys = make_scale(pn.y, ylo[k], yhi[k], yt);
     const Scale y2s = make_scale(pn.y2, y2lo[k], y2hi[k], yt);
     const bool last = k + 1 == panels.size();
     draw_axes(p, r, xs, ys, has_y2[k] ? &y2s : nullptr, last, pn.y, has_y2[k] ? &pn.y2 : nullptr);
-    std::vector<LegendEntry> entries;
     for (std::size_t i = 0; i < chart.series.size(); ++i) {
       const Series& s = chart.series[i];
-      if (s.panel != k) continue;
-      draw_series(p, r, xs, s.right_axis ? y2s : ys, s, colors[i]);
-      if (!s.name.empty())
-        entries.push_back({s.name, colors[i], s.line_width_px, s.dashed, false,
-                           s.style == Style::kPoints});
+      if (s.panel == k) draw_series(p, r, xs, s.right_axis ? y2s : ys, s, colors[i]);
     }
-    draw_legend(p, r, pn.legend, entries);
+    draw_legend(p, r, pn.legend, entries[k]);
     y += r.h + gap;
   }
   p.color(kTextColor);

@@ -67,7 +67,9 @@ struct Axis {
   std::optional<double> max{};    ///< fixed upper end; else from the data
 };
 
-enum class Legend { kTopRight, kTopLeft, kBottomRight, kBottomLeft, kNone };
+/// Where a panel's legend goes: in a corner inside the plot, or kAbove: in rows between the
+/// panel and what is above it (the panel gets shorter), so no data is hidden.
+enum class Legend { kTopRight, kTopLeft, kBottomRight, kBottomLeft, kAbove, kNone };
 
 /// One panel of a LineChart; panels are stacked top to bottom and share the x axis.
 struct Panel {
