@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "core/lattice.hpp"
+#include "core/worker_pool.hpp"
 
 namespace kudaku::core {
 
@@ -55,7 +56,7 @@ constexpr double kMinSpringLength = 1e-12;
 
 }  // namespace
 
-World::World(const SceneDesc& scene) {
+World::World(const SceneDesc& scene, const WorldOptions& options) : options_(options) {
   if (!(scene.dt_s > 0.0)) throw std::invalid_argument("dt must be positive");
   model_.dt_s = scene.dt_s;
   model_.gravity_m_per_s2 = scene.gravity_m_per_s2;
@@ -182,17 +183,21 @@ World::World(const SceneDesc& scene) {
   state_.solver_warm_start.assign(n, Vec3::Zero());
   force_.assign(n, Vec3::Zero());
   rhs_ = dv_ = r_ = z_ = p_ = ap_ = force_;
-  precond_.assign(n, Mat3::Identity());
+  precond_.assign(n, std::array<double, 6>{});
   diag_extra_.assign(n, 0.0);
   for (const Model::Tool& t : model_.tools) {
     for (Index i : t.handle) diag_extra_[i] = scene.dt_s * t.c_per_mass + scene.dt_s * scene.dt_s * t.k_per_mass;
   }
+  diag_mass_.resize(n);
+  for (Index i = 0; i < n; ++i) diag_mass_[i] = model_.mass_kg[i] + diag_extra_[i];
   tool_wrench_.assign(model_.tools.size(), ToolWrench{});
   const std::size_t pair_capacity =
       static_cast<std::size_t>(std::max(1, scene.contact.max_pairs_per_mass)) * n + 16;
   tool_pairs_.resize(model_.tools.empty() ? 0 : pair_capacity);
-  blocks_.assign(ns + tool_pairs_.size(), SpringBlock{0, 0, Vec3::Zero(), 0.0, 0.0});
-  geo_blocks_.assign(ns, SpringBlock{0, 0, Vec3::Zero(), 0.0, 0.0});
+  tool_blocks_.assign(tool_pairs_.size(), SpringBlock{});
+  spring_force_.assign(ns, Vec3::Zero());
+  spring_kv_.assign(ns, Vec3::Zero());
+  spring_coef_.assign(ns, SpringCoef{0, 0, 0, 0, 0});
   mass_spring_count_.assign(n, 0);
   for (Index i = 0; i < n; ++i) {
     mass_spring_count_[i] = static_cast<std::uint8_t>(model_.adj_offset[i + 1] - model_.adj_offset[i]);
@@ -214,12 +219,121 @@ World::World(const SceneDesc& scene) {
   bucket_entries_.assign(n, 0);
   pairs_.resize(pair_capacity);
   in_contact_.assign(n, 0);
+  build_partition();
+
+  step_threads_ = n >= options_.parallel_min_masses ? std::max(1, options_.threads) : 1;
+  pool_ = std::make_unique<WorkerPool>(step_threads_, options_.on_worker_start);
 
   free_dof_.assign(n, 1.0);
   inv_mass_eff_ = model_.inv_mass;
   body_held_.assign(model_.bodies.size(), 0);
   refresh_drives();
   update_fragments();
+}
+
+World::~World() = default;
+World::World(World&&) noexcept = default;
+World& World::operator=(World&&) noexcept = default;
+
+int World::threads() const { return std::max(1, options_.threads); }
+
+// The fixed partition of the parallel phases (see world.hpp): owned springs and cross rows per mass
+// chunk, the per-body segments of each chunk.
+void World::build_partition() {
+  const Index n = model_.mass_count();
+  const Index ns = model_.spring_count();
+  const Index C = kChunkMasses;
+  mass_chunks_ = (n + C - 1) / C;
+  spring_chunks_ = (ns + kChunkSprings - 1) / kChunkSprings;
+  owned_offset_.assign(mass_chunks_ + 1, 0);
+  for (Index s = 0; s < ns; ++s) ++owned_offset_[model_.spring_a[s] / C + 1];
+  for (Index c = 0; c < mass_chunks_; ++c) owned_offset_[c + 1] += owned_offset_[c];
+  owned_spring_.assign(ns, 0);
+  {
+    std::vector<Index> fill(owned_offset_.begin(), owned_offset_.end() - 1);
+    for (Index s = 0; s < ns; ++s) owned_spring_[fill[model_.spring_a[s] / C]++] = s;
+  }
+  // Cross rows, numbered in owned order, so each chunk's slots are one range.
+  spring_target_.assign(ns, 0);
+  cross_offset_.assign(mass_chunks_ + 1, 0);
+  Index slots = 0;
+  std::vector<std::array<Index, 2>> incoming;  // (b, row)
+  for (Index c = 0; c < mass_chunks_; ++c) {
+    cross_offset_[c] = n + slots;
+    for (Index k = owned_offset_[c]; k < owned_offset_[c + 1]; ++k) {
+      const Index s = owned_spring_[k];
+      const Index b = model_.spring_b[s];
+      if (b / C == c) {
+        spring_target_[s] = b;
+      } else {
+        spring_target_[s] = n + slots;
+        incoming.push_back({b, n + slots});
+        ++slots;
+      }
+    }
+  }
+  cross_offset_[mass_chunks_] = n + slots;
+  std::sort(incoming.begin(), incoming.end());
+  incoming_offset_.assign(mass_chunks_ + 1, 0);
+  incoming_mass_.resize(incoming.size());
+  incoming_row_.resize(incoming.size());
+  for (std::size_t k = 0; k < incoming.size(); ++k) {
+    ++incoming_offset_[incoming[k][0] / C + 1];
+    incoming_mass_[k] = incoming[k][0];
+    incoming_row_[k] = incoming[k][1];
+  }
+  for (Index c = 0; c < mass_chunks_; ++c) incoming_offset_[c + 1] += incoming_offset_[c];
+  w_.assign(n + slots, Vec3::Zero());
+  blocks_.assign(ns, SpringBlock{});
+  chunk_plain_end_.assign(mass_chunks_, 0);
+  chunk_geo_begin_.assign(mass_chunks_, 0);
+  broken_scratch_.assign(ns, 0);
+  partial_.assign(std::max<Index>(1, std::max(mass_chunks_, spring_chunks_)), Partial{});
+
+  segment_offset_.assign(mass_chunks_ + 1, 0);
+  segments_.clear();
+  for (Index c = 0; c < mass_chunks_; ++c) {
+    segment_offset_[c] = static_cast<Index>(segments_.size());
+    const Index m0 = c * C, m1 = std::min(n, m0 + C);
+    for (Index i = m0; i < m1;) {
+      const Index b = model_.body_of_mass[i];
+      const BodyInfo& body = model_.bodies[b];
+      const Index e = std::min(m1, body.first_mass + body.mass_count);
+      segments_.push_back({b, i, e});
+      i = e;
+    }
+  }
+  segment_offset_[mass_chunks_] = static_cast<Index>(segments_.size());
+  segment_rsum_.assign(segments_.size(), Vec3::Zero());
+  segment_msum_.assign(segments_.size(), 0.0);
+  body_correction_.assign(model_.bodies.size(), Vec3::Zero());
+  body_corrected_.assign(model_.bodies.size(), 0);
+}
+
+// fn(c) for every chunk c < chunk_count; with several threads, thread t takes the contiguous range
+// [t count / T, (t + 1) count / T). What a chunk computes does not depend on who computes it.
+template <class F>
+void World::for_chunks(Index chunk_count, F&& fn) {
+  using Fn = std::remove_reference_t<F>;
+  const int threads = step_threads_;
+  if (threads == 1 || chunk_count < 2) {
+    for (Index c = 0; c < chunk_count; ++c) fn(c);
+    return;
+  }
+  struct Ctx {
+    Fn* fn;
+    Index count;
+    int threads;
+  } ctx{&fn, chunk_count, threads};
+  pool_->run(
+      [](void* p, int t) {
+        const Ctx& c = *static_cast<const Ctx*>(p);
+        const auto T = static_cast<std::uint64_t>(c.threads);
+        const auto b = static_cast<Index>(c.count * static_cast<std::uint64_t>(t) / T);
+        const auto e = static_cast<Index>(c.count * static_cast<std::uint64_t>(t + 1) / T);
+        for (Index k = b; k < e; ++k) (*c.fn)(k);
+      },
+      &ctx);
 }
 
 // Which masses a drive holds at the current tick (a drive lets go at its release tick).
@@ -294,11 +408,10 @@ void World::step() {
   profile_.solve_us = micros_since(t);
 
   t = Clock::now();
-  integrate();
+  integrate();  // with the floor
   profile_.integrate_us = micros_since(t);
 
   t = Clock::now();
-  if (model_.floor.enabled) collide_floor();
   if (model_.contact_enabled) collide_masses();
   profile_.contact_us = micros_since(t);
 
@@ -325,27 +438,30 @@ void World::step() {
   profile_.total_us = micros_since(t_start);
 }
 
-// Forces at the start of the step, the right-hand side of the linearized implicit Euler system
-//   (M - h df/dv - h^2 df/dx) dv = h (f + h df/dx v)
-// and the per-spring blocks of its matrix A, stored as alpha u u^T + beta I.
-void World::assemble() {
+// Per owned spring of mass chunk c: its tension, its share of the right-hand side and its block of
+// A (packed for the CG loop), all stored per spring so that the masses gather them afterwards.
+void World::assemble_springs(Index c) {
   const double h = model_.dt_s;
-  const Index n = model_.mass_count();
-  const Index ns = model_.spring_count();
-  const auto& x = state_.position_m;
-  const auto& v = state_.velocity_m_per_s;
-
-  for (Index i = 0; i < n; ++i) {
-    force_[i] = model_.mass_kg[i] * model_.gravity_m_per_s2;
-    rhs_[i].setZero();
-  }
-  std::size_t nb = 0, ng = 0;
-  for (Index s = 0; s < ns; ++s) {
-    if (!state_.spring_connected[s]) continue;
+  const Vec3* x = state_.position_m.data();
+  const Vec3* v = state_.velocity_m_per_s.data();
+  std::size_t plain = owned_offset_[c], geo = owned_offset_[c + 1];
+  for (Index k = owned_offset_[c]; k < owned_offset_[c + 1]; ++k) {
+    const Index s = owned_spring_[k];
+    if (!state_.spring_connected[s]) {
+      spring_force_[s].setZero();
+      spring_kv_[s].setZero();
+      spring_coef_[s] = SpringCoef{0, 0, 0, 0, 0};
+      continue;
+    }
     const Index a = model_.spring_a[s], b = model_.spring_b[s];
     const Vec3 d = x[b] - x[a];
     const double l = d.norm();
-    if (l < kMinSpringLength) continue;
+    if (l < kMinSpringLength) {
+      spring_force_[s].setZero();
+      spring_kv_[s].setZero();
+      spring_coef_[s] = SpringCoef{0, 0, 0, 0, 0};
+      continue;
+    }
     const Vec3 u = d / l;
     const Vec3 dvel = v[b] - v[a];
     const double rate = u.dot(dvel);
@@ -355,26 +471,74 @@ void World::assemble() {
     if (state_.spring_loading[s] && rate > 0.0) kt = model_.spring_params[s].k2;
     const double gamma = model_.spring_gamma[s];
     const double tension = ef.tension_n + gamma * rate;
-    force_[a] += tension * u;
-    force_[b] -= tension * u;
-
+    spring_force_[s] = tension * u;
     // Stiffness: kt u u^T along the spring, plus the geometric term (f/l)(I - u u^T) across it
     // while in tension (dropped in compression, where it would make A indefinite).
     const double g = ef.tension_n > 0.0 ? ef.tension_n / l : 0.0;
     const Vec3 kv = ((kt - g) * rate) * u + g * dvel;  // (df_a/dx_b) (v_b - v_a)
-    rhs_[a] += (h * h) * kv;
-    rhs_[b] -= (h * h) * kv;
-
-    const SpringBlock block{a, b, u, h * gamma + h * h * (kt - g), h * h * g};
+    spring_kv_[s] = (h * h) * kv;
+    const double alpha = h * gamma + h * h * (kt - g), beta = h * h * g;
+    spring_coef_[s] = SpringCoef{u.x(), u.y(), u.z(), alpha, beta};
+    const SpringBlock block{3 * a, 3 * b, 3 * spring_target_[s], u.x(), u.y(), u.z(), alpha, beta};
     if (g > 0.0) {
-      geo_blocks_[ng++] = block;
+      blocks_[--geo] = block;
     } else {
-      blocks_[nb++] = block;
+      blocks_[plain++] = block;
     }
   }
+  chunk_plain_end_[c] = static_cast<Index>(plain);
+  chunk_geo_begin_[c] = static_cast<Index>(geo);
+}
+
+// Per mass of chunk c: gravity plus its springs' forces and right-hand-side terms, the sum of its
+// diagonal blocks of A (the preconditioner before inversion), and the CG start.
+void World::assemble_masses(Index c) {
+  const Index m0 = c * kChunkMasses, m1 = std::min(model_.mass_count(), m0 + kChunkMasses);
+  const Vec3 g = model_.gravity_m_per_s2;
+  for (Index i = m0; i < m1; ++i) {
+    Vec3 f = model_.mass_kg[i] * g;
+    Vec3 rr = Vec3::Zero();
+    const double dm = diag_mass_[i];
+    double pxx = dm, pxy = 0, pxz = 0, pyy = dm, pyz = 0, pzz = dm;
+    for (Index e = model_.adj_offset[i]; e < model_.adj_offset[i + 1]; ++e) {
+      const Index s = model_.adj_spring[e];
+      if (model_.adj_mass[e] > i) {  // i is the spring's a
+        f += spring_force_[s];
+        rr += spring_kv_[s];
+      } else {
+        f -= spring_force_[s];
+        rr -= spring_kv_[s];
+      }
+      const SpringCoef& k = spring_coef_[s];
+      const double ax = k.alpha * k.ux, ay = k.alpha * k.uy, az = k.alpha * k.uz;
+      pxx += ax * k.ux + k.beta;
+      pxy += ax * k.uy;
+      pxz += ax * k.uz;
+      pyy += ay * k.uy + k.beta;
+      pyz += ay * k.uz;
+      pzz += az * k.uz + k.beta;
+    }
+    force_[i] = f;
+    rhs_[i] = rr;
+    precond_[i] = {pxx, pxy, pxz, pyy, pyz, pzz};
+    dv_[i] = free_dof_[i] * state_.solver_warm_start[i];
+  }
+}
+
+// Forces at the start of the step, the right-hand side of the linearized implicit Euler system
+//   (M - h df/dv - h^2 df/dx) dv = h (f + h df/dx v)
+// and the per-spring blocks of its matrix A, stored as alpha u u^T + beta I.
+void World::assemble() {
+  const double h = model_.dt_s;
+  const auto& x = state_.position_m;
+  const auto& v = state_.velocity_m_per_s;
+  for_chunks(mass_chunks_, [this](Index c) { assemble_springs(c); });
+  for_chunks(mass_chunks_, [this](Index c) { assemble_masses(c); });
+
   // Tool contacts: compression-only springs between the pairs found in the last contact phase
-  // (no adhesion: a pulling force is dropped).
+  // (no adhesion: a pulling force is dropped). Few; on the calling thread.
   const double dc = model_.tool_contact_distance_m;
+  tool_block_count_ = 0;
   for (std::size_t k = 0; k < tool_pair_count_; ++k) {
     const Index a = tool_pairs_[k].a, b = tool_pairs_[k].b;
     const Vec3 d = x[b] - x[a];
@@ -389,14 +553,20 @@ void World::assemble() {
     const Vec3 kv = (model_.tool_contact_k * rate) * u;
     rhs_[a] += (h * h) * kv;
     rhs_[b] -= (h * h) * kv;
-    blocks_[nb++] = SpringBlock{a, b, u, h * model_.tool_contact_c + h * h * model_.tool_contact_k, 0.0};
+    const double alpha = h * model_.tool_contact_c + h * h * model_.tool_contact_k;
+    tool_blocks_[tool_block_count_++] = SpringBlock{3 * a, 3 * b, 3 * b, u.x(), u.y(), u.z(), alpha, 0.0};
     for (const Index m : {a, b}) {
+      auto& P = precond_[m];
+      P[0] += alpha * u.x() * u.x();
+      P[1] += alpha * u.x() * u.y();
+      P[2] += alpha * u.x() * u.z();
+      P[3] += alpha * u.y() * u.y();
+      P[4] += alpha * u.y() * u.z();
+      P[5] += alpha * u.z() * u.z();
       const std::int32_t t = model_.tool_of_body[model_.body_of_mass[m]];
       if (t >= 0) ++tool_wrench_[static_cast<std::size_t>(t)].contacts;
     }
   }
-  block_count_ = nb;
-  geo_block_count_ = ng;
   // Tool couplings: a spring-damper from each handle mass to where the commanded pose puts it,
   // moving with the commanded velocity (the pose's change over this step).
   for (std::size_t k = 0; k < model_.tools.size(); ++k) {
@@ -410,187 +580,294 @@ void World::assemble() {
       rhs_[i] -= (h * h * tool.k_per_mass) * v[i];  // h * (df/dx) v with df/dx = -k I
     }
   }
-
-  // Driven masses are Dirichlet rows: their velocity change is zero (filtered PCG).
-  for (Index i = 0; i < n; ++i) rhs_[i] = free_dof_[i] * (rhs_[i] + h * force_[i]);
 }
 
-// The CG's hot loop, written on raw doubles: Eigen's 3-vectors cost about twice the instructions
-// here (partial SSE packets, measured with callgrind).
-void World::apply_A(const std::vector<Vec3>& p, std::vector<Vec3>& out) const {
-  const Index n = model_.mass_count();
-  const double* P = p.data()->data();
-  double* O = out.data()->data();
-  for (Index i = 0; i < n; ++i) {
-    const double m = model_.mass_kg[i] + diag_extra_[i];
+
+// The spring part of w = A p for the blocks owned by mass chunk c: the chunk's mass rows start as
+// M p, its cross rows as zero; every owned block adds B (p_a - p_b) to row a and subtracts it from
+// row b (or from b's cross row).
+void World::matvec_springs(Index c, const double* __restrict P, bool /*first*/) {
+  double* __restrict O = w_.data()->data();
+  const Index m0 = c * kChunkMasses, m1 = std::min(model_.mass_count(), m0 + kChunkMasses);
+  for (Index i = m0; i < m1; ++i) {
+    const double m = diag_mass_[i];
     O[3 * i] = m * P[3 * i];
     O[3 * i + 1] = m * P[3 * i + 1];
     O[3 * i + 2] = m * P[3 * i + 2];
   }
-  for (std::size_t k = 0; k < block_count_; ++k) {
-    const SpringBlock& s = blocks_[k];
-    const std::size_t ia = 3 * static_cast<std::size_t>(s.a), ib = 3 * static_cast<std::size_t>(s.b);
-    const double ux = s.u.x(), uy = s.u.y(), uz = s.u.z();
-    const double q =
-        s.alpha * (ux * (P[ia] - P[ib]) + uy * (P[ia + 1] - P[ib + 1]) + uz * (P[ia + 2] - P[ib + 2]));
+  for (std::size_t k = 3 * static_cast<std::size_t>(cross_offset_[c]);
+       k < 3 * static_cast<std::size_t>(cross_offset_[c + 1]); ++k) {
+    O[k] = 0.0;
+  }
+  const SpringBlock* __restrict B = blocks_.data();
+  for (std::size_t k = owned_offset_[c], e = chunk_plain_end_[c]; k < e; ++k) {
+    const SpringBlock& s = B[k];
+    const std::size_t ia = s.a3, ib = s.b3, it = s.t3;
+    const double ux = s.ux, uy = s.uy, uz = s.uz;
+    const double q = s.alpha * (ux * (P[ia] - P[ib]) + uy * (P[ia + 1] - P[ib + 1]) + uz * (P[ia + 2] - P[ib + 2]));
     const double tx = q * ux, ty = q * uy, tz = q * uz;
     O[ia] += tx;
     O[ia + 1] += ty;
     O[ia + 2] += tz;
-    O[ib] -= tx;
-    O[ib + 1] -= ty;
-    O[ib + 2] -= tz;
+    O[it] -= tx;
+    O[it + 1] -= ty;
+    O[it + 2] -= tz;
   }
-  for (std::size_t k = 0; k < geo_block_count_; ++k) {
-    const SpringBlock& s = geo_blocks_[k];
-    const std::size_t ia = 3 * static_cast<std::size_t>(s.a), ib = 3 * static_cast<std::size_t>(s.b);
+  for (std::size_t k = chunk_geo_begin_[c], e = owned_offset_[c + 1]; k < e; ++k) {
+    const SpringBlock& s = B[k];
+    const std::size_t ia = s.a3, ib = s.b3, it = s.t3;
     const double dx = P[ia] - P[ib], dy = P[ia + 1] - P[ib + 1], dz = P[ia + 2] - P[ib + 2];
-    const double ux = s.u.x(), uy = s.u.y(), uz = s.u.z();
+    const double ux = s.ux, uy = s.uy, uz = s.uz;
     const double q = s.alpha * (ux * dx + uy * dy + uz * dz);
     const double tx = q * ux + s.beta * dx, ty = q * uy + s.beta * dy, tz = q * uz + s.beta * dz;
     O[ia] += tx;
     O[ia + 1] += ty;
     O[ia + 2] += tz;
+    O[it] -= tx;
+    O[it + 1] -= ty;
+    O[it + 2] -= tz;
+  }
+}
+
+// The tool contact blocks of w = A p (calling thread, between the two halves of a product).
+void World::add_tool_blocks(const double* P) {
+  double* O = w_.data()->data();
+  for (std::size_t k = 0; k < tool_block_count_; ++k) {
+    const SpringBlock& s = tool_blocks_[k];
+    const std::size_t ia = s.a3, ib = s.b3;
+    const double q = s.alpha * (s.ux * (P[ia] - P[ib]) + s.uy * (P[ia + 1] - P[ib + 1]) + s.uz * (P[ia + 2] - P[ib + 2]));
+    const double tx = q * s.ux, ty = q * s.uy, tz = q * s.uz;
+    O[ia] += tx;
+    O[ia + 1] += ty;
+    O[ia + 2] += tz;
     O[ib] -= tx;
     O[ib + 1] -= ty;
     O[ib + 2] -= tz;
   }
-  if (has_driven_) {
-    for (Index i = 0; i < n; ++i) {
-      const double f = free_dof_[i];
-      O[3 * i] *= f;
-      O[3 * i + 1] *= f;
-      O[3 * i + 2] *= f;
-    }
-  }
 }
 
 namespace {
-double dot_all(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
-  const double* A = a.data()->data();
-  const double* B = b.data()->data();
-  double s = 0.0;
-  for (std::size_t k = 0; k < 3 * a.size(); ++k) s += A[k] * B[k];
-  return s;
+// z = M r for the symmetric 3x3 M stored as xx, xy, xz, yy, yz, zz.
+inline void sym_apply(const std::array<double, 6>& M, const double* r, double* z) {
+  z[0] = M[0] * r[0] + M[1] * r[1] + M[2] * r[2];
+  z[1] = M[1] * r[0] + M[3] * r[1] + M[4] * r[2];
+  z[2] = M[2] * r[0] + M[4] * r[1] + M[5] * r[2];
+}
+// The inverse of a symmetric positive definite 3x3 matrix (adjugate over determinant), times f.
+inline std::array<double, 6> sym_inverse(const std::array<double, 6>& A, double f) {
+  const double a = A[0], b = A[1], c = A[2], d = A[3], e = A[4], g = A[5];
+  const double c00 = d * g - e * e, c01 = c * e - b * g, c02 = b * e - c * d;
+  const double det = a * c00 + b * c01 + c * c02;
+  const double s = f / det;
+  return {s * c00, s * c01, s * c02, s * (a * g - c * c), s * (b * c - a * e), s * (a * d - b * b)};
 }
 }  // namespace
 
 // Block-Jacobi preconditioned conjugate gradients, warm-started from the last step's dv and
 // capped at solver.max_iterations, then a correction of each body's mean residual (the rigid
 // translation mode, on which A acts as M) so that linear momentum is kept to rounding.
+//
+// Each product w = A v is two parallel phases: the owned springs of every chunk (matvec_springs),
+// then the cross rows added to their masses, fused with the vector updates that need the whole of
+// w. The search direction's product is formed as A p = A z + beta A p_old, so the next product
+// only needs z (complete after the update phase) and p is updated in the same pass.
 void World::solve() {
   const Index n = model_.mass_count();
-
-  for (Index i = 0; i < n; ++i) precond_[i] = (model_.mass_kg[i] + diag_extra_[i]) * Mat3::Identity();
-  auto add_block = [this](const SpringBlock& s) {
-    Mat3 B = s.alpha * (s.u * s.u.transpose());
-    B.diagonal().array() += s.beta;
-    precond_[s.a] += B;
-    precond_[s.b] += B;
+  const bool driven = has_driven_;
+  const Index* in_off = incoming_offset_.data();
+  const Index* in_mass = incoming_mass_.data();
+  const Index* in_row = incoming_row_.data();
+  double* W = w_.data()->data();
+  double* X = dv_.data()->data();
+  double* R = r_.data()->data();
+  double* Z = z_.data()->data();
+  double* Pp = p_.data()->data();
+  double* AP = ap_.data()->data();
+  const double* Bv = rhs_.data()->data();
+  const double h = model_.dt_s;
+  // The cross rows into chunk c, and the driven rows zeroed.
+  auto finish_rows = [=, this](Index c) {
+    for (Index k = in_off[c]; k < in_off[c + 1]; ++k) {
+      const std::size_t i = 3 * static_cast<std::size_t>(in_mass[k]);
+      const std::size_t o = 3 * static_cast<std::size_t>(in_row[k]);
+      W[i] += W[o];
+      W[i + 1] += W[o + 1];
+      W[i + 2] += W[o + 2];
+    }
+    if (driven) {
+      const Index m0 = c * kChunkMasses, m1 = std::min(n, m0 + kChunkMasses);
+      for (Index i = m0; i < m1; ++i) {
+        const double f = free_dof_[i];
+        W[3 * i] *= f;
+        W[3 * i + 1] *= f;
+        W[3 * i + 2] *= f;
+      }
+    }
   };
-  for (std::size_t k = 0; k < block_count_; ++k) add_block(blocks_[k]);
-  for (std::size_t k = 0; k < geo_block_count_; ++k) add_block(geo_blocks_[k]);
-  for (Index i = 0; i < n; ++i) precond_[i] = free_dof_[i] * precond_[i].inverse().eval();
 
-  std::vector<Vec3>& x = dv_;
-  for (Index i = 0; i < n; ++i) x[i] = free_dof_[i] * state_.solver_warm_start[i];
-  apply_A(x, ap_);
-  for (Index i = 0; i < n; ++i) r_[i] = rhs_[i] - ap_[i];  // zero on driven rows
-
-  const double bnorm2 = dot_all(rhs_, rhs_);
+  // Start: b, the preconditioner, r = b - A x0, z = M^-1 r.
+  for_chunks(mass_chunks_, [&, this](Index c) {
+    const Index m0 = c * kChunkMasses, m1 = std::min(n, m0 + kChunkMasses);
+    for (Index i = m0; i < m1; ++i) {
+      rhs_[i] = free_dof_[i] * (rhs_[i] + h * force_[i]);
+      precond_[i] = free_dof_[i] == 0.0 ? std::array<double, 6>{} : sym_inverse(precond_[i], 1.0);
+    }
+    matvec_springs(c, X, true);
+  });
+  add_tool_blocks(X);
+  for_chunks(mass_chunks_, [&, this](Index c) {
+    finish_rows(c);
+    const Index m0 = c * kChunkMasses, m1 = std::min(n, m0 + kChunkMasses);
+    double rz = 0, rr = 0, bb = 0;
+    for (Index i = m0; i < m1; ++i) {
+      const std::size_t o = 3 * static_cast<std::size_t>(i);
+      R[o] = Bv[o] - W[o];
+      R[o + 1] = Bv[o + 1] - W[o + 1];
+      R[o + 2] = Bv[o + 2] - W[o + 2];
+      sym_apply(precond_[i], R + o, Z + o);
+      rz += R[o] * Z[o] + R[o + 1] * Z[o + 1] + R[o + 2] * Z[o + 2];
+      rr += R[o] * R[o] + R[o + 1] * R[o + 1] + R[o + 2] * R[o + 2];
+      bb += Bv[o] * Bv[o] + Bv[o + 1] * Bv[o + 1] + Bv[o + 2] * Bv[o + 2];
+    }
+    partial_[c] = Partial{rz, rr, bb, 0, 0};
+  });
+  double rz = 0, rr = 0, bnorm2 = 0;
+  for (Index c = 0; c < mass_chunks_; ++c) {
+    rz += partial_[c].s0;
+    rr += partial_[c].s1;
+    bnorm2 += partial_[c].s2;
+  }
   // An absolute floor: a residual momentum of 1e-15 kg m/s per mass is far below anything the
   // step resolves, and stops CG from chasing rounding when the right-hand side is near zero.
   const double abs_floor2 = 1e-30 * static_cast<double>(n);
   const double tol2 = std::max(model_.solver.tolerance * model_.solver.tolerance * bnorm2, abs_floor2);
 
-  double rz = 0.0, rr = 0.0;
-  for (Index i = 0; i < n; ++i) {
-    z_[i] = precond_[i] * r_[i];
-    p_[i] = z_[i];
-    rz += r_[i].dot(z_[i]);
-    rr += r_[i].squaredNorm();
-  }
   int it = 0;
+  bool first = true;
   while (it < model_.solver.max_iterations && rr > tol2) {
-    apply_A(p_, ap_);
-    const double pap = dot_all(p_, ap_);
+    // w = A z; p = z + beta p; A p = w + beta A p; p.Ap.
+    for_chunks(mass_chunks_, [&, this](Index c) { matvec_springs(c, Z, false); });
+    add_tool_blocks(Z);
+    const double beta = cg_beta_;
+    for_chunks(mass_chunks_, [&, this](Index c) {
+      finish_rows(c);
+      const std::size_t o0 = 3 * static_cast<std::size_t>(c) * kChunkMasses;
+      const std::size_t o1 = 3 * static_cast<std::size_t>(std::min(n, (c + 1) * kChunkMasses));
+      double pap = 0;
+      if (first) {
+        for (std::size_t o = o0; o < o1; ++o) {
+          Pp[o] = Z[o];
+          AP[o] = W[o];
+          pap += Pp[o] * AP[o];
+        }
+      } else {
+        for (std::size_t o = o0; o < o1; ++o) {
+          Pp[o] = Z[o] + beta * Pp[o];
+          AP[o] = W[o] + beta * AP[o];
+          pap += Pp[o] * AP[o];
+        }
+      }
+      partial_[c].s0 = pap;
+    });
+    first = false;
+    double pap = 0;
+    for (Index c = 0; c < mass_chunks_; ++c) pap += partial_[c].s0;
     if (!(pap > 0.0)) break;
     const double alpha = rz / pap;
-    double rz_new = 0.0;
-    rr = 0.0;
-    double* X = x.data()->data();
-    double* R = r_.data()->data();
-    double* Z = z_.data()->data();
-    double* Pp = p_.data()->data();
-    const double* AP = ap_.data()->data();
-    for (Index i = 0; i < n; ++i) {
-      const std::size_t o = 3 * static_cast<std::size_t>(i);
-      X[o] += alpha * Pp[o];
-      X[o + 1] += alpha * Pp[o + 1];
-      X[o + 2] += alpha * Pp[o + 2];
-      R[o] -= alpha * AP[o];
-      R[o + 1] -= alpha * AP[o + 1];
-      R[o + 2] -= alpha * AP[o + 2];
-      const Mat3& M = precond_[i];  // column-major
-      const double r0 = R[o], r1 = R[o + 1], r2 = R[o + 2];
-      const double z0 = M(0, 0) * r0 + M(0, 1) * r1 + M(0, 2) * r2;
-      const double z1 = M(1, 0) * r0 + M(1, 1) * r1 + M(1, 2) * r2;
-      const double z2 = M(2, 0) * r0 + M(2, 1) * r1 + M(2, 2) * r2;
-      Z[o] = z0;
-      Z[o + 1] = z1;
-      Z[o + 2] = z2;
-      rz_new += r0 * z0 + r1 * z1 + r2 * z2;
-      rr += r0 * r0 + r1 * r1 + r2 * r2;
+    // x += alpha p; r -= alpha A p; z = M^-1 r.
+    for_chunks(mass_chunks_, [&, this](Index c) {
+      const Index m0 = c * kChunkMasses, m1 = std::min(n, m0 + kChunkMasses);
+      double rzc = 0, rrc = 0;
+      for (Index i = m0; i < m1; ++i) {
+        const std::size_t o = 3 * static_cast<std::size_t>(i);
+        X[o] += alpha * Pp[o];
+        X[o + 1] += alpha * Pp[o + 1];
+        X[o + 2] += alpha * Pp[o + 2];
+        R[o] -= alpha * AP[o];
+        R[o + 1] -= alpha * AP[o + 1];
+        R[o + 2] -= alpha * AP[o + 2];
+        sym_apply(precond_[i], R + o, Z + o);
+        rzc += R[o] * Z[o] + R[o + 1] * Z[o + 1] + R[o + 2] * Z[o + 2];
+        rrc += R[o] * R[o] + R[o + 1] * R[o + 1] + R[o + 2] * R[o + 2];
+      }
+      partial_[c].s0 = rzc;
+      partial_[c].s1 = rrc;
+    });
+    double rz_new = 0;
+    rr = 0;
+    for (Index c = 0; c < mass_chunks_; ++c) {
+      rz_new += partial_[c].s0;
+      rr += partial_[c].s1;
     }
-    const double beta = rz_new / rz;
+    cg_beta_ = rz_new / rz;
     rz = rz_new;
-    for (std::size_t k = 0; k < 3 * static_cast<std::size_t>(n); ++k) Pp[k] = Z[k] + beta * Pp[k];
     ++it;
   }
   profile_.cg_iterations = it;
   profile_.cg_relative_residual = bnorm2 > 0.0 ? std::sqrt(rr / bnorm2) : 0.0;
 
+  // Each free body's mean residual, per (chunk, body) segment, summed in segment order. With a
+  // drive or a tool coupling A no longer acts as M on a translation; the drive or the coupling
+  // sets the momentum anyway. The correction itself is applied in integrate().
+  for_chunks(mass_chunks_, [this](Index c) {
+    for (Index g = segment_offset_[c]; g < segment_offset_[c + 1]; ++g) {
+      const Segment& seg = segments_[g];
+      Vec3 rsum = Vec3::Zero();
+      double msum = 0.0;
+      if (!body_held_[seg.body]) {
+        for (Index i = seg.begin; i < seg.end; ++i) {
+          rsum += r_[i];
+          msum += model_.mass_kg[i];
+        }
+      }
+      segment_rsum_[g] = rsum;
+      segment_msum_[g] = msum;
+    }
+  });
+  std::fill(body_correction_.begin(), body_correction_.end(), Vec3::Zero());
+  std::fill(body_corrected_.begin(), body_corrected_.end(), 0);
+  std::size_t g = 0;
   for (std::size_t bi = 0; bi < model_.bodies.size(); ++bi) {
-    // With a drive or a tool coupling A no longer acts as M on a translation; the drive or the
-    // coupling sets the momentum anyway.
-    if (body_held_[bi]) continue;
-    const BodyInfo& body = model_.bodies[bi];
     Vec3 rsum = Vec3::Zero();
     double msum = 0.0;
-    for (Index i = body.first_mass; i < body.first_mass + body.mass_count; ++i) {
-      rsum += r_[i];
-      msum += model_.mass_kg[i];
+    for (; g < segments_.size() && segments_[g].body == bi; ++g) {
+      rsum += segment_rsum_[g];
+      msum += segment_msum_[g];
     }
-    if (msum <= 0.0) continue;
-    const Vec3 c = rsum / msum;
-    for (Index i = body.first_mass; i < body.first_mass + body.mass_count; ++i) x[i] += c;
+    if (body_held_[bi] || msum <= 0.0) continue;
+    body_correction_[bi] = rsum / msum;
+    body_corrected_[bi] = 1;
   }
 }
 
+// The momentum correction, v += dv, x += h v (the new velocity moves the masses), and the floor:
+// a perfectly elastic plane; a mass below it is put back on it and its normal velocity, if it
+// points into the floor, is reversed.
 void World::integrate() {
   const double h = model_.dt_s;
   const Index n = model_.mass_count();
-  for (Index i = 0; i < n; ++i) {
-    state_.velocity_m_per_s[i] += dv_[i];
-    state_.position_m[i] += h * state_.velocity_m_per_s[i];
-    state_.solver_warm_start[i] = dv_[i];
-  }
-}
-
-// A perfectly elastic floor: a mass below the plane is put back on it and its normal velocity,
-// if it points into the floor, is reversed.
-void World::collide_floor() {
+  const bool floor = model_.floor.enabled;
   const double zf = model_.floor.height_m;
-  const Index n = model_.mass_count();
+  for_chunks(mass_chunks_, [&, this](Index c) {
+    const Index m0 = c * kChunkMasses, m1 = std::min(n, m0 + kChunkMasses);
+    Index hits = 0;
+    for (Index i = m0; i < m1; ++i) {
+      const Index b = model_.body_of_mass[i];
+      if (body_corrected_[b]) dv_[i] += body_correction_[b];
+      Vec3& v = state_.velocity_m_per_s[i];
+      Vec3& x = state_.position_m[i];
+      v += dv_[i];
+      x += h * v;
+      state_.solver_warm_start[i] = dv_[i];
+      if (!floor || x.z() >= zf || free_dof_[i] == 0.0) continue;
+      x.z() = zf;
+      if (v.z() < 0.0) v.z() = -v.z();
+      ++hits;
+    }
+    partial_[c].count0 = hits;
+  });
   Index hits = 0;
-  for (Index i = 0; i < n; ++i) {
-    Vec3& x = state_.position_m[i];
-    if (x.z() >= zf || free_dof_[i] == 0.0) continue;
-    x.z() = zf;
-    Vec3& v = state_.velocity_m_per_s[i];
-    if (v.z() < 0.0) v.z() = -v.z();
-    ++hits;
-  }
+  for (Index c = 0; c < mass_chunks_; ++c) hits += partial_[c].count0;
   profile_.floor_contacts = hits;
 }
 
@@ -743,11 +1020,14 @@ void World::collide_masses() {
   for (std::size_t k = 0; k < np; ++k) in_contact_[pairs_[k].a] = in_contact_[pairs_[k].b] = 0;
 }
 
-void World::update_springs() {
-  const Index ns = model_.spring_count();
+// The return mapping of every connected spring at its new length, per spring chunk; the breaks
+// of each chunk are kept in its own range of broken_scratch_ and appended in chunk order, so the
+// events stay in ascending spring order.
+void World::update_springs_chunk(Index c) {
+  const Index s0 = c * kChunkSprings, s1 = std::min(model_.spring_count(), s0 + kChunkSprings);
   const auto& x = state_.position_m;
-  Index yielded = 0;
-  for (Index s = 0; s < ns; ++s) {
+  Index yielded = 0, broken = 0;
+  for (Index s = s0; s < s1; ++s) {
     if (!state_.spring_connected[s]) continue;
     const Index a = model_.spring_a[s], b = model_.spring_b[s];
     const double l = (x[b] - x[a]).norm();
@@ -759,8 +1039,22 @@ void World::update_springs() {
     if (ev == SpringEvent::kYielded) ++yielded;
     if (ev == SpringEvent::kBroke) {
       state_.spring_connected[s] = 0;
-      --mass_spring_count_[a];
-      --mass_spring_count_[b];
+      broken_scratch_[s0 + broken++] = s;
+    }
+  }
+  partial_[c].count0 = yielded;
+  partial_[c].count1 = broken;
+}
+
+void World::update_springs() {
+  for_chunks(spring_chunks_, [this](Index c) { update_springs_chunk(c); });
+  Index yielded = 0;
+  for (Index c = 0; c < spring_chunks_; ++c) {
+    yielded += partial_[c].count0;
+    for (Index k = 0; k < partial_[c].count1; ++k) {
+      const Index s = broken_scratch_[c * kChunkSprings + k];
+      --mass_spring_count_[model_.spring_a[s]];
+      --mass_spring_count_[model_.spring_b[s]];
       broken_events_[broken_event_count_++] = s;
     }
   }

@@ -7,6 +7,8 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -17,6 +19,23 @@
 #include "core/types.hpp"
 
 namespace kudaku::core {
+
+class WorkerPool;
+
+/// How a World runs its step. The results do not depend on `threads`: work is split in chunks of
+/// fixed size (World::kChunkMasses masses, World::kChunkSprings springs) and every sum is formed
+/// per chunk and combined in chunk order, so any thread count gives bit-identical states.
+struct WorldOptions {
+  /// Threads that step the world, the caller's included (1: the caller only; no worker thread).
+  int threads = 1;
+  /// Below this many masses a step runs on the calling thread only, whatever `threads` is: the
+  /// fork-join overhead would cost more than the second thread saves (docs/performance.md,
+  /// "Threads and lattice size").
+  Index parallel_min_masses = 2000;
+  /// Called once on each worker thread, before it takes any work (e.g. to set SCHED_FIFO or the
+  /// CPU affinity). Not called on the calling thread.
+  std::function<void()> on_worker_start;
+};
 
 struct BodyInfo {
   Index first_mass = 0;
@@ -131,7 +150,16 @@ struct BodyStats {
 
 class World {
  public:
-  explicit World(const SceneDesc& scene);
+  explicit World(const SceneDesc& scene, const WorldOptions& options = {});
+  ~World();
+  World(World&&) noexcept;
+  World& operator=(World&&) noexcept;
+
+  /// Mass chunk: the unit of the parallel phases over masses (fixed, so results do not depend on
+  /// the thread count).
+  static constexpr Index kChunkMasses = 256;
+  /// Spring chunk of the plasticity phase.
+  static constexpr Index kChunkSprings = 1024;
 
   /// Advance by exactly dt. Never allocates.
   void step();
@@ -165,48 +193,105 @@ class World {
   bool held_by_drive(Index i) const { return free_dof_[i] == 0.0; }
   bool all_finite() const;
 
+  /// Threads the world was built with (WorldOptions::threads).
+  int threads() const;
+  /// Threads a step uses: threads(), or 1 below WorldOptions::parallel_min_masses.
+  int step_threads() const { return step_threads_; }
+
  private:
   void assemble();
   void solve();
   void integrate();
-  void collide_floor();
   void collide_masses();
   void update_springs();
   void update_fragments();
-  void apply_A(const std::vector<Vec3>& p, std::vector<Vec3>& out) const;
   void compute_tool_wrenches();
   void refresh_drives();
+  void build_partition();
+
+  // Phases run on the pool: fn(chunk) for every mass chunk (or spring chunk), each thread taking a
+  // fixed contiguous range of chunks.
+  template <class F>
+  void for_chunks(Index chunk_count, F&& fn);
+  // Parts of the step, per chunk.
+  void assemble_springs(Index chunk);
+  void assemble_masses(Index chunk);
+  void matvec_springs(Index chunk, const double* in, bool first);
+  void add_tool_blocks(const double* in);
+  void update_springs_chunk(Index chunk);
 
   Model model_;
   State state_;
   StepProfile profile_;
+  WorldOptions options_;
+  std::unique_ptr<WorkerPool> pool_;
+  int step_threads_ = 1;
 
   // Scratch, sized in the constructor.
   std::vector<Vec3> force_, rhs_, dv_, r_, z_, p_, ap_;
-  std::vector<Mat3> precond_;
+  std::vector<Vec3> w_;                   // A times a vector: n mass rows, then the cross-chunk rows
+  std::vector<std::array<double, 6>> precond_;  // symmetric 3x3 inverse: xx, xy, xz, yy, yz, zz
   std::vector<double> free_dof_;          // per mass: 1 when the solve moves it, 0 when held
   std::vector<double> inv_mass_eff_;      // per mass: 0 when held (kinematic in contacts)
   std::vector<std::uint8_t> body_held_;   // per body: a drive holds it, or it is a tool
   std::vector<double> diag_extra_;        // per mass: h c + h^2 k of a tool coupling, else 0
+  std::vector<double> diag_mass_;         // per mass: mass + diag_extra
   std::vector<ToolWrench> tool_wrench_;
-  // A's spring blocks alpha u u^T + beta I of the connected springs, packed for the CG loop.
-  struct SpringBlock {
-    Index a, b;
-    Vec3 u;        // unit vector a -> b at the start of the step
-    double alpha;  // h gamma + h^2 (k_t - g)
-    double beta;   // h^2 g, g = tension / length (geometric stiffness, tension only)
+
+  // Partition. Mass chunk c holds masses [c kChunkMasses, (c + 1) kChunkMasses) and owns the springs
+  // whose lower mass a lies in it. A spring whose b lies in another chunk writes its share of A p
+  // to its own row of w_ (a cross row, index n + slot); the chunk of b adds those rows to its
+  // masses in a fixed order afterwards. So no two threads write one row, and every row is summed in
+  // an order that does not depend on the thread count.
+  Index mass_chunks_ = 0, spring_chunks_ = 0;
+  std::vector<Index> owned_offset_, owned_spring_;   // per mass chunk: owned springs (CSR)
+  std::vector<Index> spring_target_;                 // per spring: row of b in w_ (b or n + slot)
+  std::vector<Index> cross_offset_;                  // per mass chunk: its cross slots [begin, end)
+  std::vector<Index> incoming_offset_;               // per mass chunk: cross rows added to it (CSR)
+  std::vector<Index> incoming_mass_, incoming_row_;
+  // Per spring, from assemble_springs: tension * u and h^2 (df_a/dx_b)(v_b - v_a), zero when the
+  // spring is inactive; alpha and beta of its block (zero when inactive).
+  std::vector<Vec3> spring_force_, spring_kv_;
+  struct SpringCoef {
+    double ux, uy, uz, alpha, beta;
   };
-  // Springs without the geometric term (beta = 0: compressed, or tool contacts) cost fewer
-  // operations in the CG loop, so they are kept apart.
-  std::vector<SpringBlock> blocks_;       // beta == 0
-  std::size_t block_count_ = 0;
-  std::vector<SpringBlock> geo_blocks_;   // beta > 0
-  std::size_t geo_block_count_ = 0;
+  std::vector<SpringCoef> spring_coef_;
+  // A's spring blocks alpha u u^T + beta I of the active springs, packed per mass chunk for the CG
+  // loop (row offsets already times 3). Springs without the geometric term (beta = 0: compressed)
+  // fill the chunk's range from the front, the others from the back.
+  struct SpringBlock {
+    std::uint32_t a3, b3, t3;  // rows of a and b to read, row to write b's share to
+    double ux, uy, uz, alpha, beta;
+  };
+  std::vector<SpringBlock> blocks_;
+  std::vector<Index> chunk_plain_end_, chunk_geo_begin_;  // per mass chunk
+  // Tool contact springs of this step (from the last contact phase), applied on the calling thread.
+  std::vector<SpringBlock> tool_blocks_;
+  std::size_t tool_block_count_ = 0;
+  // Per-chunk partial sums, one cache line per chunk.
+  struct alignas(64) Partial {
+    double s0, s1, s2;
+    Index count0, count1;
+  };
+  std::vector<Partial> partial_;
+  // Per (mass chunk, body) segments for the per-body residual sums of the momentum correction.
+  struct Segment {
+    Index body, begin, end;
+  };
+  std::vector<Segment> segments_;
+  std::vector<Index> segment_offset_;     // per mass chunk
+  std::vector<Vec3> segment_rsum_;
+  std::vector<double> segment_msum_;
+  std::vector<Vec3> body_correction_;     // per body: velocity correction of this step
+  std::vector<std::uint8_t> body_corrected_;
+
   std::vector<std::uint8_t> mass_spring_count_;
   std::vector<Index> broken_events_;
   std::size_t broken_event_count_ = 0;
+  std::vector<Index> broken_scratch_;     // per spring chunk: its breaks, in its own range
   std::vector<Index> fragment_root_, fragment_size_;
   std::vector<Index> body_fragments_, body_largest_fragment_, body_debris_;
+  double cg_alpha_ = 0.0, cg_beta_ = 0.0;
 
   // Contact broad phase (spatial hash with counting sort).
   struct ContactPair {
