@@ -1,0 +1,519 @@
+#include "latency/latency_client.hpp"
+
+#include "kudaku_client/clock.hpp"
+#include "kudaku_client/signals.hpp"
+
+#include <pthread.h>
+#include <sched.h>
+#include <spdlog/spdlog.h>
+#include <sys/mman.h>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <mutex>
+#include <numbers>
+#include <thread>
+
+namespace kudaku::latency {
+
+namespace kd = kudaku::dds;
+using client::monotonic_ns;
+
+const char* mode_name(Mode m) noexcept { return m == Mode::kLocked ? "locked" : "free"; }
+
+Distribution Distribution::of(std::vector<double> v) {
+  Distribution d;
+  if (v.empty()) return d;
+  std::sort(v.begin(), v.end());
+  // Nearest rank: the smallest value with at least p % of the values at or below it.
+  auto pct = [&](double p) {
+    const double rank = std::ceil(p / 100.0 * static_cast<double>(v.size()));
+    const std::size_t i = rank < 1 ? 0 : static_cast<std::size_t>(rank) - 1;
+    return v[std::min(i, v.size() - 1)];
+  };
+  double sum = 0;
+  for (double x : v) sum += x;
+  d.count = v.size();
+  d.min = v.front();
+  d.max = v.back();
+  d.mean = sum / static_cast<double>(v.size());
+  d.p50 = pct(50);
+  d.p90 = pct(90);
+  d.p99 = pct(99);
+  d.p999 = pct(99.9);
+  return d;
+}
+
+namespace {
+
+constexpr double kUs = 1e-3;  // ns -> us
+
+// SCHED_FIFO for the calling thread; "" when applied, else why not.
+std::string set_fifo(int priority) {
+  if (priority <= 0) return "not requested";
+  sched_param sp{};
+  sp.sched_priority = priority;
+  const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
+  if (rc != 0)
+    return std::string("SCHED_FIFO ") + std::to_string(priority) + " refused: " + std::strerror(rc) +
+           " (needs root or CAP_SYS_NICE)";
+  return "";
+}
+
+// Times of ToolFeedback writes by tick, so the SimStatus thread can use the feedback's
+// server_time_ns (written before the status, closer to the deadline) for its observation.
+class FeedbackTimeRing {
+ public:
+  void put(uint64_t tick, int64_t server_time_ns) noexcept {
+    Slot& s = slots_[tick % kSize];
+    s.tick.store(~uint64_t{0}, std::memory_order_relaxed);
+    s.time.store(server_time_ns, std::memory_order_relaxed);
+    s.tick.store(tick, std::memory_order_release);
+  }
+  bool get(uint64_t tick, int64_t& out) const noexcept {
+    const Slot& s = slots_[tick % kSize];
+    if (s.tick.load(std::memory_order_acquire) != tick) return false;
+    out = s.time.load(std::memory_order_relaxed);
+    return s.tick.load(std::memory_order_acquire) == tick;
+  }
+
+ private:
+  static constexpr std::size_t kSize = 256;
+  struct Slot {
+    std::atomic<uint64_t> tick{~uint64_t{0}};
+    std::atomic<int64_t> time{0};
+  };
+  std::array<Slot, kSize> slots_{};
+};
+
+// The deadline each seq was sent for (locked mode), by seq.
+class TargetRing {
+ public:
+  void put(uint64_t seq, int64_t target_ns) noexcept {
+    Slot& s = slots_[seq % kSize];
+    s.seq.store(0, std::memory_order_relaxed);
+    s.target.store(target_ns, std::memory_order_relaxed);
+    s.seq.store(seq, std::memory_order_release);
+  }
+  bool get(uint64_t seq, int64_t& out) const noexcept {
+    const Slot& s = slots_[seq % kSize];
+    if (s.seq.load(std::memory_order_acquire) != seq) return false;
+    out = s.target.load(std::memory_order_relaxed);
+    return s.seq.load(std::memory_order_acquire) == seq;
+  }
+
+ private:
+  static constexpr std::size_t kSize = 4096;
+  struct Slot {
+    std::atomic<uint64_t> seq{0};
+    std::atomic<int64_t> target{0};
+  };
+  std::array<Slot, kSize> slots_{};
+};
+
+struct Shared {
+  std::atomic<bool> stop{false};
+  std::atomic<bool> measuring{false};
+  std::atomic<bool> measuring_done{false};  // the measured time is over: record nothing more
+  std::atomic<int64_t> measure_start_ns{0};
+
+  std::mutex fit_mutex;
+  GridFit fit;  // copy of the estimator's fit, for the device loop and the feedback thread
+  GridFit fit_at_start;
+  bool have_start_fit = false;
+
+  std::mutex warmup_mutex;
+  std::vector<double> warmup_one_way_us;
+
+  FeedbackTimeRing fb_times;
+  TargetRing targets;
+};
+
+// Reserves so that push_back does not allocate during the run.
+template <typename... V>
+void reserve_all(std::size_t n, V&... v) {
+  (v.reserve(n), ...);
+}
+
+}  // namespace
+
+LatencyResult run_latency(const kd::Participant& participant, const LatencyOptions& opt) {
+  if (opt.period_ns <= 0) throw std::invalid_argument("the period must be > 0");
+  if (!(opt.duration_s > 0)) throw std::invalid_argument("--duration must be > 0 s");
+  if (!(opt.warmup_s >= 0)) throw std::invalid_argument("--warmup must be >= 0 s");
+  const int64_t P = opt.period_ns;
+
+  const kd::Topic<kudaku_ToolCommand> command_topic(participant);
+  const kd::Topic<kudaku_ToolFeedback> feedback_topic(participant);
+  const kd::Topic<kudaku_SimStatus> status_topic(participant);
+  // Preset "command": best-effort keep-last-1, offers the 20 ms deadline the server requests.
+  kd::Writer<kudaku_ToolCommand> writer(command_topic);
+  // Preset "feedback" requests the server's 5 ms deadline; a longer one may be asked for.
+  kd::Qos fb_qos = kd::preset_qos(kd::QosPreset::kFeedback);
+  dds_duration_t fb_deadline = kd::kFeedbackDeadline;
+  if (opt.feedback_deadline_ms > 0) {
+    fb_deadline = static_cast<dds_duration_t>(opt.feedback_deadline_ms * 1e6);
+    fb_qos.deadline(fb_deadline);
+  }
+  kd::Reader<kudaku_ToolFeedback> fb_reader(feedback_topic, fb_qos, 16);
+  // Preset "stream": no deadline (the server offers none on SimStatus).
+  kd::Reader<kudaku_SimStatus> status_reader(status_topic, 1);
+
+  kudaku_ToolCommand cmd{};
+  cmd.tool_id = opt.tool_id;
+  writer.register_instance(cmd);
+
+  const auto wait_ns = static_cast<dds_duration_t>(opt.wait_server_s * 1e9);
+  const std::string where = " in domain " + std::to_string(participant.domain_id()) + " after " +
+                            std::to_string(static_cast<int>(opt.wait_server_s)) +
+                            " s: is kudaku-server running, with the same --domain and DDS "
+                            "configuration?";
+  if (!writer.wait_for_readers(1, wait_ns))
+    throw NoServerError("no reader of kudaku/ToolCommand" + where);
+  if (!fb_reader.wait_for_writers(1, wait_ns))
+    throw NoServerError("no writer of kudaku/ToolFeedback" + where);
+  if (!status_reader.wait_for_writers(1, wait_ns))
+    throw NoServerError("no writer of kudaku/SimStatus" + where);
+
+  // The server rejects a seq not above the last one it applied for the tool, whoever sent it:
+  // start above the applied_seq its feedback shows (a previous client's last command).
+  uint64_t seq_base = 0;
+  {
+    const int64_t end = monotonic_ns() + static_cast<int64_t>(opt.wait_server_s * 1e9);
+    bool seen = false;
+    while (!seen && monotonic_ns() < end) {
+      if (fb_reader.wait(DDS_MSECS(100)) <= 0 || fb_reader.take_latest_per_key() <= 0) continue;
+      for (const kudaku_ToolFeedback& fb : fb_reader.latest())
+        if (fb.tool_id == opt.tool_id) {
+          seq_base = std::max(seq_base, fb.applied_seq);
+          seen = true;
+        }
+    }
+    if (!seen)
+      throw NoServerError("no ToolFeedback for tool " + std::to_string(opt.tool_id) + where +
+                          " (and does its scene have that tool?)");
+  }
+
+  LatencyResult res;
+  res.first_seq = seq_base + 1;
+  res.mode = opt.mode;
+  res.period_ns = P;
+  res.priority = opt.priority;
+  res.late_us = opt.late_us;
+  res.feedback_deadline_ms = static_cast<double>(fb_deadline) * 1e-6;
+
+  if (opt.priority > 0 && mlockall(MCL_CURRENT | MCL_FUTURE) != 0)
+    spdlog::warn("mlockall failed: {} (continuing without locked memory)", std::strerror(errno));
+
+  Shared sh;
+  const auto cap = static_cast<std::size_t>((opt.duration_s + opt.warmup_s + 6.0) * 1e9 /
+                                            static_cast<double>(P) * 1.05) + 1024;
+  sh.warmup_one_way_us.reserve(static_cast<std::size_t>((opt.warmup_s + 6.0) * 1e9 / static_cast<double>(P)) + 1024);
+
+  // ---- Feedback thread ------------------------------------------------------------------------
+  std::vector<double> lat_us, wait_us, service_us, one_way_us, ia_us, jitter_us;
+  reserve_all(cap, lat_us, wait_us, service_us, one_way_us, ia_us, jitter_us,
+              res.traces.latency_t, res.traces.latency_us);
+  FeedbackCounters fb_counts;
+  uint64_t late = 0, negative = 0, missed_tick = 0, fb_deadline_missed = 0;
+  std::string fb_prio_note;
+  const auto late_ns = static_cast<int64_t>(opt.late_us * 1e3);
+
+  std::thread fb_thread([&] {
+    fb_prio_note = set_fifo(opt.priority);
+    FeedbackTracker tracker(seq_base + 1);
+    bool was_measuring = false;
+    int64_t prev_recv = 0;
+    while (!sh.stop.load(std::memory_order_relaxed)) {
+      if (fb_reader.wait(DDS_MSECS(50)) < 0) break;
+      const int64_t now = monotonic_ns();
+      const dds_return_t n = fb_reader.take_latest_per_key();
+      dds_requested_deadline_missed_status_t dm{};
+      fb_reader.requested_deadline_missed(dm);
+      const bool measuring = sh.measuring.load(std::memory_order_acquire);
+      if (measuring && !was_measuring) {
+        tracker.reset_counters();
+        was_measuring = true;
+      }
+      if (measuring) fb_deadline_missed += dm.total_count_change;
+      if (n <= 0 || sh.measuring_done.load(std::memory_order_acquire)) continue;
+      for (const kudaku_ToolFeedback& fb : fb_reader.latest()) {
+        if (fb.tool_id != opt.tool_id) continue;
+        sh.fb_times.put(fb.tick, fb.server_time_ns);
+        const FeedbackEvent ev = tracker.add(fb.tick, fb.applied_seq);
+        if (!ev.counted) continue;
+        const int64_t one_way = now - fb.server_time_ns;
+        if (!measuring) {
+          std::lock_guard lock(sh.warmup_mutex);
+          if (sh.warmup_one_way_us.size() < sh.warmup_one_way_us.capacity())
+            sh.warmup_one_way_us.push_back(static_cast<double>(one_way) * kUs);
+          prev_recv = now;
+          continue;
+        }
+        one_way_us.push_back(static_cast<double>(one_way) * kUs);
+        if (one_way > late_ns) ++late;
+        if (prev_recv != 0 && ev.lost_before == 0 && !ev.first) {
+          const int64_t ia = now - prev_recv;
+          ia_us.push_back(static_cast<double>(ia) * kUs);
+          jitter_us.push_back(static_cast<double>(std::llabs(ia - P)) * kUs);
+        }
+        prev_recv = now;
+        if (!ev.new_applied) continue;
+        if (fb.applied_client_time_ns < sh.measure_start_ns.load(std::memory_order_relaxed))
+          continue;  // a warm-up command
+        const int64_t lat = now - fb.applied_client_time_ns;
+        if (lat < 0) ++negative;
+        const double t = static_cast<double>(now - sh.measure_start_ns.load()) * 1e-9;
+        lat_us.push_back(static_cast<double>(lat) * kUs);
+        res.traces.latency_t.push_back(t);
+        res.traces.latency_us.push_back(static_cast<double>(lat) * kUs);
+        GridFit fit;
+        {
+          std::lock_guard lock(sh.fit_mutex);
+          fit = sh.fit;
+        }
+        if (fit.locked) {
+          const int64_t d = fit.deadline_at_or_before(fb.server_time_ns);
+          wait_us.push_back(static_cast<double>(d - fb.applied_client_time_ns) * kUs);
+          service_us.push_back(static_cast<double>(now - d) * kUs);
+          int64_t target = 0;
+          if (opt.mode == Mode::kLocked && sh.targets.get(fb.applied_seq, target) &&
+              d > target + P / 2)
+            ++missed_tick;
+        }
+      }
+    }
+    fb_counts = tracker.counters();
+  });
+
+  // ---- SimStatus thread: the server's figures and the phase-lock observations ----------------
+  std::vector<double> wake_us, step_us, residual_us;
+  reserve_all(cap, wake_us, step_us, residual_us, res.traces.status_t,
+              res.traces.wake_lateness_us, res.traces.step_compute_us);
+  uint64_t st_received = 0, st_lost = 0;
+  bool have_first_status = false;
+  kudaku_SimStatus first_status{}, last_status{};
+  PhaseLockConfig plc;
+  plc.nominal_period_ns = P;
+  PhaseLockEstimator est(plc);
+  std::thread status_thread([&] {
+    (void)set_fifo(opt.priority > 1 ? opt.priority - 1 : opt.priority);
+    kudaku_SimStatus s{};
+    bool have_tick = false;
+    uint64_t last_tick = 0;
+    while (!sh.stop.load(std::memory_order_relaxed)) {
+      if (status_reader.wait(DDS_MSECS(50)) < 0) break;
+      while (status_reader.take_latest(s) == 1) {
+        if (sh.measuring_done.load(std::memory_order_acquire)) continue;
+        if (s.run_state != kudaku_RUN_STATE_RUNNING && s.run_state != kudaku_RUN_STATE_PAUSED)
+          continue;
+        int64_t written = s.server_time_ns;
+        (void)sh.fb_times.get(s.tick, written);
+        const int64_t obs = written - s.wake_lateness_ns - s.step_compute_ns;
+        const bool measuring = sh.measuring.load(std::memory_order_acquire);
+        {
+          std::lock_guard lock(sh.fit_mutex);
+          const bool inlier = est.add(obs);
+          sh.fit = est.fit();
+          if (measuring && !sh.have_start_fit) {
+            sh.fit_at_start = sh.fit;
+            sh.have_start_fit = true;
+          }
+          if (measuring && inlier && est.locked())
+            residual_us.push_back(est.residual(obs) * kUs);
+        }
+        if (!measuring) {
+          have_tick = true;
+          last_tick = s.tick;
+          continue;
+        }
+        if (!have_first_status) {
+          first_status = s;
+          have_first_status = true;
+        } else if (have_tick && s.tick > last_tick) {
+          st_lost += s.tick - last_tick - 1;
+        }
+        if (have_tick && s.tick == last_tick) continue;
+        have_tick = true;
+        last_tick = s.tick;
+        last_status = s;
+        ++st_received;
+        const double t = static_cast<double>(s.server_time_ns - sh.measure_start_ns.load()) * 1e-9;
+        wake_us.push_back(static_cast<double>(s.wake_lateness_ns) * kUs);
+        step_us.push_back(static_cast<double>(s.step_compute_ns) * kUs);
+        res.traces.status_t.push_back(t);
+        res.traces.wake_lateness_us.push_back(static_cast<double>(s.wake_lateness_ns) * kUs);
+        res.traces.step_compute_us.push_back(static_cast<double>(s.step_compute_ns) * kUs);
+      }
+    }
+  });
+
+  // ---- The device loop (this thread) ----------------------------------------------------------
+  const std::string prio_note = set_fifo(opt.priority);
+  res.priority_applied = opt.priority > 0 && prio_note.empty();
+  res.priority_note = prio_note;
+  if (!prio_note.empty() && opt.priority > 0) spdlog::warn("{}", prio_note);
+
+  const int64_t t_start = monotonic_ns();
+  const auto warmup_ns = static_cast<int64_t>(opt.warmup_s * 1e9);
+  const auto duration_ns = static_cast<int64_t>(opt.duration_s * 1e9);
+  const int64_t max_extra_warmup_ns = 5 * client::kNsPerSec;
+  int64_t measure_start = 0;  // 0: still warming up
+  bool locked_active = false;
+  int64_t lead_ns = opt.lead_us >= 0 ? static_cast<int64_t>(opt.lead_us * 1e3) : 0;
+  res.lead_source = opt.mode == Mode::kFree ? "" : opt.lead_us >= 0 ? "option" : "";
+  int64_t last_target = 0;
+  uint64_t locked_skips = 0, free_skips_at_start = 0;
+  client::PeriodicSchedule schedule(t_start, P);
+  cmd.orientation[0] = 1.0;
+  uint64_t seq = seq_base;
+
+  auto send = [&](bool engaged, int64_t target) {
+    cmd.seq = ++seq;
+    cmd.engaged = engaged;
+    const int64_t now = monotonic_ns();
+    const double t = static_cast<double>(now - t_start) * 1e-9;
+    const double phase = 2.0 * std::numbers::pi * t / opt.motion_period_s;
+    cmd.position[0] = opt.position[0];
+    cmd.position[1] = opt.position[1];
+    cmd.position[2] = opt.position[2] - opt.amplitude_m * 0.5 * (1.0 - std::cos(phase));
+    cmd.client_time_ns = now;  // the pose is "sampled" now
+    if (target != 0) sh.targets.put(cmd.seq, target);
+    if (writer.write(cmd) != DDS_RETCODE_OK) {
+      ++res.write_errors;
+      return;
+    }
+    if (measure_start != 0 && now >= measure_start) ++res.sent;
+  };
+
+  dds_offered_deadline_missed_status_t odm{};
+  for (;;) {
+    const int64_t now = monotonic_ns();
+    if (client::stop_requested()) {
+      res.interrupted = true;
+      break;
+    }
+    if (measure_start != 0 && now >= measure_start + duration_ns) break;
+
+    if (opt.mode == Mode::kLocked && !locked_active && now - t_start >= warmup_ns / 2) {
+      bool locked;
+      GridFit fit;
+      {
+        std::lock_guard lock(sh.fit_mutex);
+        locked = sh.fit.locked;
+        fit = sh.fit;
+      }
+      if (locked) {
+        if (opt.lead_us < 0) {
+          std::vector<double> ow;
+          {
+            std::lock_guard lock(sh.warmup_mutex);
+            ow = sh.warmup_one_way_us;
+          }
+          const Distribution d = Distribution::of(ow);
+          lead_ns = std::clamp<int64_t>(static_cast<int64_t>(d.p99 * 1e3), 10'000, P * 9 / 10);
+          res.lead_source = "measured: p99 of the feedback's one-way delay in the warm-up (" +
+                            std::to_string(d.count) + " samples)";
+        }
+        locked_active = true;
+        last_target = 0;
+        spdlog::info("locked to the server's ticks (period {:.1f} ns); lead {:.0f} us",
+                     fit.period_ns, static_cast<double>(lead_ns) * 1e-3);
+      } else if (now - t_start > warmup_ns + max_extra_warmup_ns) {
+        sh.stop.store(true);
+        fb_thread.join();
+        status_thread.join();
+        throw std::runtime_error("could not lock to the server's ticks within " +
+                                 std::to_string(opt.warmup_s + 5.0) +
+                                 " s (no SimStatus stream from the server?)");
+      }
+    }
+    if (measure_start == 0 && now - t_start >= warmup_ns &&
+        (opt.mode == Mode::kFree || locked_active)) {
+      measure_start = now;
+      sh.measure_start_ns.store(now);
+      sh.measuring.store(true, std::memory_order_release);
+      writer.offered_deadline_missed(odm);  // reset the change counter
+      locked_skips = 0;
+      free_skips_at_start = schedule.skipped();
+    }
+
+    if (locked_active) {
+      GridFit fit;
+      {
+        std::lock_guard lock(sh.fit_mutex);
+        fit = sh.fit;
+      }
+      int64_t target = fit.next_deadline_after(monotonic_ns() + lead_ns);
+      if (last_target != 0 && target <= last_target + P / 2)
+        target = fit.next_deadline_after(last_target + P / 2);
+      if (last_target != 0 && measure_start != 0) {
+        const int64_t gap = std::llround(static_cast<double>(target - last_target) / fit.period_ns);
+        if (gap > 1) locked_skips += static_cast<uint64_t>(gap - 1);
+      }
+      client::sleep_until_ns(target - lead_ns);
+      last_target = target;
+      send(true, target);
+    } else {
+      schedule.wait();
+      send(true, 0);
+    }
+  }
+  const int64_t measure_end = monotonic_ns();
+  sh.measuring_done.store(true, std::memory_order_release);
+  res.skipped_cycles = locked_active ? locked_skips : schedule.skipped() - free_skips_at_start;
+  writer.offered_deadline_missed(odm);
+  res.command_deadline_offered_missed = odm.total_count_change;
+  send(false, 0);  // release the dead-man switch: zero force at once
+  client::sleep_until_ns(monotonic_ns() + 50'000'000);
+  sh.stop.store(true);
+  fb_thread.join();
+  status_thread.join();
+  if (!fb_prio_note.empty() && opt.priority > 0 && res.priority_applied) res.priority_note = fb_prio_note;
+
+  res.lead_us = opt.mode == Mode::kLocked ? static_cast<double>(lead_ns) * 1e-3 : 0.0;
+  res.warmup_s = measure_start ? static_cast<double>(measure_start - t_start) * 1e-9 : 0.0;
+  res.duration_s = measure_start ? static_cast<double>(measure_end - measure_start) * 1e-9 : 0.0;
+  res.missed_tick = missed_tick;
+  res.feedback = fb_counts;
+  res.late = late;
+  res.negative_latency = negative;
+  res.latency = Distribution::of(lat_us);
+  res.wait = Distribution::of(wait_us);
+  res.service = Distribution::of(service_us);
+  res.one_way = Distribution::of(one_way_us);
+  res.interarrival = Distribution::of(ia_us);
+  res.jitter = Distribution::of(jitter_us);
+  res.feedback_deadline_missed = fb_deadline_missed;
+  res.status_received = st_received;
+  res.status_lost = st_lost;
+  res.wake_lateness = Distribution::of(wake_us);
+  res.step_compute = Distribution::of(step_us);
+  if (have_first_status) {
+    res.overruns = last_status.overruns - first_status.overruns;
+    res.overruns_total = last_status.overruns;
+    res.rejected_commands = last_status.rejected_commands - first_status.rejected_commands;
+    res.watchdog_events = last_status.watchdog_events - first_status.watchdog_events;
+  }
+  res.locked = est.locked();
+  res.period_est_ns = est.fit().period_ns;
+  res.period_ppm = (est.fit().period_ns / static_cast<double>(P) - 1.0) * 1e6;
+  if (sh.have_start_fit && sh.fit_at_start.locked && est.locked()) {
+    const GridFit& a = sh.fit_at_start;
+    const GridFit& b = est.fit();
+    const double d0 = a.deadline_of(a.nearest_index(measure_end));
+    const double d1 = b.deadline_of(b.nearest_index(measure_end));
+    double drift = std::remainder(d1 - d0, b.period_ns);
+    res.phase_drift_us = drift * kUs;
+  }
+  res.phase_residual = Distribution::of(residual_us);
+  res.phase_outliers = est.outliers();
+  res.phase_relocks = est.relocks();
+  return res;
+}
+
+}  // namespace kudaku::latency
