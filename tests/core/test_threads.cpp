@@ -1,0 +1,261 @@
+// Multi-threaded stepping (core/world.hpp, WorldOptions): one thread and two threads give
+// bit-identical states at every step, and a step on two threads does not allocate.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <new>
+#include <thread>
+
+#include "core/world.hpp"
+
+// Counting allocation hook (as in test_world.cpp; one per test program). It counts the calls of
+// every thread, the pool's workers included.
+namespace {
+std::atomic<long> g_allocations{0};
+std::atomic<bool> g_counting{false};
+}  // namespace
+
+void* operator new(std::size_t n) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace kudaku::core {
+namespace {
+
+BodyDesc sphere(const std::string& name, double r, double yp, double bp, const Vec3& pos, const Vec3& vel) {
+  BodyDesc b;
+  b.name = name;
+  b.material.yield_ratio = yp;
+  b.material.break_ratio = bp;
+  b.shape = Shape::sphere(r);
+  b.position_m = pos;
+  b.velocity_m_per_s = vel;
+  return b;
+}
+
+// The drop test: 381 masses onto the floor at 0.6 m/s, weak enough to break.
+SceneDesc drop_scene() {
+  SceneDesc s;
+  s.bodies.push_back(sphere("ball", 0.04, 1.01, 1.05, Vec3(0, 0, 0.045), Vec3(0, 0, -0.6)));
+  return s;
+}
+
+// Pattern (d) of the paper, as config/scenes/pattern_d.yaml: a driven sphere onto a harder one.
+SceneDesc pattern_d_scene() {
+  SceneDesc s;
+  BodyDesc d1 = sphere("D1", 0.04, 1.02, 1.05, Vec3(0.01, 0, 0.1030), Vec3(0, 0, -0.3));
+  d1.drive_handle_fraction = 0.5;
+  d1.drive_velocity_m_per_s = Vec3(0, 0, -0.3);
+  d1.drive_duration_s = 0.15;
+  BodyDesc d2 = sphere("D2", 0.04, 1.02, 1.05, Vec3(0, 0, 0.0326599), Vec3::Zero());
+  d2.material.k1_n_per_m = 100.0;
+  d2.material.k2_n_per_m = 1.0;
+  s.bodies.push_back(d1);
+  s.bodies.push_back(d2);
+  return s;
+}
+
+// A box of 18 x 18 x 18 = 5832 masses falling onto the floor, struck by a sphere: floor and
+// mass-mass contact, yielding and breaking.
+SceneDesc large_box_scene() {
+  SceneDesc s;
+  BodyDesc box;
+  box.name = "box";
+  box.material.yield_ratio = 1.01;
+  box.material.break_ratio = 1.03;
+  box.shape = Shape::box_by_masses(18, 18, 18);
+  box.position_m = Vec3(-0.085, -0.075, 0.012);
+  box.velocity_m_per_s = Vec3(0, 0, -0.8);
+  s.bodies.push_back(box);
+  s.bodies.push_back(sphere("striker", 0.03, 1.02, 1.06, Vec3(0.0013, 0.0021, 0.205), Vec3(0, 0, -2.0)));
+  return s;
+}
+
+// A haptic tool pressed into a box: tool contact springs and the coupling on the calling thread.
+SceneDesc tool_scene() {
+  SceneDesc s;
+  BodyDesc box;
+  box.name = "box";
+  box.material.yield_ratio = 1.02;
+  box.material.break_ratio = 1.05;
+  box.shape = Shape::box_by_masses(10, 10, 6);
+  box.position_m = Vec3(-0.045, -0.04, 0.0081650);
+  s.bodies.push_back(box);
+  BodyDesc tool;
+  tool.name = "tool";
+  tool.material.yield_ratio = 1.5;
+  tool.material.break_ratio = 2.0;
+  tool.material.k1_n_per_m = 200.0;
+  tool.shape = Shape::capsule(0.01, 0.04);
+  tool.position_m = Vec3(0.0021, -0.0013, 0.09);
+  tool.tool.enabled = true;
+  s.bodies.push_back(tool);
+  return s;
+}
+
+template <class T>
+bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
+}
+
+bool same_state(const State& a, const State& b) {
+  return a.tick == b.tick && same_bits(a.position_m, b.position_m) &&
+         same_bits(a.velocity_m_per_s, b.velocity_m_per_s) &&
+         same_bits(a.spring_yield_ratio, b.spring_yield_ratio) &&
+         same_bits(a.spring_plastic_m, b.spring_plastic_m) &&
+         same_bits(a.spring_connected, b.spring_connected) &&
+         same_bits(a.spring_loading, b.spring_loading) &&
+         same_bits(a.solver_warm_start, b.solver_warm_start);
+}
+
+WorldOptions threads(int t) {
+  WorldOptions o;
+  o.threads = t;
+  o.parallel_min_masses = 0;  // split every scene, however small
+  return o;
+}
+
+struct RunCounts {
+  Index broken = 0, yielded = 0, contacts = 0, floor = 0;
+};
+
+// Steps the scene on one and on two threads side by side; the states must match bit for bit after
+// every step (and so their state hashes).
+RunCounts expect_identical(const SceneDesc& scene, int steps, bool move_tool = false) {
+  World w1(scene, threads(1));
+  World w2(scene, threads(2));
+  EXPECT_EQ(w1.step_threads(), 1);
+  EXPECT_EQ(w2.step_threads(), 2);
+  RunCounts n;
+  for (int k = 0; k < steps; ++k) {
+    if (move_tool) {
+      const Vec3 p = scene.bodies[1].position_m - Vec3(0, 0, 0.1 * 1e-3 * (k + 1));  // 0.1 m/s down
+      w1.set_tool_target(0, p, Quat::Identity());
+      w2.set_tool_target(0, p, Quat::Identity());
+    }
+    w1.step();
+    w2.step();
+    EXPECT_TRUE(same_state(w1.state(), w2.state())) << scene.bodies[0].name << " step " << k;
+    if (!same_state(w1.state(), w2.state())) break;
+    EXPECT_EQ(w1.profile().cg_iterations, w2.profile().cg_iterations);
+    EXPECT_EQ(w1.profile().contacts, w2.profile().contacts);
+    n.broken += w1.profile().springs_broken;
+    n.yielded += w1.profile().springs_yielded;
+    n.contacts += w1.profile().contacts;
+    n.floor += w1.profile().floor_contacts;
+  }
+  for (Index t = 0; t < w1.model().tools.size(); ++t) {
+    EXPECT_EQ(std::memcmp(w1.tool_wrench(t).force_n.data(), w2.tool_wrench(t).force_n.data(), sizeof(Vec3)), 0);
+  }
+  const auto f1 = w1.fragment_of_mass(), f2 = w2.fragment_of_mass();
+  EXPECT_TRUE(std::equal(f1.begin(), f1.end(), f2.begin(), f2.end()));
+  return n;
+}
+
+TEST(Threads, DropIsBitIdenticalOnOneAndTwoThreads) {
+  const RunCounts n = expect_identical(drop_scene(), 300);
+  EXPECT_GT(n.floor, 0u);
+  EXPECT_GT(n.broken, 0u);
+}
+
+TEST(Threads, PatternDIsBitIdenticalOnOneAndTwoThreads) {
+  const RunCounts n = expect_identical(pattern_d_scene(), 300);  // past the drive's release (150)
+  EXPECT_GT(n.contacts, 0u);
+  EXPECT_GT(n.broken, 0u);
+}
+
+TEST(Threads, LargeBoxIsBitIdenticalOnOneAndTwoThreads) {
+  const SceneDesc s = large_box_scene();
+  ASSERT_GE(World(s).model().mass_count(), 5000u);
+  const RunCounts n = expect_identical(s, 200);
+  EXPECT_GT(n.floor, 0u);
+  EXPECT_GT(n.contacts, 0u);
+  EXPECT_GT(n.yielded, 0u);
+  EXPECT_GT(n.broken, 0u);
+}
+
+TEST(Threads, ToolIsBitIdenticalOnOneAndTwoThreads) {
+  expect_identical(tool_scene(), 300, true);
+}
+
+TEST(Threads, ThreeThreadsMatchToo) {
+  World w1(pattern_d_scene(), threads(1));
+  World w3(pattern_d_scene(), threads(3));
+  for (int k = 0; k < 200; ++k) {
+    w1.step();
+    w3.step();
+  }
+  EXPECT_TRUE(same_state(w1.state(), w3.state()));
+}
+
+TEST(Threads, BelowTheThresholdTheCallerStepsAlone) {
+  WorldOptions o;
+  o.threads = 2;
+  o.parallel_min_masses = 1000;
+  EXPECT_EQ(World(drop_scene(), o).step_threads(), 1);        // 381 masses
+  EXPECT_EQ(World(large_box_scene(), o).step_threads(), 2);   // 5832 + 93
+  EXPECT_EQ(World(large_box_scene(), o).threads(), 2);
+}
+
+TEST(Threads, WorkerStartHookRunsOnceOnEachWorker) {
+  std::atomic<int> calls{0};
+  std::atomic<bool> on_caller{false};
+  const auto caller = std::this_thread::get_id();
+  WorldOptions o = threads(3);
+  o.on_worker_start = [&] {
+    calls.fetch_add(1);
+    if (std::this_thread::get_id() == caller) on_caller = true;
+  };
+  {
+    World w(drop_scene(), o);
+    EXPECT_EQ(calls.load(), 2);  // set before the constructor returns
+    for (int k = 0; k < 10; ++k) w.step();
+  }
+  EXPECT_EQ(calls.load(), 2);
+  EXPECT_FALSE(on_caller.load());
+}
+
+TEST(Threads, AMovedWorldKeepsStepping) {
+  World a(pattern_d_scene(), threads(2));
+  World ref(pattern_d_scene(), threads(1));
+  for (int k = 0; k < 50; ++k) {
+    a.step();
+    ref.step();
+  }
+  World b(std::move(a));
+  for (int k = 0; k < 50; ++k) {
+    b.step();
+    ref.step();
+  }
+  EXPECT_TRUE(same_state(b.state(), ref.state()));
+}
+
+TEST(Threads, StepOnTwoThreadsDoesNotAllocate) {
+  SceneDesc s;
+  s.bodies.push_back(sphere("a", 0.04, 1.01, 1.02, Vec3(0, 0, 0.05), Vec3(0, 0, -0.6)));
+  s.bodies.push_back(sphere("b", 0.04, 1.01, 1.05, Vec3(0.2, 0, 0.05), Vec3(-0.5, 0, -0.3)));
+  World w(s, threads(2));
+  ASSERT_EQ(w.step_threads(), 2);
+  w.step();  // the workers are running
+  g_allocations = 0;
+  g_counting = true;
+  Index broken = 0;
+  for (int k = 0; k < 300; ++k) {
+    w.step();
+    broken += w.profile().springs_broken;
+  }
+  g_counting = false;
+  ASSERT_GT(broken, 0u);
+  EXPECT_EQ(g_allocations.load(), 0);
+}
+
+}  // namespace
+}  // namespace kudaku::core
