@@ -9,6 +9,8 @@ add_subdirectory(recorder)
 add_subdirectory(replay)
 # Headless PNG snapshots (cairo via kudaku_render; no display needed).
 add_subdirectory(snapshot)
+# Pose-to-force latency and loop figures against a live server (docs/latency.md).
+add_subdirectory(latency)
 
 # The live viewer needs GLFW and OpenGL (scripts/packages.txt: libglfw3-dev, libgl-dev); without
 # them the other clients still build.
