@@ -1,6 +1,9 @@
 #include "core/world.hpp"
 
 #include <algorithm>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -284,9 +287,17 @@ void World::build_partition() {
   }
   for (Index c = 0; c < mass_chunks_; ++c) incoming_offset_[c + 1] += incoming_offset_[c];
   w_.assign(n + slots, Vec3::Zero());
-  blocks_.assign(ns, SpringBlock{});
+  internal_offset_.assign(mass_chunks_ + 1, 0);
+  for (Index c = 0; c < mass_chunks_; ++c) {
+    const Index cross = cross_offset_[c + 1] - cross_offset_[c];
+    internal_offset_[c + 1] = internal_offset_[c] + (owned_offset_[c + 1] - owned_offset_[c]) - cross;
+  }
+  blocks_.assign(internal_offset_[mass_chunks_], SpringBlock{});
+  cross_blocks_.assign(slots, SpringBlock{});
   chunk_plain_end_.assign(mass_chunks_, 0);
   chunk_geo_begin_.assign(mass_chunks_, 0);
+  cross_plain_end_.assign(mass_chunks_, 0);
+  cross_geo_begin_.assign(mass_chunks_, 0);
   broken_scratch_.assign(ns, 0);
   partial_.assign(std::max<Index>(1, std::max(mass_chunks_, spring_chunks_)), Partial{});
 
@@ -442,24 +453,21 @@ void World::step() {
 // A (packed for the CG loop), all stored per spring so that the masses gather them afterwards.
 void World::assemble_springs(Index c) {
   const double h = model_.dt_s;
+  const Index n = model_.mass_count();
   const Vec3* x = state_.position_m.data();
   const Vec3* v = state_.velocity_m_per_s.data();
-  std::size_t plain = owned_offset_[c], geo = owned_offset_[c + 1];
+  std::size_t plain = internal_offset_[c], geo = internal_offset_[c + 1];
+  std::size_t cplain = cross_offset_[c] - n, cgeo = cross_offset_[c + 1] - n;
   for (Index k = owned_offset_[c]; k < owned_offset_[c + 1]; ++k) {
     const Index s = owned_spring_[k];
-    if (!state_.spring_connected[s]) {
-      spring_force_[s].setZero();
-      spring_kv_[s].setZero();
-      spring_coef_[s] = SpringCoef{0, 0, 0, 0, 0};
-      continue;
-    }
     const Index a = model_.spring_a[s], b = model_.spring_b[s];
     const Vec3 d = x[b] - x[a];
-    const double l = d.norm();
-    if (l < kMinSpringLength) {
+    const double l = state_.spring_connected[s] ? d.norm() : 0.0;
+    if (l < kMinSpringLength) {  // broken, or no direction this step
       spring_force_[s].setZero();
       spring_kv_[s].setZero();
       spring_coef_[s] = SpringCoef{0, 0, 0, 0, 0};
+      if (spring_target_[s] >= n) w_[spring_target_[s]].setZero();  // no block writes its row
       continue;
     }
     const Vec3 u = d / l;
@@ -480,7 +488,13 @@ void World::assemble_springs(Index c) {
     const double alpha = h * gamma + h * h * (kt - g), beta = h * h * g;
     spring_coef_[s] = SpringCoef{u.x(), u.y(), u.z(), alpha, beta};
     const SpringBlock block{3 * a, 3 * b, 3 * spring_target_[s], u.x(), u.y(), u.z(), alpha, beta};
-    if (g > 0.0) {
+    if (spring_target_[s] >= n) {
+      if (g > 0.0) {
+        cross_blocks_[--cgeo] = block;
+      } else {
+        cross_blocks_[cplain++] = block;
+      }
+    } else if (g > 0.0) {
       blocks_[--geo] = block;
     } else {
       blocks_[plain++] = block;
@@ -488,6 +502,8 @@ void World::assemble_springs(Index c) {
   }
   chunk_plain_end_[c] = static_cast<Index>(plain);
   chunk_geo_begin_[c] = static_cast<Index>(geo);
+  cross_plain_end_[c] = static_cast<Index>(cplain);
+  cross_geo_begin_[c] = static_cast<Index>(cgeo);
 }
 
 // Per mass of chunk c: gravity plus its springs' forces and right-hand-side terms, the sum of its
@@ -583,9 +599,63 @@ void World::assemble() {
 }
 
 
+namespace {
+// One spring block of w = A p: t = alpha u (u . (p_a - p_b)) + beta (p_a - p_b), added to row a and
+// subtracted from row b (kCross: stored, negated, to b's cross row). SSE2 (every x86-64) handles x
+// and y as one pair; the scalar form below performs the same operations in the same order, so
+// both give the same bits.
+template <bool kGeo, bool kCross>
+inline void apply_block(const World::SpringBlockView& s, const double* __restrict P, double* __restrict O) {
+  const std::size_t ia = s.a3, ib = s.b3, it = s.t3;
+#if defined(__SSE2__)
+  const __m128d uxy = _mm_loadu_pd(&s.ux);
+  const __m128d dxy = _mm_sub_pd(_mm_loadu_pd(P + ia), _mm_loadu_pd(P + ib));
+  const double dz = P[ia + 2] - P[ib + 2];
+  const __m128d pr = _mm_mul_pd(uxy, dxy);
+  const double q = s.alpha * (_mm_cvtsd_f64(_mm_add_sd(pr, _mm_unpackhi_pd(pr, pr))) + s.uz * dz);
+  __m128d txy = _mm_mul_pd(_mm_set1_pd(q), uxy);
+  double tz = q * s.uz;
+  if constexpr (kGeo) {
+    txy = _mm_add_pd(txy, _mm_mul_pd(_mm_set1_pd(s.beta), dxy));
+    tz = tz + s.beta * dz;
+  }
+  _mm_storeu_pd(O + ia, _mm_add_pd(_mm_loadu_pd(O + ia), txy));
+  O[ia + 2] += tz;
+  if constexpr (kCross) {
+    _mm_storeu_pd(O + it, _mm_sub_pd(_mm_setzero_pd(), txy));
+    O[it + 2] = 0.0 - tz;
+  } else {
+    _mm_storeu_pd(O + it, _mm_sub_pd(_mm_loadu_pd(O + it), txy));
+    O[it + 2] -= tz;
+  }
+#else
+  const double dx = P[ia] - P[ib], dy = P[ia + 1] - P[ib + 1], dz = P[ia + 2] - P[ib + 2];
+  const double q = s.alpha * ((s.ux * dx + s.uy * dy) + s.uz * dz);
+  double tx = q * s.ux, ty = q * s.uy, tz = q * s.uz;
+  if constexpr (kGeo) {
+    tx = tx + s.beta * dx;
+    ty = ty + s.beta * dy;
+    tz = tz + s.beta * dz;
+  }
+  O[ia] += tx;
+  O[ia + 1] += ty;
+  O[ia + 2] += tz;
+  if constexpr (kCross) {
+    O[it] = 0.0 - tx;
+    O[it + 1] = 0.0 - ty;
+    O[it + 2] = 0.0 - tz;
+  } else {
+    O[it] -= tx;
+    O[it + 1] -= ty;
+    O[it + 2] -= tz;
+  }
+#endif
+}
+}  // namespace
+
 // The spring part of w = A p for the blocks owned by mass chunk c: the chunk's mass rows start as
-// M p, its cross rows as zero; every owned block adds B (p_a - p_b) to row a and subtracts it from
-// row b (or from b's cross row).
+// M p; every owned block adds B (p_a - p_b) to row a and subtracts it from row b, or stores it to
+// b's cross row.
 void World::matvec_springs(Index c, const double* __restrict P, bool /*first*/) {
   double* __restrict O = w_.data()->data();
   const Index m0 = c * kChunkMasses, m1 = std::min(model_.mass_count(), m0 + kChunkMasses);
@@ -595,37 +665,20 @@ void World::matvec_springs(Index c, const double* __restrict P, bool /*first*/) 
     O[3 * i + 1] = m * P[3 * i + 1];
     O[3 * i + 2] = m * P[3 * i + 2];
   }
-  for (std::size_t k = 3 * static_cast<std::size_t>(cross_offset_[c]);
-       k < 3 * static_cast<std::size_t>(cross_offset_[c + 1]); ++k) {
-    O[k] = 0.0;
+  const SpringBlock* B = blocks_.data();
+  for (std::size_t k = internal_offset_[c], e = chunk_plain_end_[c]; k < e; ++k) {
+    apply_block<false, false>(B[k], P, O);
   }
-  const SpringBlock* __restrict B = blocks_.data();
-  for (std::size_t k = owned_offset_[c], e = chunk_plain_end_[c]; k < e; ++k) {
-    const SpringBlock& s = B[k];
-    const std::size_t ia = s.a3, ib = s.b3, it = s.t3;
-    const double ux = s.ux, uy = s.uy, uz = s.uz;
-    const double q = s.alpha * (ux * (P[ia] - P[ib]) + uy * (P[ia + 1] - P[ib + 1]) + uz * (P[ia + 2] - P[ib + 2]));
-    const double tx = q * ux, ty = q * uy, tz = q * uz;
-    O[ia] += tx;
-    O[ia + 1] += ty;
-    O[ia + 2] += tz;
-    O[it] -= tx;
-    O[it + 1] -= ty;
-    O[it + 2] -= tz;
+  for (std::size_t k = chunk_geo_begin_[c], e = internal_offset_[c + 1]; k < e; ++k) {
+    apply_block<true, false>(B[k], P, O);
   }
-  for (std::size_t k = chunk_geo_begin_[c], e = owned_offset_[c + 1]; k < e; ++k) {
-    const SpringBlock& s = B[k];
-    const std::size_t ia = s.a3, ib = s.b3, it = s.t3;
-    const double dx = P[ia] - P[ib], dy = P[ia + 1] - P[ib + 1], dz = P[ia + 2] - P[ib + 2];
-    const double ux = s.ux, uy = s.uy, uz = s.uz;
-    const double q = s.alpha * (ux * dx + uy * dy + uz * dz);
-    const double tx = q * ux + s.beta * dx, ty = q * uy + s.beta * dy, tz = q * uz + s.beta * dz;
-    O[ia] += tx;
-    O[ia + 1] += ty;
-    O[ia + 2] += tz;
-    O[it] -= tx;
-    O[it + 1] -= ty;
-    O[it + 2] -= tz;
+  const Index n = model_.mass_count();
+  const SpringBlock* X = cross_blocks_.data();
+  for (std::size_t k = cross_offset_[c] - n, e = cross_plain_end_[c]; k < e; ++k) {
+    apply_block<false, true>(X[k], P, O);
+  }
+  for (std::size_t k = cross_geo_begin_[c], e = cross_offset_[c + 1] - n; k < e; ++k) {
+    apply_block<true, true>(X[k], P, O);
   }
 }
 

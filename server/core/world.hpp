@@ -193,6 +193,13 @@ class World {
   bool held_by_drive(Index i) const { return free_dof_[i] == 0.0; }
   bool all_finite() const;
 
+  /// One spring's block alpha u u^T + beta I of the solve's matrix, packed for the CG loop.
+  struct SpringBlock {
+    std::uint32_t a3, b3, t3;  // 3 x (rows of a and b to read, row to write b's share to)
+    double ux, uy, uz, alpha, beta;
+  };
+  using SpringBlockView = SpringBlock;
+
   /// Threads the world was built with (WorldOptions::threads).
   int threads() const;
   /// Threads a step uses: threads(), or 1 below WorldOptions::parallel_min_masses.
@@ -259,12 +266,13 @@ class World {
   // A's spring blocks alpha u u^T + beta I of the active springs, packed per mass chunk for the CG
   // loop (row offsets already times 3). Springs without the geometric term (beta = 0: compressed)
   // fill the chunk's range from the front, the others from the back.
-  struct SpringBlock {
-    std::uint32_t a3, b3, t3;  // rows of a and b to read, row to write b's share to
-    double ux, uy, uz, alpha, beta;
-  };
-  std::vector<SpringBlock> blocks_;
-  std::vector<Index> chunk_plain_end_, chunk_geo_begin_;  // per mass chunk
+
+  // Internal blocks (b in the same chunk) in blocks_, cross blocks in cross_blocks_, each over the
+  // chunk's range; a cross block stores its share to its own row instead of adding it.
+  std::vector<SpringBlock> blocks_, cross_blocks_;
+  std::vector<Index> internal_offset_;                    // per mass chunk: range in blocks_
+  std::vector<Index> chunk_plain_end_, chunk_geo_begin_;  // per mass chunk, in blocks_
+  std::vector<Index> cross_plain_end_, cross_geo_begin_;  // per mass chunk, in cross_blocks_
   // Tool contact springs of this step (from the last contact phase), applied on the calling thread.
   std::vector<SpringBlock> tool_blocks_;
   std::size_t tool_block_count_ = 0;
