@@ -3,3 +3,7 @@ add_executable(bench_step bench_step.cpp)
 target_link_libraries(bench_step PRIVATE kudaku_core kudaku_config benchmark::benchmark)
 target_compile_definitions(bench_step PRIVATE KUDAKU_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_subdirectory(bullet)
+# Step time against lattice size on one and two threads, with the per-phase breakdown.
+add_executable(bench_scaling bench_scaling.cpp)
+target_link_libraries(bench_scaling PRIVATE kudaku_core benchmark::benchmark)
+

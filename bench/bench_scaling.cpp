@@ -1,0 +1,129 @@
+// Step time against lattice size, on one and two threads (Google Benchmark; numbers to report,
+// never pass/fail). Each benchmark runs one fixed window of 200 steps of one scene: a body of the
+// given mass count dropped onto the floor at 1 m/s with the paper's pattern (d) material
+// (y_p = 1.02, b_p = 1.05), so the window holds the impact, floor contacts, yielding, breaking and
+// the mass-mass contacts of the cracked surfaces. 381 masses is the drop test's sphere; the others
+// are boxes of exactly nx x ny x nz masses.
+//
+// Counters: masses, mean CG iterations and contacts per step, the mean time of each phase of
+// core::StepProfile [us], and the per-step percentiles p50 / p99 / max of StepProfile::total_us.
+//
+//   build/bench/bench_scaling                       # every size, 1 and 2 threads
+//   build/bench/bench_scaling --benchmark_filter='/10000/'
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <vector>
+
+#include "core/world.hpp"
+
+namespace {
+
+using kudaku::core::Index;
+using kudaku::core::Vec3;
+
+struct Size {
+  int masses, nx, ny, nz;  // nx = 0: the sphere of radius 0.04 m
+};
+constexpr std::array<Size, 7> kSizes{{{381, 0, 0, 0},
+                                      {1000, 10, 10, 10},
+                                      {2500, 10, 10, 25},
+                                      {5000, 25, 20, 10},
+                                      {7500, 25, 20, 15},
+                                      {10000, 25, 20, 20},
+                                      {20000, 25, 40, 20}}};
+constexpr int kSteps = 200;
+
+kudaku::core::SceneDesc scene_for(const Size& size) {
+  kudaku::core::SceneDesc s;
+  s.name = "scaling";
+  kudaku::core::BodyDesc b;
+  b.name = "body";
+  b.material.yield_ratio = 1.02;
+  b.material.break_ratio = 1.05;
+  b.shape = size.nx == 0 ? kudaku::core::Shape::sphere(0.04)
+                         : kudaku::core::Shape::box_by_masses(size.nx, size.ny, size.nz);
+  s.bodies.push_back(b);
+  return s;
+}
+
+// The body just above the floor (lowest mass 0.5 mm up), falling at 1 m/s.
+void drop_onto_floor(kudaku::core::World& w) {
+  kudaku::core::State st = w.state();
+  double zmin = st.position_m[0].z();
+  for (const Vec3& x : st.position_m) zmin = std::min(zmin, x.z());
+  for (Vec3& x : st.position_m) x.z() += 0.0005 - zmin;
+  for (Vec3& v : st.velocity_m_per_s) v = Vec3(0, 0, -1.0);
+  w.set_state(st);
+}
+
+double percentile(std::vector<double> v, double q) {
+  std::sort(v.begin(), v.end());
+  const auto k = static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size()))) - 1;
+  return v[std::min(k, v.size() - 1)];
+}
+
+void BM_Scaling(benchmark::State& state) {
+  const Size& size = kSizes[static_cast<std::size_t>(state.range(0))];
+  kudaku::core::WorldOptions options;
+  options.threads = static_cast<int>(state.range(1));
+  options.parallel_min_masses = static_cast<Index>(state.range(2));
+  kudaku::core::World w(scene_for(size), options);
+  drop_onto_floor(w);
+  std::vector<double> total;
+  total.reserve(kSteps);
+  double forces = 0, solve = 0, integrate = 0, contact = 0, plasticity = 0, fragments = 0;
+  double cg = 0, contacts = 0, floor = 0, broken = 0;
+  for (auto _ : state) {
+    w.step();
+    const kudaku::core::StepProfile& p = w.profile();
+    total.push_back(p.total_us);
+    forces += p.forces_us;
+    solve += p.solve_us;
+    integrate += p.integrate_us;
+    contact += p.contact_us;
+    plasticity += p.plasticity_us;
+    fragments += p.fragments_us;
+    cg += p.cg_iterations;
+    contacts += p.contacts;
+    floor += p.floor_contacts;
+    broken += p.springs_broken;
+  }
+  const double n = static_cast<double>(total.size());
+  state.counters["masses"] = w.model().mass_count();
+  state.counters["threads"] = w.step_threads();
+  state.counters["cg_it"] = cg / n;
+  state.counters["contacts"] = contacts / n;
+  state.counters["floor"] = floor / n;
+  state.counters["broken"] = broken;
+  state.counters["forces_us"] = forces / n;
+  state.counters["solve_us"] = solve / n;
+  state.counters["integr_us"] = integrate / n;
+  state.counters["contact_us"] = contact / n;
+  state.counters["plast_us"] = plasticity / n;
+  state.counters["frag_us"] = fragments / n;
+  state.counters["p50_us"] = percentile(total, 0.50);
+  state.counters["p99_us"] = percentile(total, 0.99);
+  state.counters["max_us"] = *std::max_element(total.begin(), total.end());
+}
+
+// Arguments: size index, threads, WorldOptions::parallel_min_masses (0: split even the smallest
+// body, to show where a second thread starts to pay).
+void Sizes(benchmark::internal::Benchmark* b) {
+  for (int i = 0; i < static_cast<int>(kSizes.size()); ++i) {
+    for (int t : {1, 2}) b->Args({i, t, 0});
+  }
+}
+
+}  // namespace
+
+BENCHMARK(BM_Scaling)
+    ->Apply(Sizes)
+    ->ArgNames({"size", "threads", "min"})
+    ->Iterations(kSteps)
+    ->Unit(benchmark::kMicrosecond)
+    ->UseRealTime();
+
+BENCHMARK_MAIN();
