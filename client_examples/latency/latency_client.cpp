@@ -31,7 +31,7 @@ Distribution Distribution::of(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   // Nearest rank: the smallest value with at least p % of the values at or below it.
   auto pct = [&](double p) {
-    const double rank = std::ceil(p / 100.0 * static_cast<double>(v.size()));
+    const double rank = std::ceil(p / 100.0 * static_cast<double>(v.size()) - 1e-9);
     const std::size_t i = rank < 1 ? 0 : static_cast<std::size_t>(rank) - 1;
     return v[std::min(i, v.size() - 1)];
   };
@@ -221,6 +221,7 @@ LatencyResult run_latency(const kd::Participant& participant, const LatencyOptio
   FeedbackCounters fb_counts;
   uint64_t late = 0, negative = 0, missed_tick = 0, fb_deadline_missed = 0;
   std::string fb_prio_note;
+  uint64_t first_tick = 0, last_tick = 0;
   const auto late_ns = static_cast<int64_t>(opt.late_us * 1e3);
 
   std::thread fb_thread([&] {
@@ -238,6 +239,7 @@ LatencyResult run_latency(const kd::Participant& participant, const LatencyOptio
       if (measuring && !was_measuring) {
         tracker.reset_counters();
         was_measuring = true;
+        first_tick = 0;
       }
       if (measuring) fb_deadline_missed += dm.total_count_change;
       if (n <= 0 || sh.measuring_done.load(std::memory_order_acquire)) continue;
@@ -246,6 +248,10 @@ LatencyResult run_latency(const kd::Participant& participant, const LatencyOptio
         sh.fb_times.put(fb.tick, fb.server_time_ns);
         const FeedbackEvent ev = tracker.add(fb.tick, fb.applied_seq);
         if (!ev.counted) continue;
+        if (measuring) {
+          if (first_tick == 0 || ev.restarted) first_tick = fb.tick;
+          last_tick = fb.tick;
+        }
         const int64_t one_way = now - fb.server_time_ns;
         if (!measuring) {
           std::lock_guard lock(sh.warmup_mutex);
@@ -480,6 +486,8 @@ LatencyResult run_latency(const kd::Participant& participant, const LatencyOptio
   res.duration_s = measure_start ? static_cast<double>(measure_end - measure_start) * 1e-9 : 0.0;
   res.missed_tick = missed_tick;
   res.feedback = fb_counts;
+  res.first_tick = first_tick;
+  res.last_tick = last_tick;
   res.late = late;
   res.negative_latency = negative;
   res.latency = Distribution::of(lat_us);

@@ -74,6 +74,7 @@ struct LatencyResult {
   uint64_t sent = 0, write_errors = 0, skipped_cycles = 0;
   uint64_t missed_tick = 0;  // locked: applied at a later tick than the one targeted
   FeedbackCounters feedback;
+  uint64_t first_tick = 0, last_tick = 0;  // of the feedback received in the measurement
   uint64_t late = 0;
   double late_us = 0;
 

@@ -9,18 +9,26 @@ int64_t GridFit::nearest_index(int64_t t_ns) const noexcept {
   return anchor_index + std::llround((static_cast<double>(t_ns) - anchor_ns) / period_ns);
 }
 
-int64_t GridFit::next_deadline_after(int64_t t_ns) const noexcept {
-  int64_t j = anchor_index +
-              static_cast<int64_t>(std::floor((static_cast<double>(t_ns) - anchor_ns) / period_ns));
+namespace {
+
+// The grid index of the first deadline (rounded to ns) strictly after t_ns.
+int64_t next_index_after(const GridFit& f, int64_t t_ns) noexcept {
+  int64_t j = f.anchor_index +
+              static_cast<int64_t>(std::floor((static_cast<double>(t_ns) - f.anchor_ns) / f.period_ns));
   // Rounding of the double arithmetic: step until the deadline is strictly after t_ns.
-  while (std::llround(deadline_of(j)) <= t_ns) ++j;
-  while (std::llround(deadline_of(j - 1)) > t_ns) --j;
-  return std::llround(deadline_of(j));
+  while (std::llround(f.deadline_of(j)) <= t_ns) ++j;
+  while (std::llround(f.deadline_of(j - 1)) > t_ns) --j;
+  return j;
+}
+
+}  // namespace
+
+int64_t GridFit::next_deadline_after(int64_t t_ns) const noexcept {
+  return std::llround(deadline_of(next_index_after(*this, t_ns)));
 }
 
 int64_t GridFit::deadline_at_or_before(int64_t t_ns) const noexcept {
-  const int64_t next = next_deadline_after(t_ns);
-  return next - std::llround(period_ns);
+  return std::llround(deadline_of(next_index_after(*this, t_ns) - 1));
 }
 
 PhaseLockEstimator::PhaseLockEstimator(const PhaseLockConfig& config)

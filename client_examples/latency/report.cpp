@@ -39,6 +39,8 @@ nlohmann::json result_json(const LatencyResult& r) {
                    {"skipped_cycles", r.skipped_cycles},
                    {"missed_tick", r.mode == Mode::kLocked ? json(r.missed_tick) : json(nullptr)}};
   j["feedback"] = {{"received", r.feedback.received},
+                   {"first_tick", r.first_tick},
+                   {"last_tick", r.last_tick},
                    {"lost", r.feedback.lost},
                    {"duplicates", r.feedback.duplicates},
                    {"restarts", r.feedback.restarts},
