@@ -6,7 +6,8 @@
 // (impact, compression and rebound). One benchmark iteration is one whole episode, the world being
 // rebuilt outside the timed region, so each variant averages over the same simulated motion; the
 // `step_us` counter is the wall-clock time per step and `x_kudaku` its ratio to kudaku's World on
-// the same lattice (above 1: slower than kudaku).
+// the same lattice in the same run (above 1: slower than kudaku); `cpu_step_us` and
+// `cpu_x_kudaku` the same from the thread's CPU time, steadier on a shared machine.
 //
 // Variants (docs/performance.md, "Against Bullet's soft body", says what each does not compute):
 //   kudaku              World::step: spring law with plasticity and breaking, implicit Euler with
@@ -44,6 +45,7 @@
 #include <BulletSoftBody/btSoftRigidDynamicsWorld.h>
 
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <map>
 #include <memory>
@@ -133,13 +135,15 @@ LatticeArrays lattice_arrays(const World& w) {
 
 struct Episode {
   double step_us = 0;       // mean wall-clock time per step
+  double cpu_step_us = 0;   // mean CPU time of this thread per step
   double com_z_mm = 0;      // centre of mass height at the end (a check that it simulated)
   double min_z_mm = 0;      // lowest mass at the end
 };
 
 // Reference step time of kudaku per lattice, from the kudaku benchmark of this run.
-std::map<std::string, double>& kudaku_reference() {
-  static std::map<std::string, double> ref;
+// (wall-clock, CPU) microseconds per step.
+std::map<std::string, std::pair<double, double>>& kudaku_reference() {
+  static std::map<std::string, std::pair<double, double>> ref;
   return ref;
 }
 
@@ -148,24 +152,36 @@ void finish(benchmark::State& state, const std::string& lattice, Index masses, I
   state.counters["masses"] = double(masses);
   state.counters["springs"] = double(springs);
   const double per_step_us = total_steps > 0 ? last.step_us : 0;
+  const double cpu_per_step_us = total_steps > 0 ? last.cpu_step_us : 0;
   state.counters["step_us"] = per_step_us;
+  state.counters["cpu_step_us"] = cpu_per_step_us;
   state.counters["com_z_mm"] = last.com_z_mm;
   state.counters["min_z_mm"] = last.min_z_mm;
   if (is_kudaku) {
-    kudaku_reference()[lattice] = per_step_us;
-  } else if (auto it = kudaku_reference().find(lattice); it != kudaku_reference().end() && it->second > 0) {
-    state.counters["x_kudaku"] = per_step_us / it->second;
+    kudaku_reference()[lattice] = {per_step_us, cpu_per_step_us};
+  } else if (auto it = kudaku_reference().find(lattice);
+             it != kudaku_reference().end() && it->second.first > 0 && it->second.second > 0) {
+    state.counters["x_kudaku"] = per_step_us / it->second.first;
+    state.counters["cpu_x_kudaku"] = cpu_per_step_us / it->second.second;
   }
 }
 
 using Clock = std::chrono::steady_clock;
+
+// CPU time of the calling thread [s]: on a shared machine it leaves out the time other processes
+// held the core. Every variant here steps on this one thread.
+double thread_cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
 
 // ---------------------------------------------------------------------------------------------
 // kudaku
 
 void BM_Kudaku(benchmark::State& state, Lattice l, bool self_contact) {
   const SceneDesc scene = make_scene(l, self_contact);
-  double steps = 0, seconds = 0;
+  double steps = 0, seconds = 0, cpu_seconds = 0;
   Episode last;
   Index masses = 0, springs = 0;
   for (auto _ : state) {
@@ -175,7 +191,9 @@ void BM_Kudaku(benchmark::State& state, Lattice l, bool self_contact) {
     springs = world->model().spring_count();
     state.ResumeTiming();
     const auto t0 = Clock::now();
+    const double c0 = thread_cpu_s();
     for (int k = 0; k < kEpisodeSteps; ++k) world->step();
+    cpu_seconds += thread_cpu_s() - c0;
     seconds += std::chrono::duration<double>(Clock::now() - t0).count();
     steps += kEpisodeSteps;
     state.PauseTiming();
@@ -186,6 +204,7 @@ void BM_Kudaku(benchmark::State& state, Lattice l, bool self_contact) {
     state.ResumeTiming();
   }
   last.step_us = steps > 0 ? 1e6 * seconds / steps : 0;
+  last.cpu_step_us = steps > 0 ? 1e6 * cpu_seconds / steps : 0;
   // Only the full model is the reference of the ratios.
   finish(state, lattice_name(l), masses, springs, steps, last, self_contact);
 }
@@ -336,14 +355,16 @@ void run_bullet(benchmark::State& state, Lattice l, Args... args) {
   const SceneDesc scene = make_scene(l, true);
   const World reference(scene);
   const LatticeArrays a = lattice_arrays(reference);
-  double steps = 0, seconds = 0;
+  double steps = 0, seconds = 0, cpu_seconds = 0;
   Episode last;
   for (auto _ : state) {
     state.PauseTiming();
     auto w = std::make_unique<BulletWorld>(a, args...);
     state.ResumeTiming();
     const auto t0 = Clock::now();
+    const double c0 = thread_cpu_s();
     for (int k = 0; k < kEpisodeSteps; ++k) w->step();
+    cpu_seconds += thread_cpu_s() - c0;
     seconds += std::chrono::duration<double>(Clock::now() - t0).count();
     steps += kEpisodeSteps;
     state.PauseTiming();
@@ -353,6 +374,7 @@ void run_bullet(benchmark::State& state, Lattice l, Args... args) {
     state.ResumeTiming();
   }
   last.step_us = steps > 0 ? 1e6 * seconds / steps : 0;
+  last.cpu_step_us = steps > 0 ? 1e6 * cpu_seconds / steps : 0;
   finish(state, lattice_name(l), Index(a.x.size()), Index(a.springs.size()), steps, last, false);
 }
 
