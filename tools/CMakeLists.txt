@@ -20,3 +20,8 @@ target_link_libraries(kudaku-map-image PRIVATE kudaku_core kudaku_config PkgConf
 add_library(kudaku_chart STATIC chart/chart.cpp)
 target_include_directories(kudaku_chart PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})  # "chart/chart.hpp"
 target_link_libraries(kudaku_chart PUBLIC PkgConfig::TOOLS_CAIRO)
+
+# kudaku-trace: per-step step time, contact candidates and CG iterations of a scene, as CSV and
+# PNG (docs/performance.md, "Step time and contact candidates over simulated time").
+add_executable(kudaku-trace kudaku_trace.cpp)
+target_link_libraries(kudaku-trace PRIVATE kudaku_core kudaku_config kudaku_chart CLI11::CLI11)
