@@ -247,7 +247,6 @@ void World::build_partition() {
   const Index ns = model_.spring_count();
   const Index C = kChunkMasses;
   mass_chunks_ = (n + C - 1) / C;
-  spring_chunks_ = (ns + kChunkSprings - 1) / kChunkSprings;
   owned_offset_.assign(mass_chunks_ + 1, 0);
   for (Index s = 0; s < ns; ++s) ++owned_offset_[model_.spring_a[s] / C + 1];
   for (Index c = 0; c < mass_chunks_; ++c) owned_offset_[c + 1] += owned_offset_[c];
@@ -299,7 +298,7 @@ void World::build_partition() {
   cross_plain_end_.assign(mass_chunks_, 0);
   cross_geo_begin_.assign(mass_chunks_, 0);
   broken_scratch_.assign(ns, 0);
-  partial_.assign(std::max<Index>(1, std::max(mass_chunks_, spring_chunks_)), Partial{});
+  partial_.assign(std::max<Index>(1, mass_chunks_), Partial{});
 
   segment_offset_.assign(mass_chunks_ + 1, 0);
   segments_.clear();
@@ -1073,26 +1072,32 @@ void World::collide_masses() {
   for (std::size_t k = 0; k < np; ++k) in_contact_[pairs_[k].a] = in_contact_[pairs_[k].b] = 0;
 }
 
-// The return mapping of every connected spring at its new length, per spring chunk; the breaks
-// of each chunk are kept in its own range of broken_scratch_ and appended in chunk order, so the
-// events stay in ascending spring order.
+// The return mapping of every connected spring at its new length, over the springs each mass chunk
+// owns (the same springs, so the same thread, as in assemble_springs: the spring state stays in
+// that thread's cache). Only what changes is written. Each chunk keeps its breaks in its own range
+// of broken_scratch_; they are gathered in chunk order and sorted, so the events are in ascending
+// spring order.
 void World::update_springs_chunk(Index c) {
-  const Index s0 = c * kChunkSprings, s1 = std::min(model_.spring_count(), s0 + kChunkSprings);
   const auto& x = state_.position_m;
   Index yielded = 0, broken = 0;
-  for (Index s = s0; s < s1; ++s) {
+  for (Index k = owned_offset_[c]; k < owned_offset_[c + 1]; ++k) {
+    const Index s = owned_spring_[k];
     if (!state_.spring_connected[s]) continue;
     const Index a = model_.spring_a[s], b = model_.spring_b[s];
     const double l = (x[b] - x[a]).norm();
     SpringState ss{state_.spring_yield_ratio[s], state_.spring_plastic_m[s], true};
     const SpringEvent ev = update_spring_state(model_.spring_params[s], ss, l);
-    state_.spring_yield_ratio[s] = ss.yield_ratio;
-    state_.spring_plastic_m[s] = ss.plastic_m;
-    state_.spring_loading[s] = ev == SpringEvent::kYielded ? 1 : 0;
-    if (ev == SpringEvent::kYielded) ++yielded;
+    if (ev == SpringEvent::kYielded) {
+      state_.spring_yield_ratio[s] = ss.yield_ratio;
+      state_.spring_plastic_m[s] = ss.plastic_m;
+      state_.spring_loading[s] = 1;
+      ++yielded;
+      continue;
+    }
+    if (state_.spring_loading[s]) state_.spring_loading[s] = 0;
     if (ev == SpringEvent::kBroke) {
       state_.spring_connected[s] = 0;
-      broken_scratch_[s0 + broken++] = s;
+      broken_scratch_[owned_offset_[c] + broken++] = s;
     }
   }
   partial_[c].count0 = yielded;
@@ -1100,17 +1105,18 @@ void World::update_springs_chunk(Index c) {
 }
 
 void World::update_springs() {
-  for_chunks(spring_chunks_, [this](Index c) { update_springs_chunk(c); });
+  for_chunks(mass_chunks_, [this](Index c) { update_springs_chunk(c); });
   Index yielded = 0;
-  for (Index c = 0; c < spring_chunks_; ++c) {
+  for (Index c = 0; c < mass_chunks_; ++c) {
     yielded += partial_[c].count0;
     for (Index k = 0; k < partial_[c].count1; ++k) {
-      const Index s = broken_scratch_[c * kChunkSprings + k];
+      const Index s = broken_scratch_[owned_offset_[c] + k];
       --mass_spring_count_[model_.spring_a[s]];
       --mass_spring_count_[model_.spring_b[s]];
       broken_events_[broken_event_count_++] = s;
     }
   }
+  std::sort(broken_events_.begin(), broken_events_.begin() + static_cast<std::ptrdiff_t>(broken_event_count_));
   profile_.springs_yielded = yielded;
   profile_.springs_broken = static_cast<Index>(broken_event_count_);
 }

@@ -23,7 +23,7 @@ namespace kudaku::core {
 class WorkerPool;
 
 /// How a World runs its step. The results do not depend on `threads`: work is split in chunks of
-/// fixed size (World::kChunkMasses masses, World::kChunkSprings springs) and every sum is formed
+/// fixed size (World::kChunkMasses masses, and the springs whose lower mass is in it) and every sum is formed
 /// per chunk and combined in chunk order, so any thread count gives bit-identical states.
 struct WorldOptions {
   /// Threads that step the world, the caller's included (1: the caller only; no worker thread).
@@ -158,8 +158,6 @@ class World {
   /// Mass chunk: the unit of the parallel phases over masses (fixed, so results do not depend on
   /// the thread count).
   static constexpr Index kChunkMasses = 256;
-  /// Spring chunk of the plasticity phase.
-  static constexpr Index kChunkSprings = 1024;
 
   /// Advance by exactly dt. Never allocates.
   void step();
@@ -250,7 +248,7 @@ class World {
   // to its own row of w_ (a cross row, index n + slot); the chunk of b adds those rows to its
   // masses in a fixed order afterwards. So no two threads write one row, and every row is summed in
   // an order that does not depend on the thread count.
-  Index mass_chunks_ = 0, spring_chunks_ = 0;
+  Index mass_chunks_ = 0;
   std::vector<Index> owned_offset_, owned_spring_;   // per mass chunk: owned springs (CSR)
   std::vector<Index> spring_target_;                 // per spring: row of b in w_ (b or n + slot)
   std::vector<Index> cross_offset_;                  // per mass chunk: its cross slots [begin, end)
@@ -296,7 +294,7 @@ class World {
   std::vector<std::uint8_t> mass_spring_count_;
   std::vector<Index> broken_events_;
   std::size_t broken_event_count_ = 0;
-  std::vector<Index> broken_scratch_;     // per spring chunk: its breaks, in its own range
+  std::vector<Index> broken_scratch_;     // per mass chunk: its breaks, in its owned range
   std::vector<Index> fragment_root_, fragment_size_;
   std::vector<Index> body_fragments_, body_largest_fragment_, body_debris_;
   double cg_alpha_ = 0.0, cg_beta_ = 0.0;
