@@ -23,15 +23,16 @@ namespace kudaku::core {
 class WorkerPool;
 
 /// How a World runs its step. The results do not depend on `threads`: work is split in chunks of
-/// fixed size (World::kChunkMasses masses, and the springs whose lower mass is in it) and every sum is formed
-/// per chunk and combined in chunk order, so any thread count gives bit-identical states.
+/// fixed size (World::kChunkMasses masses, with the springs whose lower mass is in them) and every
+/// sum is formed per chunk and combined in chunk order, so any thread count gives bit-identical
+/// states.
 struct WorldOptions {
   /// Threads that step the world, the caller's included (1: the caller only; no worker thread).
   int threads = 1;
   /// Below this many masses a step runs on the calling thread only, whatever `threads` is: the
   /// fork-join overhead would cost more than the second thread saves (docs/performance.md,
   /// "Threads and lattice size").
-  Index parallel_min_masses = 2000;
+  Index parallel_min_masses = 1000;
   /// Called once on each worker thread, before it takes any work (e.g. to set SCHED_FIFO or the
   /// CPU affinity). Not called on the calling thread.
   std::function<void()> on_worker_start;
