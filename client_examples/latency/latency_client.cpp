@@ -511,11 +511,14 @@ LatencyResult run_latency(const kd::Participant& participant, const LatencyOptio
   res.period_est_ns = est.fit().period_ns;
   res.period_ppm = (est.fit().period_ns / static_cast<double>(P) - 1.0) * 1e6;
   if (sh.have_start_fit && sh.fit_at_start.locked && est.locked()) {
+    // How far the fitted grid moved against a grid of the nominal period through the fitted
+    // deadline at the start: 0 for a server on this host's clock at the nominal period, up to
+    // the phase estimate's noise.
     const GridFit& a = sh.fit_at_start;
     const GridFit& b = est.fit();
-    const double d0 = a.deadline_of(a.nearest_index(measure_end));
     const double d1 = b.deadline_of(b.nearest_index(measure_end));
-    double drift = std::remainder(d1 - d0, b.period_ns);
+    const double d0 = a.anchor_ns;
+    const double drift = std::remainder(d1 - d0, static_cast<double>(P));
     res.phase_drift_us = drift * kUs;
   }
   res.phase_residual = Distribution::of(residual_us);

@@ -99,7 +99,7 @@ struct LatencyResult {
   // Phase lock (both modes learn the grid; only locked mode sends by it)
   bool locked = false;
   double period_est_ns = 0, period_ppm = 0;
-  double phase_drift_us = 0;  // change of the fitted phase over the measurement
+  double phase_drift_us = 0;  // fitted phase at the end against a nominal-period grid from the start
   Distribution phase_residual;
   uint64_t phase_outliers = 0, phase_relocks = 0;
 
