@@ -28,7 +28,8 @@ int main(int argc, char** argv) {
   using namespace kudaku;
   CLI::App app{
       "kudaku-latency: a 1 kHz haptic device against a running kudaku-server. Publishes\n"
-      "kudaku/ToolCommand (a gentle scripted poke, engaged, seq from 1, client_time_ns =\n"
+      "kudaku/ToolCommand (a gentle scripted poke, engaged, seq strictly increasing from one above\n"
+      "the server's last applied seq, client_time_ns =\n"
       "CLOCK_MONOTONIC when the pose is sampled) and measures, after a warm-up: pose-to-force\n"
       "latency (feedback receive time - ToolFeedback.applied_client_time_ns, per newly applied\n"
       "command), feedback one-way delay, inter-arrival and jitter, lost (tick gaps) and late\n"
