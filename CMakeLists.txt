@@ -28,6 +28,7 @@ pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
 
 add_subdirectory(server/core)
 add_subdirectory(server/common)
+add_subdirectory(server/mcap)
 add_subdirectory(server/config)
 add_subdirectory(server/render)
 add_subdirectory(server/app)

@@ -1,16 +1,16 @@
 # kudaku_client_common: what every client program needs and nothing more: the monotonic clock and
 # absolute-deadline sleeping, small vector/quaternion math, statistics for summaries, stop-signal
-# handling, the --domain / --dds-config options that open the DDS participant, and a small
-# MCAP reader (kudaku-replay, tests).
+# handling, the --domain / --dds-config options that open the DDS participant, and the control
+# request/reply client (kudaku-record --reset). The MCAP
+# reader is kudaku_mcap (server/mcap), linked through this library.
 # Headers are included as "kudaku_client/<name>.hpp" (distinct from server/'s "common/...").
 add_library(kudaku_client_common STATIC
   clock.cpp
+  control.cpp
   dds_options.cpp
-  mcap_format.cpp
-  mcap_reader.cpp
   signals.cpp
   stats.cpp)
 target_include_directories(kudaku_client_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(kudaku_client_common PUBLIC kudaku_dds kudaku_idl CLI11::CLI11
+target_link_libraries(kudaku_client_common PUBLIC kudaku_dds kudaku_idl kudaku_mcap CLI11::CLI11
                       PRIVATE spdlog::spdlog)
 target_compile_features(kudaku_client_common PUBLIC cxx_std_20)

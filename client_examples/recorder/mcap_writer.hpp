@@ -25,15 +25,15 @@
 #include <string_view>
 #include <vector>
 
-#include "kudaku_client/mcap_format.hpp"
+#include "mcap/format.hpp"
 
 namespace kudaku::recorder::mcap {
 
 // The magic, the opcodes and the CRC are the clients' shared MCAP format definitions.
-using client::mcap::kMagic;
-using client::mcap::Opcode;
-using enum client::mcap::Opcode;
-using client::mcap::crc32;
+using ::kudaku::mcap::kMagic;
+using ::kudaku::mcap::Opcode;
+using enum ::kudaku::mcap::Opcode;
+using ::kudaku::mcap::crc32;
 
 /// Little-endian serialisation into a byte vector.
 class Buffer {

@@ -3,7 +3,7 @@
 // looped; Ctrl-Z (SIGTSTP) toggles pause, SIGCONT resumes. docs/recording.md, "Replay".
 #include "kudaku_client/clock.hpp"
 #include "kudaku_client/dds_options.hpp"
-#include "kudaku_client/mcap_reader.hpp"
+#include "mcap/reader.hpp"
 #include "kudaku_client/signals.hpp"
 #include "replayer.hpp"
 
@@ -74,7 +74,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   try {
-    const auto file = kudaku::client::mcap::read_file(file_path);
+    const auto file = kudaku::mcap::read_file(file_path);
     const auto plan = kudaku::replay::make_plan(file, patterns, from);
     if (file.truncated)
       std::fprintf(stderr, "kudaku-replay: %s has no summary (killed recorder?); replaying its "

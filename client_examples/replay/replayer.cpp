@@ -19,28 +19,9 @@ namespace kudaku::replay {
 
 namespace {
 
-struct TopicSpec {
-  const char* name;
-  const dds_topic_descriptor_t* descriptor;
-  dds::QosPreset preset;
-};
+using dds::TopicSpec;
 
-template <dds::TopicType T>
-constexpr TopicSpec spec() {
-  using Tr = dds::TopicTraits<T>;
-  return {Tr::name, Tr::descriptor, Tr::preset};
-}
-
-const TopicSpec* find_spec(const std::string& topic) {
-  static const std::array<TopicSpec, 8> s = {
-      spec<kudaku_ToolCommand>(),       spec<kudaku_ToolFeedback>(),
-      spec<kudaku_BodyTopology>(),      spec<kudaku_BodyState>(),
-      spec<kudaku_SimStatus>(),         spec<kudaku_SimProfile>(),
-      spec<kudaku_SimControlRequest>(), spec<kudaku_SimControlReply>()};
-  for (const auto& x : s)
-    if (topic == x.name) return &x;
-  return nullptr;
-}
+const TopicSpec* find_spec(const std::string& topic) { return dds::find_topic_spec(topic); }
 
 // Cyclone 0.10 has no public getter for a topic's sertype (the object that turns bytes into a
 // serdata). A serdata delivered locally carries it: a probe writer and reader of the topic in a
@@ -127,7 +108,7 @@ void CdrWriter::wait_for_acks(dds_duration_t timeout) const {
   if (reliable_) (void)dds_wait_for_acks(writer_.get(), timeout);
 }
 
-Plan make_plan(const client::mcap::File& file, const std::vector<std::string>& patterns,
+Plan make_plan(const mcap::File& file, const std::vector<std::string>& patterns,
                double from_seconds) {
   Plan plan;
   std::map<uint16_t, std::size_t> writer_of;  // channel id -> writer index

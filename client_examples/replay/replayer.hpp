@@ -4,7 +4,7 @@
 #pragma once
 
 #include "dds/kudaku_dds.hpp"
-#include "kudaku_client/mcap_reader.hpp"
+#include "mcap/reader.hpp"
 
 #include <dds/dds.h>
 
@@ -62,7 +62,7 @@ struct Plan {
   uint64_t skipped_other_channels = 0; // messages of unselected or non-kudaku channels
 };
 
-Plan make_plan(const client::mcap::File& file, const std::vector<std::string>& patterns,
+Plan make_plan(const mcap::File& file, const std::vector<std::string>& patterns,
                double from_seconds);
 
 }  // namespace kudaku::replay

@@ -1,8 +1,8 @@
-#include "kudaku_client/mcap_format.hpp"
+#include "mcap/format.hpp"
 
 #include <array>
 
-namespace kudaku::client::mcap {
+namespace kudaku::mcap {
 
 namespace {
 
@@ -25,4 +25,4 @@ std::uint32_t crc32(std::span<const std::uint8_t> data, std::uint32_t crc) noexc
   return ~crc;
 }
 
-}  // namespace kudaku::client::mcap
+}  // namespace kudaku::mcap

@@ -1,4 +1,4 @@
-#include "kudaku_client/mcap_reader.hpp"
+#include "mcap/reader.hpp"
 
 #include <algorithm>
 #include <array>
@@ -6,7 +6,7 @@
 #include <iterator>
 #include <stdexcept>
 
-namespace kudaku::client::mcap {
+namespace kudaku::mcap {
 
 namespace {
 
@@ -182,4 +182,4 @@ File read_file(const std::string& path) {
   }
 }
 
-}  // namespace kudaku::client::mcap
+}  // namespace kudaku::mcap

@@ -1,7 +1,7 @@
 // kudaku_client_common's MCAP reader against files written by the recorder's MCAP writer: every
 // record read back, chunks across flushes, a file cut short (truncated, complete prefix), and
 // the errors (not MCAP, a damaged chunk, compressed chunks are refused).
-#include "kudaku_client/mcap_reader.hpp"
+#include "mcap/reader.hpp"
 #include "recorder/mcap_writer.hpp"
 
 #include <gtest/gtest.h>
@@ -16,7 +16,7 @@
 namespace {
 
 namespace fs = std::filesystem;
-namespace mcap = kudaku::client::mcap;
+namespace mcap = kudaku::mcap;
 namespace wr = kudaku::recorder::mcap;
 
 std::string tmp_path(const std::string& name) {

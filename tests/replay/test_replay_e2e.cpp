@@ -3,7 +3,7 @@
 // records (domain 231); the second file must hold the same messages (topics, counts, CDR bytes,
 // order per topic), or exactly the selected subset for --topics and --from.
 #include "dds/kudaku_dds.hpp"
-#include "kudaku_client/mcap_reader.hpp"
+#include "mcap/reader.hpp"
 
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -21,7 +21,7 @@
 namespace {
 
 namespace fs = std::filesystem;
-namespace mcap = kudaku::client::mcap;
+namespace mcap = kudaku::mcap;
 using namespace kudaku;
 
 // Loopback domain ids of tests/replay (ids above 231 have no UDP ports in config/cyclonedds.xml;

@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <span>
 
-namespace kudaku::client::mcap {
+namespace kudaku::mcap {
 
 /// The magic at both ends of a file: 0x89 "MCAP" '0' "\r\n".
 inline constexpr std::uint8_t kMagic[8] = {0x89, 'M', 'C', 'A', 'P', '0', '\r', '\n'};
@@ -28,4 +28,4 @@ enum Opcode : std::uint8_t {
 /// start).
 std::uint32_t crc32(std::span<const std::uint8_t> data, std::uint32_t crc = 0) noexcept;
 
-}  // namespace kudaku::client::mcap
+}  // namespace kudaku::mcap

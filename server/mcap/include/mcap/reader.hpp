@@ -1,4 +1,4 @@
-// A small MCAP reader (https://mcap.dev/spec) for the client programs (kudaku-replay) and the
+// A small MCAP reader (https://mcap.dev/spec) for kudaku-replay, kudaku-sim --verify and the
 // tests: reads a whole file into memory, validates the magic, walks the data section record by
 // record (uncompressed chunks included, their CRC checked when set) and collects the Schemas,
 // Channels and Messages. Compressed chunks are rejected with an error; summary and index records
@@ -12,9 +12,9 @@
 #include <string>
 #include <vector>
 
-#include "kudaku_client/mcap_format.hpp"
+#include "mcap/format.hpp"
 
-namespace kudaku::client::mcap {
+namespace kudaku::mcap {
 
 struct Schema {
   uint16_t id = 0;
@@ -67,4 +67,4 @@ File read_file(const std::string& path);
 /// Parses an MCAP file already in memory (moved into the result).
 File parse(std::vector<uint8_t> bytes);
 
-}  // namespace kudaku::client::mcap
+}  // namespace kudaku::mcap
