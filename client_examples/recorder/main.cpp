@@ -1,5 +1,6 @@
 // kudaku-record: records kudaku's DDS topics into an MCAP file, or finishes a file whose
 // recorder was killed (--recover). docs/recording.md.
+#include "kudaku_client/control.hpp"
 #include "kudaku_client/clock.hpp"
 #include "kudaku_client/dds_options.hpp"
 #include "kudaku_client/signals.hpp"
@@ -91,6 +92,40 @@ int recover(const std::vector<std::string>& files) {
   return 0;
 }
 
+// --reset: waits (recording meanwhile) until the server's writers of every recorded topic the
+// verifier needs are matched, so nothing of the new generation is missed, then resets it.
+void reset_server(const kudaku::dds::Participant& participant, kudaku::recorder::Recorder& recorder,
+                  double wait_s) {
+  kudaku::client::ControlClient control(participant, kudaku::client::unique_client_id("record"));
+  const int64_t deadline =
+      kudaku::client::monotonic_ns() + static_cast<int64_t>(wait_s * 1e9);
+  auto ready = [&] {
+    if (!control.server_matched()) return false;
+    for (const auto& t : recorder.stats())
+      if ((t.topic == kudaku_TOPIC_SIM_STATUS || t.topic == kudaku_TOPIC_TOOL_INPUT ||
+           t.topic == kudaku_TOPIC_SCENE_INFO) &&
+          t.matched_writers == 0)
+        return false;
+    return true;
+  };
+  while (!ready()) {
+    if (kudaku::client::stop_requested()) return;
+    if (kudaku::client::monotonic_ns() > deadline)
+      throw std::runtime_error("--reset: no kudaku-server matched within " +
+                               std::to_string(wait_s) + " s (is one running on this domain?)");
+    recorder.poll(DDS_MSECS(20));
+  }
+  // Matching is per endpoint pair; give discovery a moment to finish the rest of the topics the
+  // recording holds (ToolFeedback, BodyState, ...), still recording.
+  const int64_t settle = kudaku::client::monotonic_ns() + 200'000'000;
+  while (kudaku::client::monotonic_ns() < settle) recorder.poll(DDS_MSECS(20));
+  const auto reply = control.request(kudaku_CONTROL_RESET, {}, {}, 5.0,
+                                     [&] { recorder.poll(0); });
+  if (!reply.ok) throw std::runtime_error("--reset: the server refused: " + reply.message);
+  std::fprintf(stderr, "kudaku-record: server reset: generation %u starts now (%s)\n",
+               reply.generation, reply.message.c_str());
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -99,6 +134,8 @@ int main(int argc, char** argv) {
   std::string output;
   double duration = 0;
   bool quiet = false;
+  bool reset = false;
+  double reset_wait = 10.0;
   std::vector<std::string> recover_files;
   kudaku::client::DdsOptions dds;
   app.add_option("--topics", patterns,
@@ -108,6 +145,14 @@ int main(int argc, char** argv) {
   app.add_option("--duration", duration, "Stop after this many seconds (0: until Ctrl-C)")
       ->check(CLI::NonNegativeNumber);
   app.add_flag("-q,--quiet", quiet, "No live display");
+  auto* reset_flag = app.add_flag(
+      "--reset", reset,
+      "Once the server's topics are matched, ask it to reset its scene (CONTROL_RESET), so the "
+      "recording holds a generation from its tick 0 and kudaku-sim --verify can re-simulate it");
+  app.add_option("--reset-wait", reset_wait,
+                 "With --reset: seconds to wait for a server before giving up (default 10)")
+      ->check(CLI::PositiveNumber)
+      ->needs(reset_flag);
   app.add_option("--recover", recover_files,
                  "IN.mcap OUT.mcap: finish a file whose recorder was killed, keeping every "
                  "complete record, and exit")
@@ -124,6 +169,8 @@ int main(int argc, char** argv) {
     kudaku::recorder::Recorder recorder(session->participant->handle(), patterns, output);
     std::fprintf(stderr, "kudaku-record: domain %d (%s), writing %s\n", dds.domain_id,
                  session->config_source.c_str(), output.c_str());
+
+    if (reset) reset_server(*session->participant, recorder, reset_wait);
 
     const bool live = !quiet && isatty(STDERR_FILENO) == 1;
     const int64_t start = kudaku::client::monotonic_ns();

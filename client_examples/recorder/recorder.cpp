@@ -15,34 +15,13 @@ std::string_view kudaku_idl_text() noexcept { return kKudakuIdlText; }
 
 namespace {
 
-struct TopicSpec {
-  const char* name;
-  const dds_topic_descriptor_t* descriptor;
-  dds::QosPreset preset;
-};
-
-template <dds::TopicType T>
-constexpr TopicSpec spec() {
-  using Tr = dds::TopicTraits<T>;
-  return {Tr::name, Tr::descriptor, Tr::preset};
-}
-
-const std::array<TopicSpec, 8>& specs() {
-  static const std::array<TopicSpec, 8> s = {
-      spec<kudaku_ToolCommand>(),       spec<kudaku_ToolFeedback>(),
-      spec<kudaku_BodyTopology>(),      spec<kudaku_BodyState>(),
-      spec<kudaku_SimStatus>(),         spec<kudaku_SimProfile>(),
-      spec<kudaku_SimControlRequest>(), spec<kudaku_SimControlReply>()};
-  return s;
-}
-
 constexpr std::string_view kPrefix = "kudaku/";
 
 }  // namespace
 
 std::vector<std::string> all_topic_names() {
   std::vector<std::string> names;
-  for (const auto& s : specs()) names.emplace_back(s.name);
+  for (const auto& s : dds::kAllTopics) names.emplace_back(s.name);
   return names;
 }
 
@@ -68,7 +47,7 @@ struct Recorder::Topic {
 
 Recorder::Recorder(dds_entity_t participant, const std::vector<std::string>& patterns,
                    const std::string& output, mcap::WriterOptions options) {
-  for (const auto& s : specs()) {
+  for (const auto& s : dds::kAllTopics) {
     if (!topic_selected(patterns, s.name)) continue;
     auto t = std::make_unique<Topic>();
     t->stats.topic = s.name;

@@ -1,12 +1,21 @@
+# kudaku_verify: re-simulation of a recorded session against its recorded state hashes
+# (kudaku-sim --verify). Reads MCAP (kudaku_mcap) and decodes CDR with Cyclone's stream functions
+# (kudaku_dds), without a DDS participant.
+add_library(kudaku_verify STATIC verify.cpp)
+target_include_directories(kudaku_verify PUBLIC ${PROJECT_SOURCE_DIR}/server)
+target_link_libraries(kudaku_verify PUBLIC kudaku_core kudaku_common kudaku_config kudaku_mcap
+                      kudaku_dds)
+
 # kudaku-sim: the offline runner.
 add_executable(kudaku-sim kudaku_sim.cpp)
 target_link_libraries(kudaku-sim PRIVATE kudaku_core kudaku_common kudaku_config kudaku_render_world
-                      CLI11::CLI11 nlohmann_json::nlohmann_json)
+                      kudaku_verify CLI11::CLI11 nlohmann_json::nlohmann_json)
 
 # kudaku-server: the live real-time server. The loop object is a library so tests can drive it
 # tick by tick without the clock.
 find_package(spdlog REQUIRED)
 add_library(kudaku_server_loop STATIC server_loop.cpp)
+target_compile_definitions(kudaku_server_loop PRIVATE KUDAKU_VERSION="${PROJECT_VERSION}")
 target_include_directories(kudaku_server_loop PUBLIC ${PROJECT_SOURCE_DIR}/server)
 target_link_libraries(kudaku_server_loop PUBLIC kudaku_core kudaku_common kudaku_config kudaku_dds
                       kudaku_haptics kudaku_rt spdlog::spdlog)

@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "app/verify.hpp"
 #include "common/state_hash.hpp"
 #include "common/stats.hpp"
 #include "config/scene_loader.hpp"
@@ -39,6 +40,8 @@ struct Options {
   bool quiet = false;
   bool list_paths = false;
   std::string commands_path;
+  std::string verify_path;
+  long long verify_generation = -1;
   // --snapshot: PNG images of the run.
   std::string snapshot_dir;
   double snapshot_every_s = -1.0;
@@ -151,6 +154,103 @@ void print_progress(const std::string& name, double t, double total, double last
   std::fflush(stderr);
 }
 
+int run_verify(const Options& opt) {
+  using namespace kudaku;
+  server::VerifyOptions vo;
+  if (opt.verify_generation >= 0) vo.generation = static_cast<std::uint32_t>(opt.verify_generation);
+  const bool show_progress = !opt.quiet && isatty(STDERR_FILENO);
+  if (show_progress)
+    vo.progress = [](std::uint64_t done, std::uint64_t total) {
+      std::fprintf(stderr, "\r  verifying: tick %llu of %llu", static_cast<unsigned long long>(done),
+                   static_cast<unsigned long long>(total));
+    };
+  server::VerifyReport report;
+  const auto start = std::chrono::steady_clock::now();
+  try {
+    report = server::verify_recording(opt.verify_path, vo);
+  } catch (const std::exception& e) {
+    if (show_progress) std::fputc('\n', stderr);
+    std::cerr << "kudaku-sim: --verify: " << e.what() << '\n';
+    return 2;
+  }
+  if (show_progress) std::fputs("\r\x1b[2K", stderr);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  auto verdict = [](server::VerifyOutcome o) {
+    return o == server::VerifyOutcome::kMatch      ? "match"
+           : o == server::VerifyOutcome::kMismatch ? "mismatch"
+                                                   : "incomplete";
+  };
+  auto hex = [](std::uint64_t v) {
+    char b[24];
+    std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(v));
+    return std::string(b);
+  };
+  std::uint64_t simulated = 0;
+  for (const server::VerifyResult& r : report.generations) simulated += r.ticks_simulated;
+  if (!opt.quiet) {
+    std::printf("kudaku-sim --verify %s: %s\n", opt.verify_path.c_str(),
+                verdict(report.outcome));
+    if (!report.message.empty()) std::printf("  %s\n", report.message.c_str());
+    for (const server::VerifyResult& r : report.generations)
+      std::printf("  generation %u (%s): %s: %s\n", r.generation, r.scene_path.c_str(),
+                  verdict(r.outcome), r.message.c_str());
+    for (std::uint32_t g : report.partial_generations)
+      std::printf("  generation %u: not recorded from its tick 0, not verified\n", g);
+    if (report.truncated_file)
+      std::printf("  (the file was cut, as by a killed recorder: only its complete records were "
+                  "read)\n");
+    std::printf("  %.2f s, %.0f ticks/s\n", seconds,
+                seconds > 0 ? static_cast<double>(simulated) / seconds : 0.0);
+  }
+  if (!opt.json_path.empty()) {
+    nlohmann::json gens = nlohmann::json::array();
+    std::uint64_t compared = 0;
+    for (const server::VerifyResult& r : report.generations) {
+      nlohmann::json g = {{"generation", r.generation},
+                          {"scene", r.scene_path},
+                          {"result", verdict(r.outcome)},
+                          {"message", r.message},
+                          {"ticks_simulated", r.ticks_simulated},
+                          {"ticks_compared", r.ticks_compared},
+                          {"statuses_missing", r.statuses_missing}};
+      if (r.outcome == server::VerifyOutcome::kMismatch) {
+        g["first_difference_tick"] = r.first_difference_tick;
+        g["recorded_hash"] = hex(r.recorded_hash);
+        g["simulated_hash"] = hex(r.simulated_hash);
+      }
+      compared += r.ticks_compared;
+      gens.push_back(g);
+    }
+    nlohmann::json j = {{"file", opt.verify_path},
+                        {"result", verdict(report.outcome)},
+                        {"ticks_simulated", simulated},
+                        {"ticks_compared", compared},
+                        {"generations", gens},
+                        {"partial_generations", report.partial_generations},
+                        {"truncated_file", report.truncated_file}};
+    if (!report.message.empty()) j["message"] = report.message;
+    if (const server::VerifyResult* f = report.first_failure()) {
+      j["first_failure_generation"] = f->generation;
+      if (f->outcome == server::VerifyOutcome::kMismatch)
+        j["first_difference_tick"] = f->first_difference_tick;
+    }
+    if (opt.json_path == "-") {
+      std::cout << j.dump() << '\n';
+    } else {
+      std::ofstream out(opt.json_path);
+      out << j.dump(2) << '\n';
+      if (!out) {
+        std::cerr << "kudaku-sim: cannot write " << opt.json_path << '\n';
+        return 1;
+      }
+    }
+  }
+  return report.outcome == server::VerifyOutcome::kMatch      ? 0
+         : report.outcome == server::VerifyOutcome::kMismatch ? 4
+                                                              : 5;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -159,7 +259,8 @@ int main(int argc, char** argv) {
   CLI::App app{
       "kudaku-sim: run a scene offline, as fast as the machine allows, and summarize what happened\n"
       "to each body (yielded and broken springs, fragments, outcome class) and how long the steps\n"
-      "took. Exit codes: 0 done, 1 usage, 2 scene error, 3 the state became non-finite, 130 "
+      "took. Exit codes: 0 done, 1 usage, 2 scene or file error, 3 the state became non-finite,\n"
+      "4 --verify: a tick differs, 5 --verify: the recording cannot be verified, 130 "
       "interrupted."};
   app.add_option("scene", opt.scene_path, "scene file (YAML), e.g. config/scenes/drop.yaml");
   app.add_option("--duration", opt.duration_s, "simulated seconds to run (default: the scene's)")
@@ -173,6 +274,18 @@ int main(int argc, char** argv) {
   app.add_option("--commands", opt.commands_path,
                  "feed the per-tick tool poses of a kudaku-server --log-commands FILE into the "
                  "world (with its scene overrides); the default duration is the file's ticks");
+  auto* verify = app.add_option(
+                        "--verify", opt.verify_path,
+                        "re-simulate a kudaku-record FILE.mcap: its scene (SceneInfo) from the "
+                        "tool inputs the server applied (ToolInput), comparing every tick's state "
+                        "hash with the recorded SimStatus; reports the first tick that differs")
+                    ->group("Verification");
+  app.add_option("--generation", opt.verify_generation,
+                 "with --verify: the scene generation to verify (default: every one "
+                 "recorded from its tick 0)")
+      ->check(CLI::Range(0LL, 4294967295LL))
+      ->needs(verify)
+      ->group("Verification");
   auto* snap = app.add_option("--snapshot", opt.snapshot_dir,
                                "write PNG images of the run into DIR (created if missing), named "
                                "SCENE_tT.TTT.png; by default at the start and the end")
@@ -200,6 +313,14 @@ int main(int argc, char** argv) {
   if (opt.list_paths) {
     for (const std::string& line : config::scene_paths_help()) std::cout << line << '\n';
     return 0;
+  }
+  if (!opt.verify_path.empty()) {
+    if (!opt.scene_path.empty() || !opt.overrides.empty() || !opt.commands_path.empty()) {
+      std::cerr << "kudaku-sim: --verify takes its scene and inputs from the recording; give no "
+                   "scene file, --set or --commands with it\n";
+      return 1;
+    }
+    return run_verify(opt);
   }
   if (opt.scene_path.empty()) {
     std::cerr << "kudaku-sim: a scene file is required (see --help)\n";

@@ -95,9 +95,10 @@ haptics::DeviceProfile make_profile(const config::DeviceConfig& d) {
 LoadedScene load_scene_for_device(const std::string& path,
                                   const std::vector<std::string>& user_overrides,
                                   const haptics::DeviceProfile& profile) {
-  const core::SceneDesc plain = config::load_scene_file(path, user_overrides);
   LoadedScene s;
   s.path = path;
+  s.yaml = config::read_text_file(path);  // once: SceneInfo carries exactly what was loaded
+  const core::SceneDesc plain = config::load_scene_string(s.yaml, path, user_overrides);
   for (const core::BodyDesc& b : plain.bodies) {
     if (!b.tool.enabled) continue;
     s.overrides.push_back("bodies." + b.name + ".tool.stiffness=" +
@@ -107,7 +108,7 @@ LoadedScene load_scene_for_device(const std::string& path,
   }
   // The user's overrides last: they win.
   s.overrides.insert(s.overrides.end(), user_overrides.begin(), user_overrides.end());
-  s.desc = config::load_scene_file(path, s.overrides);
+  s.desc = config::load_scene_string(s.yaml, path, s.overrides);
   return s;
 }
 
@@ -131,6 +132,9 @@ ServerLoop::ServerLoop(const config::ServerConfig& config, const haptics::Device
       profile_topic_(participant),
       req_topic_(participant),
       reply_topic_(participant),
+      scene_topic_(participant),
+      input_topic_(participant),
+      loop_stats_topic_(participant),
       cmd_reader_(cmd_topic_,
                   dds::Qos(dds::preset_qos(dds::QosPreset::kCommand))
                       .deadline(static_cast<dds_duration_t>(config.dds.command_deadline_s * 1e9)),
@@ -144,18 +148,25 @@ ServerLoop::ServerLoop(const config::ServerConfig& config, const haptics::Device
       profile_writer_(profile_topic_),
       req_reader_(req_topic_, 16),
       reply_writer_(reply_topic_),
+      scene_writer_(scene_topic_),
+      input_writer_(input_topic_),
+      loop_stats_writer_(loop_stats_topic_),
       command_log_queue_(std::make_unique<rt::SpscQueue<CommandLogRecord, 16384>>()) {
   build(std::move(scene));
   window_.resize(static_cast<std::size_t>(config_.profile_every_ticks));
   handoff_window_.resize(window_.step.size());
   worker_window_.resize(window_.step.size());
   publish_topology();
+  publish_scene_info();
   // Warm up the hot-path calls (first-use allocations inside Cyclone happen now, not on a tick):
-  // register every feedback instance and take once.
+  // register every feedback and tool-input instance and take once.
   for (const ToolChannel& t : tools_) {
     kudaku_ToolFeedback key{};
     key.tool_id = t.tool_id;
     fb_writer_.register_instance(key);
+    kudaku_ToolInput input_key{};
+    input_key.tool_id = t.tool_id;
+    input_writer_.register_instance(input_key);
   }
   (void)cmd_reader_.take_latest_per_key();
 }
@@ -313,6 +324,26 @@ void ServerLoop::tick(std::int64_t wake_lateness_ns) noexcept {
     world_->step();
     last_step_ns_ = rt::monotonic_ns() - t0;
     step_.record(last_step_ns_);
+    // The exact input of this step, for recording and offline verification (kudaku-sim
+    // --verify): the target pose of every tool, as the world used it.
+    for (const ToolChannel& t : tools_) {
+      const core::Vec3& p = st.tool_target_position_m[t.tool];
+      const core::Quat& q = st.tool_target_orientation[t.tool];
+      kudaku_ToolInput& in = input_;
+      in.tool_id = t.tool_id;
+      in.tick = st.tick;
+      in.generation = generation_;
+      in.applied_seq = t.applied_seq;
+      in.position[0] = p.x();
+      in.position[1] = p.y();
+      in.position[2] = p.z();
+      in.orientation[0] = q.w();
+      in.orientation[1] = q.x();
+      in.orientation[2] = q.y();
+      in.orientation[3] = q.z();
+      in.engaged = t.engaged;
+      if (input_writer_.write(in) != DDS_RETCODE_OK) ++write_failures_;
+    }
   }
   const std::int64_t t_stepped = rt::monotonic_ns();
   const std::uint64_t tick = world_->state().tick;
@@ -416,6 +447,11 @@ void ServerLoop::tick(std::int64_t wake_lateness_ns) noexcept {
   ++loop_ticks_;
   lateness_.record(wake_lateness_ns);
   compute_.record(rt::monotonic_ns() - t_start);
+  shared_loop_ticks_.store(loop_ticks_, std::memory_order_relaxed);
+  shared_world_tick_.store(tick, std::memory_order_relaxed);
+  shared_overruns_.store(overruns_, std::memory_order_relaxed);
+  shared_skipped_slots_.store(skipped_slots_, std::memory_order_relaxed);
+  shared_generation_.store(generation_, std::memory_order_relaxed);
 }
 
 void ServerLoop::run(const std::atomic<bool>& stop, std::uint64_t max_ticks) {
@@ -579,6 +615,7 @@ void ServerLoop::handle_request(const kudaku_SimControlRequest& req) {
       build(std::move(next));
       ++generation_;
       publish_topology();
+      publish_scene_info();
       write_reply(req, true,
                   (load ? "loaded " + scene_.path : std::string("reset")) + ", generation " +
                       std::to_string(generation_));
@@ -682,9 +719,72 @@ void ServerLoop::publish_profile(const ProfileWindow& cw) {
   (void)profile_writer_.write(p);
 }
 
+void ServerLoop::publish_scene_info() {
+  dds::Sample<kudaku_SceneInfo> info;
+  info->generation = generation_;
+  info->protocol_version = kudaku_PROTOCOL_VERSION;
+  info->server_version = dds_string_dup(KUDAKU_VERSION);
+  info->scene_path = dds_string_dup(scene_.path.c_str());
+  info->scene_yaml = dds_string_dup(scene_.yaml.c_str());
+  dds::resize(info->overrides, static_cast<std::uint32_t>(scene_.overrides.size()));
+  for (std::size_t i = 0; i < scene_.overrides.size(); ++i)
+    info->overrides._buffer[i] = dds_string_dup(scene_.overrides[i].c_str());
+  info->dt = world_->model().dt_s;
+  dds::check(scene_writer_.write(*info), "dds_write", "kudaku/SceneInfo");
+}
+
+namespace {
+
+void fill_histogram(kudaku_DurationHistogram& out, const rt::Histogram& h) {
+  out.count = h.count();
+  out.mean_ns = static_cast<std::int64_t>(h.mean());
+  out.p50_ns = h.percentile(0.5);
+  out.p90_ns = h.percentile(0.9);
+  out.p99_ns = h.percentile(0.99);
+  out.p999_ns = h.percentile(0.999);
+  out.max_ns = h.max();
+  std::uint32_t n = 0;
+  for (int b = 0; b < rt::Histogram::kBuckets; ++b)
+    if (h.bucket_count(b) != 0) ++n;
+  dds::resize(out.bucket_upper_ns, n);
+  dds::resize(out.bucket_count, n);
+  std::uint32_t i = 0;
+  for (int b = 0; b < rt::Histogram::kBuckets && i < n; ++b) {
+    const std::uint64_t c = h.bucket_count(b);
+    if (c == 0) continue;
+    out.bucket_upper_ns._buffer[i] = rt::Histogram::bucket_upper(b);
+    out.bucket_count._buffer[i] = c;
+    ++i;
+  }
+  // The tick keeps recording meanwhile: a bucket that filled after the counting pass is left
+  // for the next message (i == n always; counts never drop).
+  out.bucket_upper_ns._length = out.bucket_count._length = i;
+}
+
+}  // namespace
+
+void ServerLoop::publish_loop_stats() {
+  kudaku_LoopStats& s = loop_stats_.get();
+  s.loop_ticks = shared_loop_ticks_.load(std::memory_order_relaxed);
+  s.world_tick = shared_world_tick_.load(std::memory_order_relaxed);
+  s.generation = shared_generation_.load(std::memory_order_relaxed);
+  s.period_ns = static_cast<std::int64_t>(config_.period_s * 1e9 + 0.5);
+  s.overruns = shared_overruns_.load(std::memory_order_relaxed);
+  s.skipped_slots = shared_skipped_slots_.load(std::memory_order_relaxed);
+  fill_histogram(s.wake_lateness, lateness_);
+  fill_histogram(s.tick_compute, compute_);
+  fill_histogram(s.step_compute, step_);
+  if (loop_stats_writer_.write(s) != DDS_RETCODE_OK) spdlog::debug("LoopStats write failed");
+}
+
 void ServerLoop::worker_main() {
+  std::int64_t next_stats_ns = rt::monotonic_ns() + 1'000'000'000;
   while (!worker_stop_.load()) {
     drain_logs();
+    if (rt::monotonic_ns() >= next_stats_ns) {
+      publish_loop_stats();
+      next_stats_ns += 1'000'000'000;
+    }
     {
       std::lock_guard<std::mutex> lock(snapshot_mutex_);
       if (snapshot_.ready) {
@@ -713,22 +813,64 @@ void ServerLoop::worker_main() {
   }
 }
 
+namespace {
+
+// One line of counts per range, the ranges a haptic loop is judged by: "  label  <10 us: n | ...".
+std::string histogram_line(const char* label, const rt::Histogram& h) {
+  static constexpr std::int64_t kEdgesUs[] = {10, 20, 50, 100, 200, 500, 1000, 2000, 5000};
+  constexpr std::size_t kRanges = std::size(kEdgesUs) + 1;
+  std::uint64_t counts[kRanges] = {};
+  for (int b = 0; b < rt::Histogram::kBuckets; ++b) {
+    const std::uint64_t c = h.bucket_count(b);
+    if (c == 0) continue;
+    const std::int64_t upper = rt::Histogram::bucket_upper(b);
+    std::size_t r = 0;
+    while (r < std::size(kEdgesUs) && upper > kEdgesUs[r] * 1000) ++r;
+    counts[r] += c;
+  }
+  std::string line = std::string("  ") + label + " [us]:";
+  for (std::size_t r = 0; r < kRanges; ++r) {
+    char cell[64];
+    if (r == 0)
+      std::snprintf(cell, sizeof cell, " <%lld: %llu", static_cast<long long>(kEdgesUs[0]),
+                    static_cast<unsigned long long>(counts[r]));
+    else if (r == kRanges - 1)
+      std::snprintf(cell, sizeof cell, " | >%lld: %llu",
+                    static_cast<long long>(kEdgesUs[r - 1]),
+                    static_cast<unsigned long long>(counts[r]));
+    else
+      std::snprintf(cell, sizeof cell, " | %lld-%lld: %llu",
+                    static_cast<long long>(kEdgesUs[r - 1]), static_cast<long long>(kEdgesUs[r]),
+                    static_cast<unsigned long long>(counts[r]));
+    line += cell;
+  }
+  return line;
+}
+
+}  // namespace
+
 std::string ServerLoop::summary() const {
   char buf[1024];
   auto us = [](std::int64_t ns) { return static_cast<double>(ns) / 1000.0; };
   std::snprintf(
       buf, sizeof buf,
       "%" PRIu64 " ticks (world tick %" PRIu64 ", generation %" PRIu32 ")\n"
-      "  wake lateness: p50 %.1f us, p99 %.1f us, max %.1f us\n"
-      "  tick compute:  p50 %.1f us, p99 %.1f us, max %.1f us (step p50 %.1f, p99 %.1f us)\n"
+      "  wake lateness: p50 %.1f us, p90 %.1f us, p99 %.1f us, p99.9 %.1f us, max %.1f us\n"
+      "  tick compute:  p50 %.1f us, p90 %.1f us, p99 %.1f us, p99.9 %.1f us, max %.1f us\n"
+      "  step compute:  p50 %.1f us, p90 %.1f us, p99 %.1f us, p99.9 %.1f us, max %.1f us\n"
       "  overruns %" PRIu64 " (%" PRIu64 " slots skipped), rejected commands %" PRIu64
-      ", watchdog events %" PRIu64 ", write failures %" PRIu64 ", log records dropped %" PRIu64,
+      ", watchdog events %" PRIu64 ", write failures %" PRIu64 ", log records dropped %" PRIu64
+      "\n",
       loop_ticks_, world_->state().tick, generation_, us(lateness_.percentile(0.5)),
-      us(lateness_.percentile(0.99)), us(lateness_.max()), us(compute_.percentile(0.5)),
-      us(compute_.percentile(0.99)), us(compute_.max()), us(step_.percentile(0.5)),
-      us(step_.percentile(0.99)), overruns_, skipped_slots_, rejected_commands(), watchdog_events(),
+      us(lateness_.percentile(0.9)), us(lateness_.percentile(0.99)),
+      us(lateness_.percentile(0.999)), us(lateness_.max()), us(compute_.percentile(0.5)),
+      us(compute_.percentile(0.9)), us(compute_.percentile(0.99)),
+      us(compute_.percentile(0.999)), us(compute_.max()), us(step_.percentile(0.5)),
+      us(step_.percentile(0.9)), us(step_.percentile(0.99)), us(step_.percentile(0.999)),
+      us(step_.max()), overruns_, skipped_slots_, rejected_commands(), watchdog_events(),
       write_failures_, log_.dropped());
-  return buf;
+  return buf + histogram_line("wake lateness", lateness_) + "\n" +
+         histogram_line("tick compute ", compute_) + "\n" + histogram_line("step compute ", step_);
 }
 
 }  // namespace kudaku::server

@@ -30,6 +30,7 @@ namespace kudaku::server {
 /// coupling first, then the user's), and the result.
 struct LoadedScene {
   std::string path;
+  std::string yaml;  ///< the file's text as read (published in SceneInfo)
   std::vector<std::string> overrides;
   core::SceneDesc desc;
 };
@@ -83,6 +84,8 @@ class ServerLoop {
   /// Writes the topology of every body (reliable, transient-local). Not on the tick.
   void publish_topology();
 
+  /// Writes one LoopStats now (the worker writes one a second). Not on the tick.
+  void write_loop_stats() { publish_loop_stats(); }
   /// Writes one SimStatus with RUN_STATE_STOPPING.
   void announce_stopping();
 
@@ -98,6 +101,7 @@ class ServerLoop {
   bool paused() const { return paused_; }
   const rt::Histogram& lateness() const { return lateness_; }
   const rt::Histogram& compute() const { return compute_; }
+  const rt::Histogram& step_time() const { return step_; }
   rt::LogQueue& log() { return log_; }
 
  private:
@@ -137,6 +141,8 @@ class ServerLoop {
   void worker_main();
   void publish_snapshot(const Snapshot& s);
   void publish_profile(const ProfileWindow& w);
+  void publish_scene_info();  // SceneInfo of the current scene and generation (not on the tick)
+  void publish_loop_stats();  // LoopStats from the histograms (worker, 1 Hz)
   void drain_logs();
   void handle_request(const kudaku_SimControlRequest& req);  // one request of service_control()
   void write_reply(const kudaku_SimControlRequest& req, bool ok, const std::string& message,
@@ -158,6 +164,9 @@ class ServerLoop {
   dds::Topic<kudaku_SimProfile> profile_topic_;
   dds::Topic<kudaku_SimControlRequest> req_topic_;
   dds::Topic<kudaku_SimControlReply> reply_topic_;
+  dds::Topic<kudaku_SceneInfo> scene_topic_;
+  dds::Topic<kudaku_ToolInput> input_topic_;
+  dds::Topic<kudaku_LoopStats> loop_stats_topic_;
   dds::Reader<kudaku_ToolCommand> cmd_reader_;
   dds::Writer<kudaku_ToolFeedback> fb_writer_;
   dds::Writer<kudaku_SimStatus> status_writer_;
@@ -166,9 +175,13 @@ class ServerLoop {
   dds::Writer<kudaku_SimProfile> profile_writer_;
   dds::Reader<kudaku_SimControlRequest> req_reader_;
   dds::Writer<kudaku_SimControlReply> reply_writer_;
+  dds::Writer<kudaku_SceneInfo> scene_writer_;
+  dds::Writer<kudaku_ToolInput> input_writer_;
+  dds::Writer<kudaku_LoopStats> loop_stats_writer_;
 
   kudaku_ToolFeedback feedback_{};
   kudaku_SimStatus status_{};
+  kudaku_ToolInput input_{};
   std::uint32_t generation_ = 0;
   std::uint32_t published_bodies_ = 0;
   bool paused_ = false;
@@ -184,6 +197,13 @@ class ServerLoop {
   rt::Histogram lateness_;
   rt::Histogram compute_;  // whole tick work [ns]
   rt::Histogram step_;     // world.step() only [ns]
+  // What the worker reads of the tick's counters for LoopStats (relaxed; written by the tick).
+  std::atomic<std::uint64_t> shared_loop_ticks_{0};
+  std::atomic<std::uint64_t> shared_world_tick_{0};
+  std::atomic<std::uint64_t> shared_overruns_{0};
+  std::atomic<std::uint64_t> shared_skipped_slots_{0};
+  std::atomic<std::uint32_t> shared_generation_{0};
+  dds::Sample<kudaku_LoopStats> loop_stats_;  // worker only
 
   // Hand-off to the worker: try_lock from the tick (never waits), lock from the worker.
   std::mutex snapshot_mutex_;

@@ -464,20 +464,7 @@ Document Document::parse(const std::string& text, const std::string& source_name
   return Document(std::move(prov), docs.empty() ? YAML::Node() : docs.front());
 }
 
-Document Document::load_file(const std::string& path) {
-  std::FILE* file = std::fopen(path.c_str(), "rb");
-  if (file == nullptr) {
-    throw ConfigError(path + ": cannot open: " + std::strerror(errno));
-  }
-  std::string text;
-  char buf[1 << 16];
-  std::size_t n = 0;
-  while ((n = std::fread(buf, 1, sizeof buf, file)) > 0) text.append(buf, n);
-  const int read_errno = std::ferror(file) ? errno : 0;
-  std::fclose(file);
-  if (read_errno != 0) throw ConfigError(path + ": cannot read: " + std::strerror(read_errno));
-  return parse(text, path);
-}
+Document Document::load_file(const std::string& path) { return parse(read_text_file(path), path); }
 
 Field Document::root() const { return Field(prov_, root_, "", ""); }
 
@@ -1008,6 +995,21 @@ std::string vec(std::string_view unit, const Vec3& def) {
 std::string boolean(bool def) { return std::string("true|false, default ") + (def ? "true" : "false"); }
 
 }  // namespace
+
+std::string read_text_file(const std::string& path) {
+  std::FILE* file = std::fopen(path.c_str(), "rb");
+  if (file == nullptr) {
+    throw ConfigError(path + ": cannot open: " + std::strerror(errno));
+  }
+  std::string text;
+  char buf[1 << 16];
+  std::size_t n = 0;
+  while ((n = std::fread(buf, 1, sizeof buf, file)) > 0) text.append(buf, n);
+  const int read_errno = std::ferror(file) ? errno : 0;
+  std::fclose(file);
+  if (read_errno != 0) throw ConfigError(path + ": cannot read: " + std::strerror(read_errno));
+  return text;
+}
 
 core::SceneDesc load_scene_file(const std::string& path,
                                 const std::vector<std::string>& overrides) {

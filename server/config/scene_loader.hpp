@@ -23,7 +23,10 @@ struct ConfigError : std::runtime_error {
 core::SceneDesc load_scene_file(const std::string& path,
                                 const std::vector<std::string>& overrides = {});
 
-/// Same, from text; `source_name` stands for the file name in messages.
+/// The whole content of a file; throws ConfigError ("PATH: cannot open: reason").
+std::string read_text_file(const std::string& path);
+
+/// Same as load_scene_file, from text; `source_name` stands for the file name in messages.
 core::SceneDesc load_scene_string(const std::string& yaml_text, const std::string& source_name,
                                   const std::vector<std::string>& overrides = {});
 

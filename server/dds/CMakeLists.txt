@@ -6,7 +6,8 @@ add_library(kudaku_dds STATIC
   domain.cpp
   error.cpp
   qos.cpp
-  status.cpp)
+  status.cpp
+  cdr.cpp)
 # Headers are included as "dds/<name>.hpp", like "core/<name>.hpp". None is named like a Cyclone
 # header (dds/dds.h, dds/ddsc/..., dds/ddsrt/...), so both resolve unambiguously.
 target_include_directories(kudaku_dds PUBLIC ${PROJECT_SOURCE_DIR}/server)

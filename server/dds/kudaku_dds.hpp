@@ -8,10 +8,12 @@
 //   Qos          dds_qos_t owner and the per-topic presets                     qos.hpp
 //   Sample<T>    owning sample; reserve()/resize()/elements() for sequences    sample.hpp
 //   DdsError     what every init-phase failure throws                          error.hpp
+//   decode_cdr   serialized bytes (as recorded) -> sample, without a reader    cdr.hpp
 //
 // No dependency on the physics core: server/app converts core state to these types.
 #pragma once
 
+#include "dds/cdr.hpp"
 #include "dds/domain.hpp"
 #include "dds/entity.hpp"
 #include "dds/error.hpp"

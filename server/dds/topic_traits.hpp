@@ -6,6 +6,7 @@
 #include "kudaku.h"
 
 #include <concepts>
+#include <string_view>
 
 namespace kudaku::dds {
 
@@ -76,5 +77,54 @@ struct TopicTraits<kudaku_SimControlReply> {
   static constexpr const dds_topic_descriptor_t* descriptor = &kudaku_SimControlReply_desc;
   static constexpr QosPreset preset = QosPreset::kControl;
 };
+
+template <>
+struct TopicTraits<kudaku_SceneInfo> {
+  static constexpr const char* name = kudaku_TOPIC_SCENE_INFO;
+  static constexpr const dds_topic_descriptor_t* descriptor = &kudaku_SceneInfo_desc;
+  static constexpr QosPreset preset = QosPreset::kTopology;
+};
+
+template <>
+struct TopicTraits<kudaku_ToolInput> {
+  static constexpr const char* name = kudaku_TOPIC_TOOL_INPUT;
+  static constexpr const dds_topic_descriptor_t* descriptor = &kudaku_ToolInput_desc;
+  static constexpr QosPreset preset = QosPreset::kStream;
+};
+
+template <>
+struct TopicTraits<kudaku_LoopStats> {
+  static constexpr const char* name = kudaku_TOPIC_LOOP_STATS;
+  static constexpr const dds_topic_descriptor_t* descriptor = &kudaku_LoopStats_desc;
+  static constexpr QosPreset preset = QosPreset::kStream;
+};
+
+/// One topic of the contract, for programs that handle every topic alike (recorder, replay).
+struct TopicSpec {
+  const char* name;
+  const dds_topic_descriptor_t* descriptor;
+  QosPreset preset;
+};
+
+template <TopicType T>
+constexpr TopicSpec topic_spec() {
+  return {TopicTraits<T>::name, TopicTraits<T>::descriptor, TopicTraits<T>::preset};
+}
+
+/// Every topic of idl/kudaku.idl, in the order of the file.
+inline constexpr TopicSpec kAllTopics[] = {
+    topic_spec<kudaku_ToolCommand>(),       topic_spec<kudaku_ToolFeedback>(),
+    topic_spec<kudaku_BodyTopology>(),      topic_spec<kudaku_BodyState>(),
+    topic_spec<kudaku_SimStatus>(),         topic_spec<kudaku_SimProfile>(),
+    topic_spec<kudaku_SimControlRequest>(), topic_spec<kudaku_SimControlReply>(),
+    topic_spec<kudaku_SceneInfo>(),         topic_spec<kudaku_ToolInput>(),
+    topic_spec<kudaku_LoopStats>()};
+
+/// The spec of topic `name`, or nullptr when it is not one of kudaku's.
+inline const TopicSpec* find_topic_spec(std::string_view name) noexcept {
+  for (const TopicSpec& s : kAllTopics)
+    if (name == s.name) return &s;
+  return nullptr;
+}
 
 }  // namespace kudaku::dds

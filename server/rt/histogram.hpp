@@ -39,6 +39,11 @@ class Histogram {
   /// the bucket width. 0 when empty.
   std::int64_t percentile(double q) const noexcept;
 
+  /// Values recorded in bucket `b` (0 <= b < kBuckets); for publishing the whole histogram.
+  std::uint64_t bucket_count(int b) const noexcept {
+    return buckets_[static_cast<std::size_t>(b)].load(std::memory_order_relaxed);
+  }
+
   /// Bucket of a value, and the largest value of a bucket (for tests and reports).
   static int bucket_of(std::int64_t value_ns) noexcept;
   static std::int64_t bucket_upper(int bucket) noexcept;

@@ -1,4 +1,5 @@
 // The MCAP writer and recovery, checked against the specification by the tests' own reader.
+#include <algorithm>
 #include "mini_reader.hpp"
 #include "recorder/mcap_writer.hpp"
 #include "recorder/recorder.hpp"
@@ -252,7 +253,19 @@ TEST(McapWriter, TopicPatterns) {
   EXPECT_TRUE(topic_selected({"Sim*"}, "kudaku/SimStatus"));
   EXPECT_FALSE(topic_selected({"Sim*"}, "kudaku/BodyState"));
   EXPECT_TRUE(topic_selected({"x", "BodyState"}, "kudaku/BodyState"));
-  EXPECT_EQ(all_topic_names().size(), 8u);
+  // Every topic the contract names is recorded by default, and nothing else.
+  const std::string idl = read_file(KUDAKU_IDL_PATH);
+  std::vector<std::string> declared;
+  for (std::size_t at = idl.find("const string TOPIC_"); at != std::string::npos;
+       at = idl.find("const string TOPIC_", at + 1)) {
+    const std::size_t q = idl.find('"', at);
+    declared.push_back(idl.substr(q + 1, idl.find('"', q + 1) - q - 1));
+  }
+  std::vector<std::string> names = all_topic_names();
+  std::sort(names.begin(), names.end());
+  std::sort(declared.begin(), declared.end());
+  EXPECT_EQ(names, declared);
+  EXPECT_EQ(declared.size(), 11u);
 }
 
 // A file cut anywhere (as by kill -9 after some flushes) recovers to a valid file holding

@@ -1,0 +1,57 @@
+// Offline verification of a recorded session (kudaku-sim --verify FILE.mcap, docs/recording.md):
+// rebuild the recorded scene from its SceneInfo, feed every step the tool targets the server
+// applied (ToolInput), and compare the state hash of every tick with the recorded SimStatus.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace kudaku::server {
+
+struct VerifyOptions {
+  /// The scene generation to verify; default: every one recorded from its tick 0.
+  std::optional<std::uint32_t> generation;
+  /// Called about every 1000 ticks with (ticks done, ticks to do).
+  std::function<void(std::uint64_t, std::uint64_t)> progress;
+};
+
+enum class VerifyOutcome {
+  kMatch,       ///< every recorded tick's hash equals the re-simulated one
+  kMismatch,    ///< a tick differs: first_difference_tick
+  kIncomplete,  ///< the recording lacks something re-simulation needs (message says what)
+};
+
+/// The verification of one scene generation.
+struct VerifyResult {
+  VerifyOutcome outcome = VerifyOutcome::kIncomplete;
+  std::string message;                  ///< one line for the user
+  std::uint32_t generation = 0;
+  std::string scene_path;               ///< as the server was given it
+  std::uint64_t ticks_simulated = 0;    ///< steps re-simulated
+  std::uint64_t ticks_compared = 0;     ///< of those, ticks with a recorded SimStatus
+  std::uint64_t statuses_missing = 0;   ///< ticks up to the last one with no SimStatus (lost)
+  std::uint64_t first_difference_tick = 0;
+  std::uint64_t recorded_hash = 0, simulated_hash = 0;  ///< at first_difference_tick
+};
+
+/// The verification of a file: each generation verified, in order, and the overall outcome
+/// (a mismatch in any generation, else incomplete if one was, else match).
+struct VerifyReport {
+  VerifyOutcome outcome = VerifyOutcome::kIncomplete;
+  std::string message;                  ///< set when no generation could be verified at all
+  std::vector<VerifyResult> generations;
+  /// Generations in the file that are not recorded from their tick 0 (not verifiable).
+  std::vector<std::uint32_t> partial_generations;
+  bool truncated_file = false;          ///< the file was cut (a killed recorder)
+  /// The first generation that did not match, or nullptr.
+  const VerifyResult* first_failure() const;
+};
+
+/// Verifies `path`. Throws std::runtime_error for a file that is not a readable MCAP recording
+/// of kudaku, and config::ConfigError when the recorded scene does not load.
+VerifyReport verify_recording(const std::string& path, const VerifyOptions& options = {});
+
+}  // namespace kudaku::server

@@ -1,0 +1,51 @@
+#include "dds/cdr.hpp"
+
+#include <dds/ddsi/ddsi_cdrstream.h>
+
+#include <bit>
+#include <cstdio>
+#include <vector>
+
+namespace kudaku::dds {
+
+bool decode_cdr(std::span<const std::uint8_t> bytes, const dds_topic_descriptor_t& descriptor,
+                void* sample, std::string& error) {
+  if (bytes.size() < 4) {
+    error = "shorter than the 4-byte encapsulation header (" + std::to_string(bytes.size()) +
+            " bytes)";
+    return false;
+  }
+  // The representation identifier is big-endian: 0x0000/0x0001 plain CDR (XCDR1) big/little
+  // endian, 0x0002/0x0003 parameter list (XCDR1), 0x0006..0x000b the XCDR2 forms; odd = little.
+  const unsigned id = (static_cast<unsigned>(bytes[0]) << 8) | bytes[1];
+  std::uint32_t xcdr;
+  if (id <= 0x0003)
+    xcdr = 1;
+  else if (id >= 0x0006 && id <= 0x000b)
+    xcdr = 2;
+  else {
+    char text[64];
+    std::snprintf(text, sizeof text, "unknown encapsulation identifier 0x%04x", id);
+    error = text;
+    return false;
+  }
+  const bool little = (id & 1u) != 0;
+  const bool swap = little != (std::endian::native == std::endian::little);
+  // Normalising works in place (it swaps bytes and checks every length against the size).
+  std::vector<char> body(bytes.begin() + 4, bytes.end());
+  const auto size = static_cast<std::uint32_t>(body.size());
+  std::uint32_t offset = 0;
+  if (dds_stream_normalize_data(body.data(), &offset, size, swap, xcdr, descriptor.m_ops) ==
+      nullptr) {
+    error = "malformed " + std::string(descriptor.m_typename) + " (" + std::to_string(size) +
+            "-byte body, XCDR" + std::to_string(xcdr) + ")";
+    return false;
+  }
+  dds_istream_t is;
+  dds_istream_init(&is, size, body.data(), xcdr);
+  dds_stream_read(&is, static_cast<char*>(sample), descriptor.m_ops);
+  dds_istream_fini(&is);
+  return true;
+}
+
+}  // namespace kudaku::dds

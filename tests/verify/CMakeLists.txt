@@ -1,0 +1,23 @@
+# tests/verify: kudaku-sim --verify. The CDR decoding it uses (Cyclone's stream functions, no
+# participant) against samples Cyclone encoded, and end to end: a live poking session on
+# loopback DDS domain 50 recorded by kudaku-record --reset verifies with no difference; copies
+# with one SimStatus hash or one ToolInput pose altered fail at exactly that tick; a cut file
+# verifies up to its last complete record; a recording started mid-generation is reported as
+# not verifiable. RUN_SERIAL: it runs a live 1 kHz server.
+if(NOT TARGET kudaku-record)
+  add_test(NAME verify_not_built COMMAND sh -c
+    "echo 'kudaku-record was not built (client_examples/recorder)' >&2; exit 1")
+  return()
+endif()
+add_executable(test_verify test_cdr.cpp test_verify_e2e.cpp)
+target_link_libraries(test_verify PRIVATE kudaku_verify kudaku_recorder_lib kudaku_dds
+                      nlohmann_json::nlohmann_json GTest::gtest_main)
+target_include_directories(test_verify PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+target_compile_definitions(test_verify PRIVATE
+  KUDAKU_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  KUDAKU_SERVER_BIN="$<TARGET_FILE:kudaku-server>"
+  KUDAKU_RECORD_BIN="$<TARGET_FILE:kudaku-record>"
+  KUDAKU_TOOL_BIN="$<TARGET_FILE:kudaku-tool>"
+  KUDAKU_SIM_BIN="$<TARGET_FILE:kudaku-sim>")
+add_dependencies(test_verify kudaku-server kudaku-record kudaku-tool kudaku-sim)
+gtest_discover_tests(test_verify DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)

@@ -1,0 +1,255 @@
+// kudaku-sim --verify end to end. One live session per run of the suite: kudaku-server with
+// config/scenes/poke.yaml on loopback domain 50, kudaku-record --reset, kudaku-tool poking the
+// block; then a second recording started mid-generation without --reset. Each test verifies the
+// live file or a copy of it altered in one known place.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "child_process.hpp"
+#include "dds/cdr.hpp"
+#include "mcap/reader.hpp"
+#include "recorder/mcap_writer.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using kudaku::test::Child;
+const std::string kSrc = KUDAKU_SOURCE_DIR;
+constexpr int kDomain = 50;  // tests/verify owns domain ids 50-54
+
+std::string slurp(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+std::vector<std::string> dds_args() {
+  return {"--domain", std::to_string(kDomain), "--dds-config", kSrc + "/config/cyclonedds.xml"};
+}
+
+struct VerifyRun {
+  int exit_code = -1;
+  nlohmann::json json;
+  std::string output;
+};
+
+VerifyRun run_verify(const std::string& dir, const std::string& file) {
+  const std::string json_path = dir + "/verify.json", out = dir + "/verify.out";
+  fs::remove(json_path);
+  Child sim({KUDAKU_SIM_BIN, "--verify", file, "--json", json_path}, out);
+  VerifyRun r;
+  r.exit_code = sim.wait(120);
+  r.output = slurp(out);
+  std::ifstream j(json_path);
+  if (j) r.json = nlohmann::json::parse(j, nullptr, /*allow_exceptions=*/false);
+  return r;
+}
+
+// Copies `in` to `out` through kudaku's MCAP writer, letting `alter` change message bytes.
+// Returns how many messages `alter` changed.
+int rewrite(const std::string& in, const std::string& out,
+            const std::function<bool(const std::string& topic, std::vector<uint8_t>&)>& alter) {
+  const kudaku::mcap::File f = kudaku::mcap::read_file(in);
+  kudaku::recorder::mcap::Writer w(out);
+  std::map<uint16_t, uint16_t> schema_ids, channel_ids;
+  for (const auto& [id, s] : f.schemas) schema_ids[id] = w.add_schema(s.name, s.encoding, s.data);
+  for (const auto& [id, c] : f.channels)
+    channel_ids[id] = w.add_channel(schema_ids.at(c.schema_id), c.topic, c.message_encoding,
+                                    c.metadata);
+  int changed = 0;
+  for (const auto& m : f.messages) {
+    const auto data = f.data(m);
+    std::vector<uint8_t> bytes(data.begin(), data.end());
+    if (alter(f.channel(m).topic, bytes)) ++changed;
+    w.write_message(channel_ids.at(m.channel_id), m.sequence, m.log_time, m.publish_time, bytes);
+  }
+  w.close();
+  return changed;
+}
+
+// Replaces the first occurrence of `from` (8 bytes) after the 4-byte header by `to`.
+bool replace_u64(std::vector<uint8_t>& bytes, const void* from, const void* to) {
+  for (std::size_t i = 4; i + 8 <= bytes.size(); ++i)
+    if (std::memcmp(bytes.data() + i, from, 8) == 0) {
+      std::memcpy(bytes.data() + i, to, 8);
+      return true;
+    }
+  return false;
+}
+
+class VerifyE2E : public ::testing::Test {
+ protected:
+  static inline std::string dir_;
+  static inline std::string live_, late_;
+  static inline std::string setup_error_;
+
+  static void SetUpTestSuite() {
+    dir_ = (fs::temp_directory_path() / ("kudaku-verify-" + std::to_string(::getpid()))).string();
+    fs::create_directories(dir_);
+    live_ = dir_ + "/live.mcap";
+    late_ = dir_ + "/late.mcap";
+    std::vector<std::string> server = {KUDAKU_SERVER_BIN, "-c", kSrc + "/config/server.yaml",
+                                       "--scene", kSrc + "/config/scenes/poke.yaml"};
+    for (auto& a : dds_args()) server.push_back(a);
+    Child srv(server, dir_ + "/server.log");
+
+    std::vector<std::string> rec = {KUDAKU_RECORD_BIN, "--reset", "-q", "-o", live_};
+    for (auto& a : dds_args()) rec.push_back(a);
+    Child recorder(rec, dir_ + "/record.out", dir_ + "/record.err");
+    // Wait for the reset: from then on the recording holds the generation from tick 0.
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+    while (slurp(dir_ + "/record.err").find("server reset") == std::string::npos) {
+      if (std::chrono::steady_clock::now() > until || !recorder.running()) {
+        setup_error_ = "kudaku-record --reset did not reset the server: " +
+                       slurp(dir_ + "/record.err") + "\nserver: " + slurp(dir_ + "/server.log");
+        return;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    // The tool of poke.yaml is body 1; its tip starts 21 mm above the block: press 5 mm into it.
+    std::vector<std::string> tool = {KUDAKU_TOOL_BIN, "--tool-id", "1", "--duration", "3", "-q"};
+    for (auto& a : dds_args()) tool.push_back(a);
+    for (const char* a : {"poke", "--start", "0.0021", "-0.0013", "0.07", "--target", "0.0021",
+                          "-0.0013", "0.049", "--depth", "0.005", "--speed", "0.03", "--dwell",
+                          "0.3", "--repeat", "3"})
+      tool.emplace_back(a);
+    Child t(tool, dir_ + "/tool.out");
+    if (t.wait(30) != 0) setup_error_ = "kudaku-tool failed: " + slurp(dir_ + "/tool.out");
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    recorder.stop();  // SIGTERM: the recorder closes the file properly
+
+    // A second recording of the same, running generation, started late and without --reset.
+    std::vector<std::string> late = {KUDAKU_RECORD_BIN, "-q", "--duration", "1", "-o", late_};
+    for (auto& a : dds_args()) late.push_back(a);
+    Child late_rec(late, dir_ + "/late.out");
+    if (late_rec.wait(30) != 0) setup_error_ += "late kudaku-record failed";
+  }
+
+  static void TearDownTestSuite() {
+    if (!::testing::Test::HasFailure()) fs::remove_all(dir_);
+  }
+
+  void SetUp() override { ASSERT_TRUE(setup_error_.empty()) << setup_error_; }
+};
+
+TEST_F(VerifyE2E, LiveSessionVerifiesWithNoDifference) {
+  // The session did poke: the tool touched the block on many ticks.
+  const kudaku::mcap::File f = kudaku::mcap::read_file(live_);
+  std::uint32_t max_contacts = 0;
+  for (const auto& m : f.messages) {
+    if (f.channel(m).topic != "kudaku/ToolFeedback") continue;
+    kudaku::dds::Sample<kudaku_ToolFeedback> fb;
+    std::string error;
+    ASSERT_TRUE(kudaku::dds::decode(f.data(m), fb, error)) << error;
+    max_contacts = std::max(max_contacts, fb->contact_count);
+  }
+  EXPECT_GT(max_contacts, 0u) << "the tool never touched the block";
+
+  const VerifyRun r = run_verify(dir_, live_);
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(r.json.value("result", ""), "match") << r.output;
+  EXPECT_GT(r.json.value("ticks_compared", 0), 1500) << r.output;
+  // The reset's generation is among those verified (generation 0 too when the recorder
+  // matched before the server's first tick).
+  bool reset_generation = false;
+  for (const auto& g : r.json["generations"])
+    if (g.value("generation", 0) == 1 && g.value("result", "") == "match") reset_generation = true;
+  EXPECT_TRUE(reset_generation) << r.output;
+  EXPECT_NE(r.output.find("recorded ticks match"), std::string::npos) << r.output;
+}
+
+// The recorded ticks of one topic, from its messages.
+template <typename T>
+std::vector<std::uint64_t> ticks_of(const std::string& file, const char* topic,
+                                    std::uint32_t generation) {
+  const kudaku::mcap::File f = kudaku::mcap::read_file(file);
+  std::vector<std::uint64_t> ticks;
+  for (const auto& m : f.messages) {
+    if (f.channel(m).topic != topic) continue;
+    kudaku::dds::Sample<T> s;
+    std::string error;
+    if (kudaku::dds::decode(f.data(m), s, error) && s->generation == generation)
+      ticks.push_back(s->tick);
+  }
+  return ticks;
+}
+
+TEST_F(VerifyE2E, AlteredStateHashFailsAtThatTick) {
+  const auto ticks = ticks_of<kudaku_SimStatus>(live_, "kudaku/SimStatus", 1);
+  ASSERT_GT(ticks.size(), 1000u);
+  const std::uint64_t target = ticks[ticks.size() * 2 / 3];
+  const std::string out = dir_ + "/altered-hash.mcap";
+  const int changed = rewrite(live_, out, [&](const std::string& topic, std::vector<uint8_t>& b) {
+    if (topic != "kudaku/SimStatus") return false;
+    kudaku::dds::Sample<kudaku_SimStatus> s;
+    std::string error;
+    if (!kudaku::dds::decode(b, s, error) || s->generation != 1 || s->tick != target) return false;
+    const std::uint64_t h = s->state_hash, altered = h ^ 0x10;
+    return replace_u64(b, &h, &altered);
+  });
+  ASSERT_GE(changed, 1);
+  const VerifyRun r = run_verify(dir_, out);
+  EXPECT_EQ(r.exit_code, 4) << r.output;
+  EXPECT_EQ(r.json.value("result", ""), "mismatch") << r.output;
+  EXPECT_EQ(r.json.value("first_difference_tick", std::uint64_t{0}), target) << r.output;
+}
+
+TEST_F(VerifyE2E, AlteredToolInputFailsAtThatTick) {
+  const auto status_ticks = ticks_of<kudaku_SimStatus>(live_, "kudaku/SimStatus", 1);
+  ASSERT_GT(status_ticks.size(), 1000u);
+  const std::uint64_t target = status_ticks[status_ticks.size() / 2];
+  const std::string out = dir_ + "/altered-input.mcap";
+  const int changed = rewrite(live_, out, [&](const std::string& topic, std::vector<uint8_t>& b) {
+    if (topic != "kudaku/ToolInput") return false;
+    kudaku::dds::Sample<kudaku_ToolInput> s;
+    std::string error;
+    if (!kudaku::dds::decode(b, s, error) || s->generation != 1 || s->tick != target) return false;
+    const double z = s->position[2], moved = z + 1e-6;  // one micrometre
+    return replace_u64(b, &z, &moved);
+  });
+  ASSERT_EQ(changed, 1);
+  const VerifyRun r = run_verify(dir_, out);
+  EXPECT_EQ(r.exit_code, 4) << r.output;
+  EXPECT_EQ(r.json.value("first_difference_tick", std::uint64_t{0}), target) << r.output;
+}
+
+TEST_F(VerifyE2E, CutFileVerifiesItsCompleteRecords) {
+  const std::string cut = dir_ + "/cut.mcap";
+  fs::copy_file(live_, cut, fs::copy_options::overwrite_existing);
+  fs::resize_file(cut, fs::file_size(live_) * 6 / 10);
+  const VerifyRun full = run_verify(dir_, live_);
+  const VerifyRun r = run_verify(dir_, cut);
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(r.json.value("truncated_file", false)) << r.output;
+  EXPECT_GT(r.json.value("ticks_compared", 0), 0) << r.output;
+  EXPECT_LT(r.json.value("ticks_compared", 0), full.json.value("ticks_compared", 0)) << r.output;
+}
+
+TEST_F(VerifyE2E, RecordingStartedMidGenerationIsNotVerifiable) {
+  const VerifyRun r = run_verify(dir_, late_);
+  EXPECT_EQ(r.exit_code, 5) << r.output;
+  EXPECT_EQ(r.json.value("result", ""), "incomplete") << r.output;
+  EXPECT_NE(r.output.find("--reset"), std::string::npos) << r.output;
+}
+
+TEST_F(VerifyE2E, NotARecordingIsAFileError) {
+  const std::string junk = dir_ + "/junk.mcap";
+  std::ofstream(junk) << "not an mcap file";
+  const VerifyRun r = run_verify(dir_, junk);
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find(junk), std::string::npos) << r.output;
+}
+
+}  // namespace
