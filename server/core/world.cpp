@@ -194,13 +194,6 @@ World::World(const SceneDesc& scene, const WorldOptions& options) : options_(opt
   diag_mass_.resize(n);
   for (Index i = 0; i < n; ++i) diag_mass_[i] = model_.mass_kg[i] + diag_extra_[i];
   tool_wrench_.assign(model_.tools.size(), ToolWrench{});
-  const std::size_t pair_capacity =
-      static_cast<std::size_t>(std::max(1, scene.contact.max_pairs_per_mass)) * n + 16;
-  tool_pairs_.resize(model_.tools.empty() ? 0 : pair_capacity);
-  tool_blocks_.assign(tool_pairs_.size(), SpringBlock{});
-  spring_force_.assign(ns, Vec3::Zero());
-  spring_kv_.assign(ns, Vec3::Zero());
-  spring_coef_.assign(ns, SpringCoef{0, 0, 0, 0, 0});
   mass_spring_count_.assign(n, 0);
   for (Index i = 0; i < n; ++i) {
     mass_spring_count_[i] = static_cast<std::uint8_t>(model_.adj_offset[i + 1] - model_.adj_offset[i]);
@@ -220,9 +213,15 @@ World::World(const SceneDesc& scene, const WorldOptions& options) : options_(opt
   bucket_start_.assign(buckets + 1, 0);
   bucket_fill_.assign(buckets, 0);
   bucket_entries_.assign(n, 0);
-  pairs_.resize(pair_capacity);
   in_contact_.assign(n, 0);
   build_partition();
+  // Pair capacity: contact.max_pairs_per_mass per mass of each chunk, in one range per chunk.
+  const std::size_t per_chunk_pairs =
+      static_cast<std::size_t>(std::max(1, scene.contact.max_pairs_per_mass)) * chunk_masses_ + 16;
+  pairs_.resize(per_chunk_pairs * std::max<Index>(1, mass_chunks_));
+  tool_pairs_.resize(model_.tools.empty() ? 0 : per_chunk_pairs * std::max<Index>(1, mass_chunks_));
+  tool_blocks_.assign(tool_pairs_.size(), SpringBlock{});
+  cand_chunk_offset_.assign(mass_chunks_ + 1, 0);
 
   step_threads_ = n >= options_.parallel_min_masses ? std::max(1, options_.threads) : 1;
   pool_ = std::make_unique<WorkerPool>(step_threads_, options_.on_worker_start);
@@ -245,7 +244,12 @@ int World::threads() const { return std::max(1, options_.threads); }
 void World::build_partition() {
   const Index n = model_.mass_count();
   const Index ns = model_.spring_count();
-  const Index C = kChunkMasses;
+  // At least kMinChunkMasses masses a chunk, and at most kMaxChunks chunks (in multiples of 64
+  // masses): larger chunks cut fewer springs (a cut spring costs a cross row in every product).
+  // The size depends on the mass count only, never on the thread count.
+  const Index per_max = ((n + kMaxChunks - 1) / kMaxChunks + 63) / 64 * 64;
+  chunk_masses_ = std::max(kMinChunkMasses, per_max);
+  const Index C = chunk_masses_;
   mass_chunks_ = (n + C - 1) / C;
   owned_offset_.assign(mass_chunks_ + 1, 0);
   for (Index s = 0; s < ns; ++s) ++owned_offset_[model_.spring_a[s] / C + 1];
@@ -293,6 +297,7 @@ void World::build_partition() {
   }
   blocks_.assign(internal_offset_[mass_chunks_], SpringBlock{});
   cross_blocks_.assign(slots, SpringBlock{});
+  cross_acc_.assign(slots, std::array<double, 12>{});
   chunk_plain_end_.assign(mass_chunks_, 0);
   chunk_geo_begin_.assign(mass_chunks_, 0);
   cross_plain_end_.assign(mass_chunks_, 0);
@@ -448,28 +453,42 @@ void World::step() {
   profile_.total_us = micros_since(t_start);
 }
 
-// Per owned spring of mass chunk c: its tension, its share of the right-hand side and its block of
-// A (packed for the CG loop), all stored per spring so that the masses gather them afterwards.
+// Mass chunk c: its masses' rows start as gravity (force), zero (right-hand side) and their mass
+// (the diagonal of A, the preconditioner before inversion); then each owned spring adds its
+// tension, its right-hand-side term and its block to the rows of a and b, or, when b lies in
+// another chunk, stores b's share in the spring's cross row (added by assemble_masses). The blocks
+// are also packed for the CG loop.
 void World::assemble_springs(Index c) {
   const double h = model_.dt_s;
   const Index n = model_.mass_count();
   const Vec3* x = state_.position_m.data();
   const Vec3* v = state_.velocity_m_per_s.data();
+  const Index m0 = c * chunk_masses_, m1 = std::min(n, m0 + chunk_masses_);
+  const Vec3 grav = model_.gravity_m_per_s2;
+  for (Index i = m0; i < m1; ++i) {
+    force_[i] = model_.mass_kg[i] * grav;
+    rhs_[i].setZero();
+    const double dm = diag_mass_[i];
+    precond_[i] = {dm, 0.0, 0.0, dm, 0.0, dm};
+    dv_[i] = free_dof_[i] * state_.solver_warm_start[i];
+  }
   std::size_t plain = internal_offset_[c], geo = internal_offset_[c + 1];
   std::size_t cplain = cross_offset_[c] - n, cgeo = cross_offset_[c + 1] - n;
   for (Index k = owned_offset_[c]; k < owned_offset_[c + 1]; ++k) {
     const Index s = owned_spring_[k];
     const Index a = model_.spring_a[s], b = model_.spring_b[s];
+    const Index target = spring_target_[s];
     const Vec3 d = x[b] - x[a];
     const double l = state_.spring_connected[s] ? d.norm() : 0.0;
     if (l < kMinSpringLength) {  // broken, or no direction this step
-      spring_force_[s].setZero();
-      spring_kv_[s].setZero();
-      spring_coef_[s] = SpringCoef{0, 0, 0, 0, 0};
-      if (spring_target_[s] >= n) w_[spring_target_[s]].setZero();  // no block writes its row
+      if (target >= n) {
+        cross_acc_[target - n].fill(0.0);
+        w_[target].setZero();  // no block writes this row in the solve
+      }
       continue;
     }
-    const Vec3 u = d / l;
+    const double inv_l = 1.0 / l;
+    const Vec3 u = d * inv_l;
     const Vec3 dvel = v[b] - v[a];
     const double rate = u.dot(dvel);
     const SpringState ss{state_.spring_yield_ratio[s], state_.spring_plastic_m[s], true};
@@ -478,25 +497,50 @@ void World::assemble_springs(Index c) {
     if (state_.spring_loading[s] && rate > 0.0) kt = model_.spring_params[s].k2;
     const double gamma = model_.spring_gamma[s];
     const double tension = ef.tension_n + gamma * rate;
-    spring_force_[s] = tension * u;
+    const Vec3 fu = tension * u;
     // Stiffness: kt u u^T along the spring, plus the geometric term (f/l)(I - u u^T) across it
     // while in tension (dropped in compression, where it would make A indefinite).
-    const double g = ef.tension_n > 0.0 ? ef.tension_n / l : 0.0;
-    const Vec3 kv = ((kt - g) * rate) * u + g * dvel;  // (df_a/dx_b) (v_b - v_a)
-    spring_kv_[s] = (h * h) * kv;
+    const double g = ef.tension_n > 0.0 ? ef.tension_n * inv_l : 0.0;
+    const Vec3 kv = (h * h) * (((kt - g) * rate) * u + g * dvel);  // h^2 (df_a/dx_b) (v_b - v_a)
     const double alpha = h * gamma + h * h * (kt - g), beta = h * h * g;
-    spring_coef_[s] = SpringCoef{u.x(), u.y(), u.z(), alpha, beta};
-    const SpringBlock block{3 * a, 3 * b, 3 * spring_target_[s], u.x(), u.y(), u.z(), alpha, beta};
-    if (spring_target_[s] >= n) {
+    const double ax = alpha * u.x(), ay = alpha * u.y(), az = alpha * u.z();
+    const double bxx = ax * u.x() + beta, bxy = ax * u.y(), bxz = ax * u.z();
+    const double byy = ay * u.y() + beta, byz = ay * u.z(), bzz = az * u.z() + beta;
+    force_[a] += fu;
+    rhs_[a] += kv;
+    {
+      auto& P = precond_[a];
+      P[0] += bxx;
+      P[1] += bxy;
+      P[2] += bxz;
+      P[3] += byy;
+      P[4] += byz;
+      P[5] += bzz;
+    }
+    const SpringBlock block{3 * a, 3 * b, 3 * target, u.x(), u.y(), u.z(), alpha, beta};
+    if (target >= n) {
+      cross_acc_[target - n] = {-fu.x(), -fu.y(), -fu.z(), -kv.x(), -kv.y(), -kv.z(),
+                                bxx, bxy, bxz, byy, byz, bzz};
       if (g > 0.0) {
         cross_blocks_[--cgeo] = block;
       } else {
         cross_blocks_[cplain++] = block;
       }
-    } else if (g > 0.0) {
-      blocks_[--geo] = block;
     } else {
-      blocks_[plain++] = block;
+      force_[b] -= fu;
+      rhs_[b] -= kv;
+      auto& P = precond_[b];
+      P[0] += bxx;
+      P[1] += bxy;
+      P[2] += bxz;
+      P[3] += byy;
+      P[4] += byz;
+      P[5] += bzz;
+      if (g > 0.0) {
+        blocks_[--geo] = block;
+      } else {
+        blocks_[plain++] = block;
+      }
     }
   }
   chunk_plain_end_[c] = static_cast<Index>(plain);
@@ -505,38 +549,16 @@ void World::assemble_springs(Index c) {
   cross_geo_begin_[c] = static_cast<Index>(cgeo);
 }
 
-// Per mass of chunk c: gravity plus its springs' forces and right-hand-side terms, the sum of its
-// diagonal blocks of A (the preconditioner before inversion), and the CG start.
+// Mass chunk c: the cross rows of the springs from other chunks, added in a fixed order.
 void World::assemble_masses(Index c) {
-  const Index m0 = c * kChunkMasses, m1 = std::min(model_.mass_count(), m0 + kChunkMasses);
-  const Vec3 g = model_.gravity_m_per_s2;
-  for (Index i = m0; i < m1; ++i) {
-    Vec3 f = model_.mass_kg[i] * g;
-    Vec3 rr = Vec3::Zero();
-    const double dm = diag_mass_[i];
-    double pxx = dm, pxy = 0, pxz = 0, pyy = dm, pyz = 0, pzz = dm;
-    for (Index e = model_.adj_offset[i]; e < model_.adj_offset[i + 1]; ++e) {
-      const Index s = model_.adj_spring[e];
-      if (model_.adj_mass[e] > i) {  // i is the spring's a
-        f += spring_force_[s];
-        rr += spring_kv_[s];
-      } else {
-        f -= spring_force_[s];
-        rr -= spring_kv_[s];
-      }
-      const SpringCoef& k = spring_coef_[s];
-      const double ax = k.alpha * k.ux, ay = k.alpha * k.uy, az = k.alpha * k.uz;
-      pxx += ax * k.ux + k.beta;
-      pxy += ax * k.uy;
-      pxz += ax * k.uz;
-      pyy += ay * k.uy + k.beta;
-      pyz += ay * k.uz;
-      pzz += az * k.uz + k.beta;
-    }
-    force_[i] = f;
-    rhs_[i] = rr;
-    precond_[i] = {pxx, pxy, pxz, pyy, pyz, pzz};
-    dv_[i] = free_dof_[i] * state_.solver_warm_start[i];
+  const Index n = model_.mass_count();
+  for (Index k = incoming_offset_[c]; k < incoming_offset_[c + 1]; ++k) {
+    const Index i = incoming_mass_[k];
+    const std::array<double, 12>& q = cross_acc_[incoming_row_[k] - n];
+    force_[i] += Vec3(q[0], q[1], q[2]);
+    rhs_[i] += Vec3(q[3], q[4], q[5]);
+    auto& P = precond_[i];
+    for (int j = 0; j < 6; ++j) P[j] += q[6 + j];
   }
 }
 
@@ -657,7 +679,7 @@ inline void apply_block(const World::SpringBlockView& s, const double* __restric
 // b's cross row.
 void World::matvec_springs(Index c, const double* __restrict P, bool /*first*/) {
   double* __restrict O = w_.data()->data();
-  const Index m0 = c * kChunkMasses, m1 = std::min(model_.mass_count(), m0 + kChunkMasses);
+  const Index m0 = c * chunk_masses_, m1 = std::min(model_.mass_count(), m0 + chunk_masses_);
   for (Index i = m0; i < m1; ++i) {
     const double m = diag_mass_[i];
     O[3 * i] = m * P[3 * i];
@@ -747,7 +769,7 @@ void World::solve() {
       W[i + 2] += W[o + 2];
     }
     if (driven) {
-      const Index m0 = c * kChunkMasses, m1 = std::min(n, m0 + kChunkMasses);
+      const Index m0 = c * chunk_masses_, m1 = std::min(n, m0 + chunk_masses_);
       for (Index i = m0; i < m1; ++i) {
         const double f = free_dof_[i];
         W[3 * i] *= f;
@@ -759,7 +781,7 @@ void World::solve() {
 
   // Start: b, the preconditioner, r = b - A x0, z = M^-1 r.
   for_chunks(mass_chunks_, [&, this](Index c) {
-    const Index m0 = c * kChunkMasses, m1 = std::min(n, m0 + kChunkMasses);
+    const Index m0 = c * chunk_masses_, m1 = std::min(n, m0 + chunk_masses_);
     for (Index i = m0; i < m1; ++i) {
       rhs_[i] = free_dof_[i] * (rhs_[i] + h * force_[i]);
       precond_[i] = free_dof_[i] == 0.0 ? std::array<double, 6>{} : sym_inverse(precond_[i], 1.0);
@@ -769,7 +791,7 @@ void World::solve() {
   add_tool_blocks(X);
   for_chunks(mass_chunks_, [&, this](Index c) {
     finish_rows(c);
-    const Index m0 = c * kChunkMasses, m1 = std::min(n, m0 + kChunkMasses);
+    const Index m0 = c * chunk_masses_, m1 = std::min(n, m0 + chunk_masses_);
     double rz = 0, rr = 0, bb = 0;
     for (Index i = m0; i < m1; ++i) {
       const std::size_t o = 3 * static_cast<std::size_t>(i);
@@ -803,8 +825,8 @@ void World::solve() {
     const double beta = cg_beta_;
     for_chunks(mass_chunks_, [&, this](Index c) {
       finish_rows(c);
-      const std::size_t o0 = 3 * static_cast<std::size_t>(c) * kChunkMasses;
-      const std::size_t o1 = 3 * static_cast<std::size_t>(std::min(n, (c + 1) * kChunkMasses));
+      const std::size_t o0 = 3 * static_cast<std::size_t>(c) * chunk_masses_;
+      const std::size_t o1 = 3 * static_cast<std::size_t>(std::min(n, (c + 1) * chunk_masses_));
       double pap = 0;
       if (first) {
         for (std::size_t o = o0; o < o1; ++o) {
@@ -828,7 +850,7 @@ void World::solve() {
     const double alpha = rz / pap;
     // x += alpha p; r -= alpha A p; z = M^-1 r.
     for_chunks(mass_chunks_, [&, this](Index c) {
-      const Index m0 = c * kChunkMasses, m1 = std::min(n, m0 + kChunkMasses);
+      const Index m0 = c * chunk_masses_, m1 = std::min(n, m0 + chunk_masses_);
       double rzc = 0, rrc = 0;
       for (Index i = m0; i < m1; ++i) {
         const std::size_t o = 3 * static_cast<std::size_t>(i);
@@ -901,7 +923,7 @@ void World::integrate() {
   const bool floor = model_.floor.enabled;
   const double zf = model_.floor.height_m;
   for_chunks(mass_chunks_, [&, this](Index c) {
-    const Index m0 = c * kChunkMasses, m1 = std::min(n, m0 + kChunkMasses);
+    const Index m0 = c * chunk_masses_, m1 = std::min(n, m0 + chunk_masses_);
     Index hits = 0;
     for (Index i = m0; i < m1; ++i) {
       const Index b = model_.body_of_mass[i];
@@ -945,6 +967,7 @@ void World::collide_masses() {
 
   Index nc = 0;
   for (Index i = 0; i < n; ++i) {
+    if (i % chunk_masses_ == 0) cand_chunk_offset_[i / chunk_masses_] = nc;
     const std::uint8_t c = mass_spring_count_[i];
     if (c == 0 || c >= 12) continue;
     cand_mass_[nc] = i;
@@ -955,6 +978,7 @@ void World::collide_masses() {
     cand_bucket_[nc] = cell_hash(cell) & bucket_mask_;
     ++nc;
   }
+  cand_chunk_offset_[mass_chunks_] = nc;
   profile_.contact_candidates = nc;
 
   // Counting sort of the candidates into hash buckets (in ascending candidate order).
@@ -965,52 +989,80 @@ void World::collide_masses() {
   std::copy(bucket_start_.begin(), bucket_start_.end() - 1, bucket_fill_.begin());
   for (Index c = 0; c < nc; ++c) bucket_entries_[bucket_fill_[cand_bucket_[c]]++] = c;
 
-  tool_pair_count_ = 0;
-  // Narrow phase. A pair is taken from its lower candidate; two of the 8 cells may share a bucket,
-  // so a pair can be found twice: duplicates are dropped after the sort.
-  std::size_t np = 0;
-  Index overflow = 0;
-  for (Index c = 0; c < nc; ++c) {
-    const Vec3 pi = cand_pos_[c];
-    const Index i = cand_mass_[c];
-    const std::int32_t x0 = static_cast<std::int32_t>(std::floor((pi.x() - reach) * inv_cell));
-    const std::int32_t y0 = static_cast<std::int32_t>(std::floor((pi.y() - reach) * inv_cell));
-    const std::int32_t z0 = static_cast<std::int32_t>(std::floor((pi.z() - reach) * inv_cell));
-    for (std::int32_t k = 0; k < 8; ++k) {
-      const std::array<std::int32_t, 3> cell{x0 + (k & 1), y0 + ((k >> 1) & 1), z0 + ((k >> 2) & 1)};
-      const std::uint32_t bk = cell_hash(cell) & bucket_mask_;
-      for (Index e = bucket_start_[bk]; e < bucket_start_[bk + 1]; ++e) {
-        const Index o = bucket_entries_[e];
-        if (o <= c) continue;
-        const double d2 = (cand_pos_[o] - pi).squaredNorm();
-        if (d2 > reach2) continue;
-        const Index j = cand_mass_[o];
-        bool joined = false;
-        for (Index q = model_.adj_offset[i]; q < model_.adj_offset[i + 1]; ++q) {
-          if (model_.adj_mass[q] == j && state_.spring_connected[model_.adj_spring[q]]) {
-            joined = true;
-            break;
+  // Narrow phase, per mass chunk (its candidates), in parallel: each chunk writes its pairs to its
+  // own range of pairs_ (and tool_pairs_), then the ranges are joined in chunk order. A pair is
+  // taken from its lower candidate; two of the 8 cells may share a bucket, so a pair can be found
+  // twice: duplicates are dropped after the sort (which orders the pairs completely, so the
+  // result does not depend on the order they were found in).
+  const std::size_t region = pairs_.size() / std::max<Index>(1, mass_chunks_);
+  const std::size_t tool_region = tool_pairs_.size() / std::max<Index>(1, mass_chunks_);
+  for_chunks(mass_chunks_, [&, this](Index ch) {
+    ContactPair* out = pairs_.data() + ch * region;
+    ContactPair* tool_out = tool_region ? tool_pairs_.data() + ch * tool_region : nullptr;
+    std::size_t np_c = 0, nt_c = 0;
+    Index overflow_c = 0;
+    for (Index c = cand_chunk_offset_[ch]; c < cand_chunk_offset_[ch + 1]; ++c) {
+      const Vec3 pi = cand_pos_[c];
+      const Index i = cand_mass_[c];
+      const std::int32_t x0 = static_cast<std::int32_t>(std::floor((pi.x() - reach) * inv_cell));
+      const std::int32_t y0 = static_cast<std::int32_t>(std::floor((pi.y() - reach) * inv_cell));
+      const std::int32_t z0 = static_cast<std::int32_t>(std::floor((pi.z() - reach) * inv_cell));
+      for (std::int32_t k = 0; k < 8; ++k) {
+        const std::array<std::int32_t, 3> cell{x0 + (k & 1), y0 + ((k >> 1) & 1), z0 + ((k >> 2) & 1)};
+        const std::uint32_t bk = cell_hash(cell) & bucket_mask_;
+        for (Index e = bucket_start_[bk]; e < bucket_start_[bk + 1]; ++e) {
+          const Index o = bucket_entries_[e];
+          if (o <= c) continue;
+          const double d2 = (cand_pos_[o] - pi).squaredNorm();
+          if (d2 > reach2) continue;
+          const Index j = cand_mass_[o];
+          bool joined = false;
+          for (Index q = model_.adj_offset[i]; q < model_.adj_offset[i + 1]; ++q) {
+            if (model_.adj_mass[q] == j && state_.spring_connected[model_.adj_spring[q]]) {
+              joined = true;
+              break;
+            }
           }
-        }
-        if (joined) continue;
-        if (has_tools && (model_.tool_of_body[model_.body_of_mass[i]] >= 0 ||
-                          model_.tool_of_body[model_.body_of_mass[j]] >= 0)) {
-          if (d2 > dt2) continue;
-          if (tool_pair_count_ < tool_pairs_.size()) {
-            tool_pairs_[tool_pair_count_++] = {d2, std::min(i, j), std::max(i, j)};
+          if (joined) continue;
+          if (has_tools && (model_.tool_of_body[model_.body_of_mass[i]] >= 0 ||
+                            model_.tool_of_body[model_.body_of_mass[j]] >= 0)) {
+            if (d2 > dt2) continue;
+            if (nt_c < tool_region) {
+              tool_out[nt_c++] = {d2, std::min(i, j), std::max(i, j)};
+            } else {
+              ++overflow_c;
+            }
+            continue;
+          }
+          if (d2 > dc2) continue;
+          if (np_c < region) {
+            out[np_c++] = {d2, i, j};
           } else {
-            ++overflow;
+            ++overflow_c;
           }
-          continue;
-        }
-        if (d2 > dc2) continue;
-        if (np < pairs_.size()) {
-          pairs_[np++] = {d2, i, j};
-        } else {
-          ++overflow;
         }
       }
     }
+    partial_[ch].count0 = static_cast<Index>(np_c);
+    partial_[ch].count1 = static_cast<Index>(nt_c);
+    partial_[ch].s0 = static_cast<double>(overflow_c);
+  });
+  std::size_t np = 0;
+  Index overflow = 0;
+  tool_pair_count_ = 0;
+  for (Index ch = 0; ch < mass_chunks_; ++ch) {
+    const Partial& pc = partial_[ch];
+    if (np != ch * region) {
+      std::copy_n(pairs_.begin() + static_cast<std::ptrdiff_t>(ch * region), pc.count0,
+                  pairs_.begin() + static_cast<std::ptrdiff_t>(np));
+    }
+    np += pc.count0;
+    if (tool_region != 0 && tool_pair_count_ != ch * tool_region) {
+      std::copy_n(tool_pairs_.begin() + static_cast<std::ptrdiff_t>(ch * tool_region), pc.count1,
+                  tool_pairs_.begin() + static_cast<std::ptrdiff_t>(tool_pair_count_));
+    }
+    tool_pair_count_ += pc.count1;
+    overflow += static_cast<Index>(pc.s0);
   }
   if (tool_pair_count_ > 1) {
     // Drop the duplicates a shared bucket can produce; keep a fixed order for the solve.

@@ -23,9 +23,9 @@ namespace kudaku::core {
 class WorkerPool;
 
 /// How a World runs its step. The results do not depend on `threads`: work is split in chunks of
-/// fixed size (World::kChunkMasses masses, with the springs whose lower mass is in them) and every
-/// sum is formed per chunk and combined in chunk order, so any thread count gives bit-identical
-/// states.
+/// sizes that depend on the mass count only (World::chunk_masses(), with the springs whose lower
+/// mass is in them) and every sum is formed per chunk and combined in chunk order, so any thread
+/// count gives bit-identical states.
 struct WorldOptions {
   /// Threads that step the world, the caller's included (1: the caller only; no worker thread).
   int threads = 1;
@@ -156,9 +156,12 @@ class World {
   World(World&&) noexcept;
   World& operator=(World&&) noexcept;
 
-  /// Mass chunk: the unit of the parallel phases over masses (fixed, so results do not depend on
-  /// the thread count).
-  static constexpr Index kChunkMasses = 256;
+  /// Mass chunks, the unit of the parallel phases: at least kMinChunkMasses masses each and at
+  /// most kMaxChunks of them. Their size depends on the mass count only, so results do not depend
+  /// on the thread count.
+  static constexpr Index kMinChunkMasses = 256;
+  static constexpr Index kMaxChunks = 8;
+  Index chunk_masses() const { return chunk_masses_; }
 
   /// Advance by exactly dt. Never allocates.
   void step();
@@ -244,24 +247,20 @@ class World {
   std::vector<double> diag_mass_;         // per mass: mass + diag_extra
   std::vector<ToolWrench> tool_wrench_;
 
-  // Partition. Mass chunk c holds masses [c kChunkMasses, (c + 1) kChunkMasses) and owns the springs
+  // Partition. Mass chunk c holds masses [c C, (c + 1) C), C = chunk_masses_, and owns the springs
   // whose lower mass a lies in it. A spring whose b lies in another chunk writes its share of A p
   // to its own row of w_ (a cross row, index n + slot); the chunk of b adds those rows to its
   // masses in a fixed order afterwards. So no two threads write one row, and every row is summed in
   // an order that does not depend on the thread count.
-  Index mass_chunks_ = 0;
+  Index mass_chunks_ = 0, chunk_masses_ = kMinChunkMasses;
   std::vector<Index> owned_offset_, owned_spring_;   // per mass chunk: owned springs (CSR)
   std::vector<Index> spring_target_;                 // per spring: row of b in w_ (b or n + slot)
   std::vector<Index> cross_offset_;                  // per mass chunk: its cross slots [begin, end)
   std::vector<Index> incoming_offset_;               // per mass chunk: cross rows added to it (CSR)
   std::vector<Index> incoming_mass_, incoming_row_;
-  // Per spring, from assemble_springs: tension * u and h^2 (df_a/dx_b)(v_b - v_a), zero when the
-  // spring is inactive; alpha and beta of its block (zero when inactive).
-  std::vector<Vec3> spring_force_, spring_kv_;
-  struct SpringCoef {
-    double ux, uy, uz, alpha, beta;
-  };
-  std::vector<SpringCoef> spring_coef_;
+  // Per cross row, from assemble_springs: b's share of a spring's force, right-hand-side term and
+  // block (-f u, -h^2 kv, the 6 entries of the block).
+  std::vector<std::array<double, 12>> cross_acc_;
   // A's spring blocks alpha u u^T + beta I of the active springs, packed per mass chunk for the CG
   // loop (row offsets already times 3). Springs without the geometric term (beta = 0: compressed)
   // fill the chunk's range from the front, the others from the back.
@@ -306,6 +305,7 @@ class World {
     Index a, b;
   };
   std::vector<Index> cand_mass_;
+  std::vector<Index> cand_chunk_offset_;  // per mass chunk: its first candidate
   std::vector<Vec3> cand_pos_;
   std::vector<std::uint32_t> cand_bucket_;
   std::vector<Index> bucket_start_, bucket_fill_, bucket_entries_;
