@@ -1,5 +1,8 @@
 // kudaku-record end to end over loopback DDS: known samples published here, recorded by the
-// program, and the file read by @mcap/core under node (an MCAP reader that is not ours).
+// program, and the file read by @mcap/core under node (an MCAP reader that is not ours); and a
+// live session of kudaku-server and kudaku-tool whose every message is decoded by the MCAP
+// tools' OMG IDL decoder (@foxglove/omgidl-serialization).
+#include "child_process.hpp"
 #include "dds/kudaku_dds.hpp"
 
 #include <gtest/gtest.h>
@@ -7,7 +10,12 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <nlohmann/json.hpp>
+
 #include <array>
+#include <fstream>
+#include <map>
+#include <sstream>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -22,7 +30,7 @@ namespace {
 namespace fs = std::filesystem;
 
 // Loopback domain ids of tests/recording: 220..229.
-enum class TestDomain : dds_domainid_t { kSigint = 220, kKill9 = 221 };
+enum class TestDomain : dds_domainid_t { kSigint = 220, kKill9 = 221, kLive = 222 };
 
 constexpr int kSamples = 200;
 
@@ -42,17 +50,26 @@ int run(const std::string& cmd, std::string& out) {
   return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
 }
 
-// Installs @mcap/core (pinned to the version the tests were written against) into the build tree once. No skipping: without it these tests fail.
+// Installs @mcap/core and Foxglove's OMG IDL parser and CDR decoder (pinned to the versions the
+// tests were written against) into the build tree once. No skipping: without them these tests
+// fail.
 void ensure_mcap_core() {
   const std::string prefix = KUDAKU_NODE_PREFIX;
-  if (fs::exists(prefix + "/node_modules/@mcap/core/package.json")) return;
+  const char* packages[] = {"@mcap/core", "@foxglove/omgidl-parser",
+                            "@foxglove/omgidl-serialization"};
+  bool all = true;
+  for (const char* p : packages)
+    all = all && fs::exists(prefix + "/node_modules/" + p + "/package.json");
+  if (all) return;
   fs::create_directories(prefix);
   std::string out;
   const int rc = run(std::string(KUDAKU_NPM) + " install --prefix " + sh_quote(prefix) +
-                         " --no-audit --no-fund @mcap/core@2.2.2",
+                         " --no-audit --no-fund @mcap/core@2.2.2 @foxglove/omgidl-parser@1.1.0 "
+                         "@foxglove/omgidl-serialization@1.0.3",
                      out);
-  ASSERT_EQ(rc, 0) << "npm install @mcap/core failed (is the npm registry reachable?):\n" << out;
-  ASSERT_TRUE(fs::exists(prefix + "/node_modules/@mcap/core/package.json")) << out;
+  ASSERT_EQ(rc, 0) << "npm install failed (is the npm registry reachable?):\n" << out;
+  for (const char* p : packages)
+    ASSERT_TRUE(fs::exists(prefix + "/node_modules/" + p + "/package.json")) << p << ": " << out;
 }
 
 int check_with_node(const std::string& file, const std::string& expect_json, std::string& out) {
@@ -174,6 +191,68 @@ TEST(RecordE2e, Kill9RecordingIsRecovered) {
   std::printf("%s", out.c_str());
   out.clear();
   EXPECT_EQ(check_with_node(fixed, kExpect, out), 0) << out;
+}
+
+// A live session: kudaku-server (poke.yaml, BodyState every tick) with kudaku-tool poking the
+// block, recorded with every topic. Every message must decode with the MCAP tools' decoder, the
+// decoded counts must equal what the recorder reports it received (with no DDS sample lost), and
+// the content must hang together (decode_mcap.cjs).
+TEST(RecordE2e, LiveSessionDecodesWithTheMcapToolsDecoder) {
+  ensure_mcap_core();
+  if (HasFatalFailure()) return;
+  using kudaku::test::Child;
+  const std::string domain = std::to_string(static_cast<int>(TestDomain::kLive));
+  const std::string src = KUDAKU_SOURCE_DIR, file = tmp_path("live.mcap");
+  fs::remove(file);
+  const std::string cfg = src + "/config/cyclonedds.xml";
+  Child server({KUDAKU_SERVER_BIN, "-c", src + "/config/server.yaml", "--scene",
+                src + "/config/scenes/poke.yaml", "--state-every", "1", "--domain", domain,
+                "--dds-config", cfg},
+               tmp_path("live-server.log"));
+  Child recorder({KUDAKU_RECORD_BIN, "-o", file, "-q", "--domain", domain, "--dds-config", cfg},
+                 tmp_path("live-record.out"), tmp_path("live-record.err"));
+  Child tool({KUDAKU_TOOL_BIN, "--tool-id", "1", "--duration", "3", "-q", "--domain", domain,
+              "--dds-config", cfg, "poke", "--start", "0.0021", "-0.0013", "0.07", "--target",
+              "0.0021", "-0.0013", "0.049", "--depth", "0.005", "--speed", "0.03"},
+             tmp_path("live-tool.out"));
+  ASSERT_EQ(tool.wait(60), 0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  ::kill(recorder.pid(), SIGINT);
+  ASSERT_EQ(recorder.wait(30), 0);
+  server.stop();
+
+  // The recorder's summary: "  kudaku/X   N   rate   bytes   lost   rejected" per topic.
+  std::map<std::string, long> recorded;
+  std::ifstream summary(tmp_path("live-record.out"));
+  for (std::string line; std::getline(summary, line);) {
+    std::istringstream in(line);
+    std::string topic;
+    long n = 0, lost = 0, rejected = 0;
+    double rate = 0;
+    std::string bytes, unit;
+    if (!(in >> topic) || topic.rfind("kudaku/", 0) != 0) continue;
+    in >> n >> rate >> bytes >> unit >> lost >> rejected;
+    recorded[topic] = n;
+    EXPECT_EQ(lost, 0) << line;
+  }
+  ASSERT_EQ(recorded.size(), 11u);
+
+  std::string out;
+  ASSERT_EQ(run("NODE_PATH=" + sh_quote(std::string(KUDAKU_NODE_PREFIX) + "/node_modules") + " " +
+                    KUDAKU_NODE + " " + sh_quote(KUDAKU_DECODE_MCAP_JS) + " " + sh_quote(file) +
+                    " " + sh_quote(src + "/config/scenes/poke.yaml"),
+                out),
+            0)
+      << out;
+  std::printf("%s", out.c_str());
+  const auto report = nlohmann::json::parse(out.substr(out.find('{')));
+  for (const auto& [topic, n] : recorded)
+    EXPECT_EQ(report["counts"].value(topic, 0L), n) << topic;
+  EXPECT_GT(report["counts"].value("kudaku/SimStatus", 0L), 2000);
+  EXPECT_GT(report["counts"].value("kudaku/BodyState", 0L), 2000);  // two bodies, every tick
+  EXPECT_GT(report.value("feedbackTouching", 0), 0) << "the tool never touched the block";
+  // Loss on loopback is rare; more than 1 % of the ticks would be a recorder problem.
+  EXPECT_LT(report.value("statusLostTicks", 0), report["counts"].value("kudaku/SimStatus", 0L) / 100);
 }
 
 }  // namespace

@@ -1,5 +1,5 @@
 // A child process for end-to-end tests: started with fork/exec, its output in files, stopped
-// (SIGTERM, then SIGKILL) on destruction. Shared by tests/snapshot and tests/viewer.
+// (SIGTERM, then SIGKILL) on destruction. Shared by the end-to-end tests.
 #pragma once
 
 #include <fcntl.h>
@@ -38,6 +38,8 @@ class Child {
   ~Child() { stop(); }
   Child(const Child&) = delete;
   Child& operator=(const Child&) = delete;
+
+  pid_t pid() const noexcept { return pid_; }
 
   bool running() {
     if (pid_ <= 0) return false;
