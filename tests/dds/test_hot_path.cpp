@@ -154,7 +154,9 @@ TEST(DdsHotPath, WriteHeapUseIsMeasured) {
   const Topic<kudaku_SimStatus> status_topic(net.participant);
   const Topic<kudaku_SimProfile> profile_topic(net.participant);
   const Topic<kudaku_BodyState> state_topic(net.participant);
+  const Topic<kudaku_ToolInput> input_topic(net.participant);
   Writer<kudaku_ToolFeedback> fb_writer(fb_topic);
+  Writer<kudaku_ToolInput> input_writer(input_topic);
   Writer<kudaku_SimStatus> status_writer(status_topic);
   Writer<kudaku_SimProfile> profile_writer(profile_topic);
   Writer<kudaku_BodyState> state_writer(state_topic);
@@ -195,6 +197,19 @@ TEST(DdsHotPath, WriteHeapUseIsMeasured) {
       ASSERT_EQ(fb_writer.write(fb), 0);
     }
   });
+  kudaku_ToolInput input{};
+  input.orientation[0] = 1.0;
+  for (uint32_t t = 1; t <= kTools; ++t) {  // as the server does: instances registered up front
+    input.tool_id = t;
+    input_writer.register_instance(input);
+  }
+  const AllocCounts inputs = measure("write(ToolInput x4 tools), no reader", [&] {
+    ++input.tick;
+    for (uint32_t t = 1; t <= kTools; ++t) {
+      input.tool_id = t;
+      ASSERT_EQ(input_writer.write(input), 0);
+    }
+  });
   // Keyless and unread: zero only because Writer registers the single instance (writer.hpp).
   const AllocCounts keyless = measure("write(SimStatus), no reader", write_status);
   status_reader.emplace(status_topic);
@@ -210,6 +225,7 @@ TEST(DdsHotPath, WriteHeapUseIsMeasured) {
   });
 
   expect_heap_free(keyed, "ToolFeedback");
+  expect_heap_free(inputs, "ToolInput");
   expect_heap_free(keyless, "SimStatus, no reader");
   expect_heap_free(local, "SimStatus, local reader");
   // If these become zero, Cyclone changed: update docs/protocol.md, "Real-time use".
