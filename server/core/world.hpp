@@ -33,8 +33,10 @@ struct WorldOptions {
   /// fork-join overhead would cost more than the second thread saves (docs/performance.md,
   /// "Threads and lattice size").
   Index parallel_min_masses = 1000;
-  /// Called once on each worker thread, before it takes any work (e.g. to set SCHED_FIFO or the
-  /// CPU affinity). Not called on the calling thread.
+  /// Called once on each worker thread, before it takes any work and before the World's
+  /// constructor returns (e.g. to set SCHED_FIFO or the CPU affinity). Not called on the calling
+  /// thread, and not at all when no worker is started (threads = 1, or fewer masses than
+  /// parallel_min_masses).
   std::function<void()> on_worker_start;
 };
 
