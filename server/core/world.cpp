@@ -735,6 +735,78 @@ inline std::array<double, 6> sym_inverse(const std::array<double, 6>& A, double 
   const double s = f / det;
   return {s * c00, s * c01, s * c02, s * (a * g - c * c), s * (b * c - a * e), s * (a * d - b * b)};
 }
+
+// The CG's vector updates over [o0, o1) of the flat arrays, two doubles at a time (SSE2; o0 is
+// even, as every chunk but the last has a multiple of 64 masses). Each sum is kept in two lanes,
+// even and odd entries, added at the end: a fixed order, the same with or without SSE2.
+//   p = z + b p; q = w + b q; returns p . q
+inline double axpby_dot(const double* __restrict z, const double* __restrict w, double b,
+                        double* __restrict p, double* __restrict q, std::size_t o0, std::size_t o1) {
+  std::size_t o = o0;
+  double s0 = 0.0, s1 = 0.0;
+#if defined(__SSE2__)
+  const __m128d bb = _mm_set1_pd(b);
+  __m128d acc = _mm_setzero_pd();
+  for (; o + 2 <= o1; o += 2) {
+    const __m128d pv = _mm_add_pd(_mm_loadu_pd(z + o), _mm_mul_pd(bb, _mm_loadu_pd(p + o)));
+    const __m128d qv = _mm_add_pd(_mm_loadu_pd(w + o), _mm_mul_pd(bb, _mm_loadu_pd(q + o)));
+    _mm_storeu_pd(p + o, pv);
+    _mm_storeu_pd(q + o, qv);
+    acc = _mm_add_pd(acc, _mm_mul_pd(pv, qv));
+  }
+  s0 = _mm_cvtsd_f64(acc);
+  s1 = _mm_cvtsd_f64(_mm_unpackhi_pd(acc, acc));
+#else
+  for (; o + 2 <= o1; o += 2) {
+    p[o] = z[o] + b * p[o];
+    p[o + 1] = z[o + 1] + b * p[o + 1];
+    q[o] = w[o] + b * q[o];
+    q[o + 1] = w[o + 1] + b * q[o + 1];
+    s0 = s0 + p[o] * q[o];
+    s1 = s1 + p[o + 1] * q[o + 1];
+  }
+#endif
+  if (o < o1) {
+    p[o] = z[o] + b * p[o];
+    q[o] = w[o] + b * q[o];
+    s0 = s0 + p[o] * q[o];
+  }
+  return s0 + s1;
+}
+
+//   x += a p; r -= a q; returns r . r
+inline double update_xr(double a, const double* __restrict p, const double* __restrict q,
+                        double* __restrict x, double* __restrict r, std::size_t o0, std::size_t o1) {
+  std::size_t o = o0;
+  double s0 = 0.0, s1 = 0.0;
+#if defined(__SSE2__)
+  const __m128d aa = _mm_set1_pd(a);
+  __m128d acc = _mm_setzero_pd();
+  for (; o + 2 <= o1; o += 2) {
+    _mm_storeu_pd(x + o, _mm_add_pd(_mm_loadu_pd(x + o), _mm_mul_pd(aa, _mm_loadu_pd(p + o))));
+    const __m128d rv = _mm_sub_pd(_mm_loadu_pd(r + o), _mm_mul_pd(aa, _mm_loadu_pd(q + o)));
+    _mm_storeu_pd(r + o, rv);
+    acc = _mm_add_pd(acc, _mm_mul_pd(rv, rv));
+  }
+  s0 = _mm_cvtsd_f64(acc);
+  s1 = _mm_cvtsd_f64(_mm_unpackhi_pd(acc, acc));
+#else
+  for (; o + 2 <= o1; o += 2) {
+    x[o] += a * p[o];
+    x[o + 1] += a * p[o + 1];
+    r[o] -= a * q[o];
+    r[o + 1] -= a * q[o + 1];
+    s0 = s0 + r[o] * r[o];
+    s1 = s1 + r[o + 1] * r[o + 1];
+  }
+#endif
+  if (o < o1) {
+    x[o] += a * p[o];
+    r[o] -= a * q[o];
+    s0 = s0 + r[o] * r[o];
+  }
+  return s0 + s1;
+}
 }  // namespace
 
 // Block-Jacobi preconditioned conjugate gradients, warm-started from the last step's dv and
@@ -827,20 +899,12 @@ void World::solve() {
       finish_rows(c);
       const std::size_t o0 = 3 * static_cast<std::size_t>(c) * chunk_masses_;
       const std::size_t o1 = 3 * static_cast<std::size_t>(std::min(n, (c + 1) * chunk_masses_));
-      double pap = 0;
+      const double b = first ? 0.0 : beta;  // first: p = z (p holds no direction yet)
       if (first) {
-        for (std::size_t o = o0; o < o1; ++o) {
-          Pp[o] = Z[o];
-          AP[o] = W[o];
-          pap += Pp[o] * AP[o];
-        }
-      } else {
-        for (std::size_t o = o0; o < o1; ++o) {
-          Pp[o] = Z[o] + beta * Pp[o];
-          AP[o] = W[o] + beta * AP[o];
-          pap += Pp[o] * AP[o];
-        }
+        std::fill(Pp + o0, Pp + o1, 0.0);
+        std::fill(AP + o0, AP + o1, 0.0);
       }
+      const double pap = axpby_dot(Z, W, b, Pp, AP, o0, o1);
       partial_[c].s0 = pap;
     });
     first = false;
@@ -851,18 +915,13 @@ void World::solve() {
     // x += alpha p; r -= alpha A p; z = M^-1 r.
     for_chunks(mass_chunks_, [&, this](Index c) {
       const Index m0 = c * chunk_masses_, m1 = std::min(n, m0 + chunk_masses_);
-      double rzc = 0, rrc = 0;
+      const double rrc = update_xr(alpha, Pp, AP, X, R, 3 * static_cast<std::size_t>(m0),
+                                   3 * static_cast<std::size_t>(m1));
+      double rzc = 0;
       for (Index i = m0; i < m1; ++i) {
         const std::size_t o = 3 * static_cast<std::size_t>(i);
-        X[o] += alpha * Pp[o];
-        X[o + 1] += alpha * Pp[o + 1];
-        X[o + 2] += alpha * Pp[o + 2];
-        R[o] -= alpha * AP[o];
-        R[o + 1] -= alpha * AP[o + 1];
-        R[o + 2] -= alpha * AP[o + 2];
         sym_apply(precond_[i], R + o, Z + o);
         rzc += R[o] * Z[o] + R[o + 1] * Z[o + 1] + R[o + 2] * Z[o + 2];
-        rrc += R[o] * R[o] + R[o + 1] * R[o + 1] + R[o + 2] * R[o + 2];
       }
       partial_[c].s0 = rzc;
       partial_[c].s1 = rrc;
