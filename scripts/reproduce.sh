@@ -24,7 +24,10 @@ for p in "$SIM" "$MAP" "$PATTERNS"; do
   [[ -x "$p" ]] || { echo "reproduce.sh: $p not built (tools/ needs add_subdirectory(tools))" >&2; exit 1; }
 done
 mkdir -p "$OUT"
-rm -f "$OUT"/*.png
+# Only this script's own images: docs/images also holds the latency and trace figures of
+# docs/latency.md and docs/performance.md, made by other scripts.
+rm -f "$OUT"/{stability,crack,crush,disunion,smash}_t*.png "$OUT"/drop_map_*.png \
+  "$OUT"/pattern_[abcd]_t*.png
 cd "$ROOT"
 
 # (a) Fig. 6 analog: the five class scenes before (t = 0) and after (t = 1 s).
@@ -51,4 +54,5 @@ echo "== map, gamma = 10 N s/m"
 
 # The measured table of docs/reproduction.md, "Patterns (a)-(d)".
 "$PATTERNS" config/scenes
-echo "images in $OUT: $(ls "$OUT"/*.png | wc -l), $(du -ch "$OUT"/*.png | tail -1 | cut -f1)"
+mine=("$OUT"/{stability,crack,crush,disunion,smash}_t*.png "$OUT"/drop_map_*.png "$OUT"/pattern_[abcd]_t*.png)
+echo "images written to $OUT: ${#mine[@]}, $(du -ch "${mine[@]}" | tail -1 | cut -f1)"
