@@ -19,6 +19,18 @@ endif()
 # Determinism: no fused multiply-add contraction, never fast-math (docs/model.md, "Determinism").
 add_compile_options(-Wall -Wextra -ffp-contract=off -fno-fast-math)
 
+# The version the programs report (SceneInfo.server_version, kudaku-sim --verify): the project
+# version and, in a git checkout, the commit at configure time, since the floating-point results
+# of two builds of different sources may differ.
+execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                OUTPUT_VARIABLE KUDAKU_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE
+                ERROR_QUIET RESULT_VARIABLE kudaku_git_result)
+if(kudaku_git_result EQUAL 0 AND KUDAKU_GIT_COMMIT)
+  set(KUDAKU_VERSION_STRING "${PROJECT_VERSION}+${KUDAKU_GIT_COMMIT}")
+else()
+  set(KUDAKU_VERSION_STRING "${PROJECT_VERSION}")
+endif()
+
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)

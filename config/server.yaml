@@ -32,3 +32,5 @@ rt:
   priority: 0                  # SCHED_FIFO 1..99 for the tick thread; 0: SCHED_OTHER
   cpu: -1                      # pin the tick thread to a CPU; -1: no
   mlock: false                 # mlockall at start (warns when not permitted)
+  step_threads: 1              # 1..8 threads step the world (bit-identical for any value); the
+                               # extra ones only for scenes of >= 1000 masses

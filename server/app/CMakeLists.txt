@@ -5,6 +5,7 @@ add_library(kudaku_verify STATIC verify.cpp)
 target_include_directories(kudaku_verify PUBLIC ${PROJECT_SOURCE_DIR}/server)
 target_link_libraries(kudaku_verify PUBLIC kudaku_core kudaku_common kudaku_config kudaku_mcap
                       kudaku_dds)
+target_compile_definitions(kudaku_verify PRIVATE KUDAKU_VERSION="${KUDAKU_VERSION_STRING}")
 
 # kudaku-sim: the offline runner.
 add_executable(kudaku-sim kudaku_sim.cpp)
@@ -15,7 +16,7 @@ target_link_libraries(kudaku-sim PRIVATE kudaku_core kudaku_common kudaku_config
 # tick by tick without the clock.
 find_package(spdlog REQUIRED)
 add_library(kudaku_server_loop STATIC server_loop.cpp)
-target_compile_definitions(kudaku_server_loop PRIVATE KUDAKU_VERSION="${PROJECT_VERSION}")
+target_compile_definitions(kudaku_server_loop PRIVATE KUDAKU_VERSION="${KUDAKU_VERSION_STRING}")
 target_include_directories(kudaku_server_loop PUBLIC ${PROJECT_SOURCE_DIR}/server)
 target_link_libraries(kudaku_server_loop PUBLIC kudaku_core kudaku_common kudaku_config kudaku_dds
                       kudaku_haptics kudaku_rt spdlog::spdlog)

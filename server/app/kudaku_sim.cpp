@@ -41,6 +41,7 @@ struct Options {
   bool list_paths = false;
   std::string commands_path;
   std::string verify_path;
+  int threads = 1;
   long long verify_generation = -1;
   // --snapshot: PNG images of the run.
   std::string snapshot_dir;
@@ -157,6 +158,7 @@ void print_progress(const std::string& name, double t, double total, double last
 int run_verify(const Options& opt) {
   using namespace kudaku;
   server::VerifyOptions vo;
+  vo.threads = opt.threads;
   if (opt.verify_generation >= 0) vo.generation = static_cast<std::uint32_t>(opt.verify_generation);
   const bool show_progress = !opt.quiet && isatty(STDERR_FILENO);
   if (show_progress)
@@ -268,6 +270,10 @@ int main(int argc, char** argv) {
   app.add_option("--set", opt.overrides,
                  "override a scene value by its path, e.g. --set materials.ball.yield_ratio=1.05 "
                  "(repeatable; --paths lists them)");
+  app.add_option("--threads", opt.threads,
+                 "threads that step the world (default 1); bit-identical results for any value, "
+                 "and scenes of fewer than 1000 masses step on one thread anyway")
+      ->check(CLI::Range(1, 8));
   app.add_option("--json", opt.json_path, "write the JSON summary to FILE, or - for stdout");
   app.add_flag("--quiet,-q", opt.quiet, "no progress display and no human summary");
   app.add_flag("--paths", opt.list_paths, "list the scene paths that --set accepts and exit");
@@ -392,7 +398,9 @@ int main(int argc, char** argv) {
                                      : static_cast<double>(command_log.ticks) * scene.dt_s;
   const auto steps = static_cast<std::uint64_t>(std::llround(duration / scene.dt_s));
 
-  core::World world(scene);
+  core::WorldOptions world_options;
+  world_options.threads = opt.threads;
+  core::World world(scene, world_options);
   for (const CommandLog::Entry& e : command_log.entries) {
     if (e.tool >= world.model().tools.size()) {
       std::cerr << "kudaku-sim: " << opt.commands_path << ": tool " << e.tool
@@ -490,6 +498,7 @@ int main(int argc, char** argv) {
   nlohmann::json j;
   j["scene"] = scene.name;
   j["steps"] = done;
+  j["threads"] = opt.threads;
   j["dt_s"] = scene.dt_s;
   j["sim_time_s"] = done * scene.dt_s;
   j["wall_time_s"] = wall_s;

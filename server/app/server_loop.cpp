@@ -10,6 +10,7 @@
 #include "common/state_hash.hpp"
 #include "config/scene_loader.hpp"
 #include "rt/periodic_clock.hpp"
+#include "rt/sched.hpp"
 
 namespace kudaku::server {
 
@@ -179,7 +180,16 @@ void ServerLoop::build(LoadedScene scene) {
   // The worker reads the model and the snapshot buffers under this lock.
   std::lock_guard<std::mutex> lock(snapshot_mutex_);
   scene_ = std::move(scene);
-  world_ = std::make_unique<core::World>(scene_.desc);
+  core::WorldOptions wo;
+  wo.threads = config_.rt.step_threads;
+  // The step's helper threads are part of the tick: they get its priority (not its CPU: they
+  // are there to use another one).
+  const int priority = config_.rt.priority;
+  wo.on_worker_start = [priority] {
+    rt::set_thread_name("kudaku-step");
+    if (priority > 0) (void)rt::set_fifo_priority(priority);
+  };
+  world_ = std::make_unique<core::World>(scene_.desc, wo);
   const core::Model& m = world_->model();
   tools_.clear();
   channel_of_body_.assign(m.bodies.size(), -1);

@@ -17,7 +17,7 @@ namespace kudaku::server {
 namespace {
 
 struct RecordedScene {
-  std::string path, yaml;
+  std::string path, yaml, server_version;
   std::vector<std::string> overrides;
   double dt = 0;
 };
@@ -78,6 +78,7 @@ VerifyReport verify_recording(const std::string& path, const VerifyOptions& opti
       for (std::uint32_t i = 0; i < s->overrides._length; ++i)
         sc.overrides.emplace_back(s->overrides._buffer[i] ? s->overrides._buffer[i] : "");
       sc.dt = s->dt;
+      sc.server_version = s->server_version ? s->server_version : "";
       gens[s->generation].scene = std::move(sc);
       any_scene = true;
     } else if (topic == kudaku_TOPIC_TOOL_INPUT) {
@@ -167,7 +168,9 @@ VerifyResult verify_generation(std::uint32_t generation, const Generation& g,
                 " s, but the server ran it with dt " + std::to_string(g.scene->dt) + " s";
     return r;
   }
-  core::World world(desc);
+  core::WorldOptions wo;
+  wo.threads = options.threads;
+  core::World world(desc, wo);
   const core::Model& model = world.model();
   // ToolInput.tool_id is the tool's body index.
   std::vector<std::pair<std::uint32_t, core::Index>> tools;  // (tool_id, tool index)
@@ -209,6 +212,10 @@ VerifyResult verify_generation(std::uint32_t generation, const Generation& g,
                 ": recorded state hash " + hex(r.recorded_hash) + ", re-simulated " +
                 hex(r.simulated_hash) + " (ticks before it match: " +
                 std::to_string(r.ticks_compared - 1) + " compared)";
+    if (g.scene->server_version != KUDAKU_VERSION)
+      r.message += "; the recording's server is kudaku " + g.scene->server_version +
+                   ", this is " + KUDAKU_VERSION +
+                   ": builds of different sources may compute different bits";
   };
   if (!compare(0)) {
     mismatch_message();

@@ -14,6 +14,9 @@ namespace kudaku::server {
 struct VerifyOptions {
   /// The scene generation to verify; default: every one recorded from its tick 0.
   std::optional<std::uint32_t> generation;
+  /// Threads that step the re-simulation (core::WorldOptions::threads); any value gives the
+  /// same bits, so a recording of a one-thread server verifies on two threads and back.
+  int threads = 1;
   /// Called about every 1000 ticks with (ticks done, ticks to do).
   std::function<void(std::uint64_t, std::uint64_t)> progress;
 };

@@ -21,6 +21,7 @@ constexpr IntRange kMaxTools{1, 256};
 constexpr Range kDeadline = Range::closed(0.001, 10.0);
 constexpr IntRange kPriority{0, 99};
 constexpr IntRange kCpu{-1, 1023};
+constexpr IntRange kStepThreads{1, 8};
 
 void read_choice(const MapFields& m, std::string_view key, std::string& out,
                  std::initializer_list<std::string_view> allowed) {
@@ -93,10 +94,11 @@ ServerConfig read(const Field& root) {
     d.read("feedback_deadline", c.dds.feedback_deadline_s, kDeadline, "s");
   }
   if (const Field f = m.get("rt"); f.present()) {
-    const MapFields r = f.map({"priority", "cpu", "mlock"});
+    const MapFields r = f.map({"priority", "cpu", "mlock", "step_threads"});
     r.read("priority", c.rt.priority, kPriority);
     r.read("cpu", c.rt.cpu, kCpu);
     r.read("mlock", c.rt.mlock);
+    r.read("step_threads", c.rt.step_threads, kStepThreads);
   }
   return c;
 }

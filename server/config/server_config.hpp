@@ -48,6 +48,10 @@ struct RtConfig {
   int priority = 0;    ///< SCHED_FIFO 1..99; 0: SCHED_OTHER
   int cpu = -1;        ///< pin the tick thread; -1: no affinity
   bool mlock = false;  ///< mlockall in the init phase
+  /// Threads that step the world, the tick thread included (core::WorldOptions::threads): the
+  /// extra ones run at the tick's SCHED_FIFO priority; scenes below core's size threshold step
+  /// on the tick thread alone. The result is bit-identical for any value.
+  int step_threads = 1;
 };
 
 struct ServerConfig {
