@@ -237,6 +237,17 @@ TEST(RecordE2e, LiveSessionDecodesWithTheMcapToolsDecoder) {
   }
   ASSERT_EQ(recorded.size(), 11u);
 
+  // Schemas and channels through @mcap/core's index: one channel per topic, each with its type's
+  // schema, and the Statistics counts equal to the recorder's.
+  nlohmann::json expect = {{"exact", true}, {"counts", nlohmann::json::object()},
+                           {"types", nlohmann::json::object()}};
+  for (const auto& [topic, n] : recorded) {
+    expect["counts"][topic] = n;
+    expect["types"][topic] = "kudaku::" + topic.substr(std::string("kudaku/").size());
+  }
+  std::string checked;
+  EXPECT_EQ(check_with_node(file, expect.dump(), checked), 0) << checked;
+
   std::string out;
   ASSERT_EQ(run("NODE_PATH=" + sh_quote(std::string(KUDAKU_NODE_PREFIX) + "/node_modules") + " " +
                     KUDAKU_NODE + " " + sh_quote(KUDAKU_DECODE_MCAP_JS) + " " + sh_quote(file) +
