@@ -84,8 +84,6 @@ class ServerLoop {
   /// Writes the topology of every body (reliable, transient-local). Not on the tick.
   void publish_topology();
 
-  /// Writes one LoopStats now (the worker writes one a second). Not on the tick.
-  void write_loop_stats() { publish_loop_stats(); }
   /// Writes one SimStatus with RUN_STATE_STOPPING.
   void announce_stopping();
 
