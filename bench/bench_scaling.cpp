@@ -9,7 +9,7 @@
 // core::StepProfile [us], and the per-step percentiles p50 / p99 / max of StepProfile::total_us.
 //
 //   build/bench/bench_scaling                       # every size, 1 and 2 threads
-//   build/bench/bench_scaling --benchmark_filter='/10000/'
+//   build/bench/bench_scaling --benchmark_filter='size:5/'     # 10000 masses only
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -70,6 +70,7 @@ void BM_Scaling(benchmark::State& state) {
   kudaku::core::WorldOptions options;
   options.threads = static_cast<int>(state.range(1));
   options.parallel_min_masses = static_cast<Index>(state.range(2));
+  options.worker_spin_us = static_cast<int>(state.range(3));
   kudaku::core::World w(scene_for(size), options);
   drop_onto_floor(w);
   std::vector<double> total;
@@ -110,10 +111,13 @@ void BM_Scaling(benchmark::State& state) {
 }
 
 // Arguments: size index, threads, WorldOptions::parallel_min_masses (0: split even the smallest
-// body, to show where a second thread starts to pay).
+// body, to show where a second thread starts to pay), WorldOptions::worker_spin_us (the default,
+// and for the two largest sizes on two threads also a spin long enough to bridge a whole step's
+// one-thread parts).
 void Sizes(benchmark::internal::Benchmark* b) {
   for (int i = 0; i < static_cast<int>(kSizes.size()); ++i) {
-    for (int t : {1, 2}) b->Args({i, t, 0});
+    for (int t : {1, 2}) b->Args({i, t, 0, 200});
+    if (i >= static_cast<int>(kSizes.size()) - 2) b->Args({i, 2, 0, 5000});
   }
 }
 
@@ -121,7 +125,7 @@ void Sizes(benchmark::internal::Benchmark* b) {
 
 BENCHMARK(BM_Scaling)
     ->Apply(Sizes)
-    ->ArgNames({"size", "threads", "min"})
+    ->ArgNames({"size", "threads", "min", "spin"})
     ->Iterations(kSteps)
     ->Unit(benchmark::kMicrosecond)
     ->UseRealTime();

@@ -1,5 +1,7 @@
 #include "core/worker_pool.hpp"
 
+#include <chrono>
+
 #if defined(__x86_64__) || defined(__i386__)
 #include <immintrin.h>
 #define KUDAKU_CPU_RELAX() _mm_pause()
@@ -10,13 +12,22 @@
 namespace kudaku::core {
 
 namespace {
-// Spin iterations before sleeping: long enough to bridge the gap between two phases of one step
-// (a few microseconds), short enough that a worker does not burn its core between steps.
-constexpr int kSpinIterations = 4000;
+std::int64_t now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+// Pauses between two looks at the clock while spinning.
+constexpr int kPausesPerClockRead = 32;
 }  // namespace
 
-WorkerPool::WorkerPool(int threads, const std::function<void()>& on_worker_start)
-    : threads_(threads < 1 ? 1 : threads) {
+// The spin bridges the gaps between the phases of one step (microseconds); past spin_us a waiting
+// thread sleeps, so a worker does not keep its core busy between steps.
+bool WorkerPool::spin_done(std::int64_t start_ns) const { return now_ns() - start_ns >= spin_ns_; }
+
+WorkerPool::WorkerPool(int threads, const std::function<void()>& on_worker_start, int spin_us)
+    : threads_(threads < 1 ? 1 : threads),
+      spin_ns_(static_cast<std::int64_t>(spin_us < 0 ? 0 : spin_us) * 1000) {
   workers_.reserve(static_cast<std::size_t>(threads_ - 1));
   for (int t = 1; t < threads_; ++t) {
     workers_.emplace_back([this, t, on_worker_start] { worker_main(t, on_worker_start); });
@@ -43,9 +54,13 @@ void WorkerPool::worker_main(int index, const std::function<void()>& on_start) {
   std::uint32_t seen = 0;
   for (;;) {
     std::uint32_t e = epoch_.load(std::memory_order_acquire);
-    for (int k = 0; e == seen && k < kSpinIterations; ++k) {
-      KUDAKU_CPU_RELAX();
-      e = epoch_.load(std::memory_order_acquire);
+    if (e == seen) {
+      const std::int64_t t0 = now_ns();
+      for (int k = 1; e == seen; ++k) {
+        KUDAKU_CPU_RELAX();
+        e = epoch_.load(std::memory_order_acquire);
+        if (k % kPausesPerClockRead == 0 && spin_done(t0)) break;
+      }
     }
     while (e == seen) {
       sleepers_.fetch_add(1, std::memory_order_seq_cst);
@@ -75,9 +90,13 @@ void WorkerPool::run(Task fn, void* ctx) {
   if (sleepers_.load(std::memory_order_seq_cst) != 0) epoch_.notify_all();
   fn(ctx, 0);
   std::uint32_t p = pending_.load(std::memory_order_acquire);
-  for (int k = 0; p != 0 && k < kSpinIterations; ++k) {
-    KUDAKU_CPU_RELAX();
-    p = pending_.load(std::memory_order_acquire);
+  if (p != 0) {
+    const std::int64_t t0 = now_ns();
+    for (int k = 1; p != 0; ++k) {
+      KUDAKU_CPU_RELAX();
+      p = pending_.load(std::memory_order_acquire);
+      if (k % kPausesPerClockRead == 0 && spin_done(t0)) break;
+    }
   }
   while (p != 0) {
     caller_sleeping_.store(1, std::memory_order_seq_cst);

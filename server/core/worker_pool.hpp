@@ -19,8 +19,9 @@ class WorkerPool {
   using Task = void (*)(void* ctx, int thread);
 
   /// threads >= 1 (1: no worker is started). on_worker_start, when set, runs once on each worker
-  /// thread before it takes any work (e.g. to set its scheduling policy or CPU affinity).
-  WorkerPool(int threads, const std::function<void()>& on_worker_start);
+  /// thread before it takes any work (e.g. to set its scheduling policy or CPU affinity). A waiting
+  /// thread spins for spin_us microseconds before it sleeps.
+  WorkerPool(int threads, const std::function<void()>& on_worker_start, int spin_us = 200);
   ~WorkerPool();
   WorkerPool(const WorkerPool&) = delete;
   WorkerPool& operator=(const WorkerPool&) = delete;
@@ -33,7 +34,10 @@ class WorkerPool {
  private:
   void worker_main(int index, const std::function<void()>& on_start);
 
+  bool spin_done(std::int64_t start_ns) const;
+
   int threads_ = 1;
+  std::int64_t spin_ns_ = 200000;
   std::vector<std::thread> workers_;
   Task task_ = nullptr;
   void* ctx_ = nullptr;

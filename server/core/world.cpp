@@ -224,7 +224,7 @@ World::World(const SceneDesc& scene, const WorldOptions& options) : options_(opt
   cand_chunk_offset_.assign(mass_chunks_ + 1, 0);
 
   step_threads_ = n >= options_.parallel_min_masses ? std::max(1, options_.threads) : 1;
-  pool_ = std::make_unique<WorkerPool>(step_threads_, options_.on_worker_start);
+  pool_ = std::make_unique<WorkerPool>(step_threads_, options_.on_worker_start, options_.worker_spin_us);
 
   free_dof_.assign(n, 1.0);
   inv_mass_eff_ = model_.inv_mass;

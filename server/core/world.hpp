@@ -38,6 +38,11 @@ struct WorldOptions {
   /// thread, and not at all when no worker is started (threads = 1, or fewer masses than
   /// parallel_min_masses).
   std::function<void()> on_worker_start;
+  /// How long a waiting thread (a worker between phases and steps, the caller waiting for the
+  /// workers) spins before it sleeps [us]. Longer spins save the wake-up latency (tens of
+  /// microseconds on a VM) when a step's one-thread parts are long, or between steps when the
+  /// workers have cores of their own; shorter spins leave a shared core to others sooner.
+  int worker_spin_us = 200;
 };
 
 struct BodyInfo {
