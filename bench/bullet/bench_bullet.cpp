@@ -8,6 +8,9 @@
 // `step_us` counter is the wall-clock time per step and `x_kudaku` its ratio to kudaku's World on
 // the same lattice in the same run (above 1: slower than kudaku); `cpu_step_us` and
 // `cpu_x_kudaku` the same from the thread's CPU time, steadier on a shared machine.
+// `com_z_mm` and `min_z_mm` are the centre of mass and the lowest mass at the end of the episode;
+// `lowest_z_mm` is the lowest any mass came over the whole episode, from one extra untimed episode
+// per variant (the floor is at z = 0, so it shows whether and how far the body sank into it).
 //
 // Variants (docs/performance.md, "Against Bullet's soft body", says what each does not compute):
 //   kudaku              World::step: spring law with plasticity and breaking, implicit Euler with
@@ -16,16 +19,19 @@
 //   kudaku_no_selfcontact  the same without mass-mass contact (contact.enabled = false), which
 //                       none of the Bullet variants below computes either.
 //   bullet_links/piter:N  btSoftBody in a btSoftRigidDynamicsWorld: each spring a position-based
-//                       link, N Gauss-Seidel projections per step; floor as a static plane.
+//                       link, N Gauss-Seidel projections per step; floor as a static box.
 //   bullet_implicit     btDeformableMultiBodyDynamicsWorld with btDeformableMassSpringForce
 //                       (k = k1 [N/m], damping = gamma [N s/m] along the spring) and
 //                       btDeformableGravityForce: backward Euler, one Newton iteration, Bullet's
-//                       own CG settings (its iteration cap, tolerance at machine epsilon).
-//                       Known gap: in this setup the deformable world finds no contact with the
-//                       floor box (min_z_mm shows the body falling through), so this variant
-//                       times springs and gravity without floor contact.
+//                       own CG settings (its iteration cap, tolerance at machine epsilon); floor
+//                       contact of the nodes against the static box through Bullet's sparse
+//                       signed-distance field, as velocity constraints projected inside its CG.
 //   bullet_implicit_cg1e-4  the same with the CG stopped as kudaku's: relative residual 1e-4
 //                       (in Bullet's preconditioned norm) or 40 iterations.
+//                       Bullet's own CG stops when r.z < epsilon * min(1, z0.b), a squared norm:
+//                       300 iterations at most, a relative residual of sqrt(1.2e-7) = 3.5e-4 in
+//                       single precision (looser than 1e-4) and 1.5e-8 in double precision.
+//                       `cg_iter_per_step` counts its iterations (one untimed episode).
 //
 // "Same stiffness" for the position-based links: a link's stiffness coefficient kLST is the
 // share of a stretch one projection removes. It is set so that, after the step's N projections,
@@ -43,6 +49,7 @@
 #include <BulletSoftBody/btSoftBody.h>
 #include <BulletSoftBody/btSoftBodyRigidBodyCollisionConfiguration.h>
 #include <BulletSoftBody/btSoftRigidDynamicsWorld.h>
+#include <LinearMath/btQuickprof.h>
 
 #include <chrono>
 #include <ctime>
@@ -51,6 +58,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <typeinfo>
 #include <vector>
 
 #include "core/world.hpp"
@@ -140,6 +148,23 @@ struct Episode {
   double min_z_mm = 0;      // lowest mass at the end
 };
 
+// Lowest height [mm] any mass reached over one episode, measured on an extra, untimed episode;
+// computed once per variant (key) and process, so repetitions do not repeat it.
+template <class MakeWorld, class Step, class LowestMm>
+double lowest_over_episode(const std::string& key, MakeWorld make_world, Step step,
+                           LowestMm lowest_mm) {
+  static std::map<std::string, double> cache;
+  if (auto it = cache.find(key); it != cache.end()) return it->second;
+  auto w = make_world();
+  double lowest = lowest_mm(*w);
+  for (int k = 0; k < kEpisodeSteps; ++k) {
+    step(*w);
+    lowest = std::min(lowest, lowest_mm(*w));
+  }
+  cache[key] = lowest;
+  return lowest;
+}
+
 // Reference step time of kudaku per lattice, from the kudaku benchmark of this run.
 // (wall-clock, CPU) microseconds per step.
 std::map<std::string, std::pair<double, double>>& kudaku_reference() {
@@ -148,7 +173,7 @@ std::map<std::string, std::pair<double, double>>& kudaku_reference() {
 }
 
 void finish(benchmark::State& state, const std::string& lattice, Index masses, Index springs,
-            double total_steps, const Episode& last, bool is_kudaku) {
+            double total_steps, const Episode& last, double lowest_z_mm, bool is_kudaku) {
   state.counters["masses"] = double(masses);
   state.counters["springs"] = double(springs);
   const double per_step_us = total_steps > 0 ? last.step_us : 0;
@@ -157,6 +182,7 @@ void finish(benchmark::State& state, const std::string& lattice, Index masses, I
   state.counters["cpu_step_us"] = cpu_per_step_us;
   state.counters["com_z_mm"] = last.com_z_mm;
   state.counters["min_z_mm"] = last.min_z_mm;
+  state.counters["lowest_z_mm"] = lowest_z_mm;
   if (is_kudaku) {
     kudaku_reference()[lattice] = {per_step_us, cpu_per_step_us};
   } else if (auto it = kudaku_reference().find(lattice);
@@ -181,6 +207,10 @@ double thread_cpu_s() {
 
 void BM_Kudaku(benchmark::State& state, Lattice l, bool self_contact) {
   const SceneDesc scene = make_scene(l, self_contact);
+  const double lowest_z_mm = lowest_over_episode(
+      std::string(lattice_name(l)) + (self_contact ? "/kudaku" : "/kudaku_no_selfcontact"),
+      [&] { return std::make_unique<World>(scene); }, [](World& w) { w.step(); },
+      [](const World& w) { return 1e3 * w.body_stats(0).bounds_min_m.z(); });
   double steps = 0, seconds = 0, cpu_seconds = 0;
   Episode last;
   Index masses = 0, springs = 0;
@@ -206,7 +236,7 @@ void BM_Kudaku(benchmark::State& state, Lattice l, bool self_contact) {
   last.step_us = steps > 0 ? 1e6 * seconds / steps : 0;
   last.cpu_step_us = steps > 0 ? 1e6 * cpu_seconds / steps : 0;
   // Only the full model is the reference of the ratios.
-  finish(state, lattice_name(l), masses, springs, steps, last, self_contact);
+  finish(state, lattice_name(l), masses, springs, steps, last, lowest_z_mm, self_contact);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -300,7 +330,13 @@ struct BulletImplicitWorld {
     btSoftBodyWorldInfo& info = world->getWorldInfo();
     info.m_gravity = g;
     info.air_density = 0;
+    // The floor's signed distance is sampled on a sparse grid and interpolated trilinearly; the
+    // grid's voxel size (0.25 m) does not matter for a flat face far from the box's edges, where
+    // the distance is linear and the interpolation exact. (Initialize() sets that voxel size,
+    // replacing the 5 mm the deformable world's constructor chose.)
     info.m_sparsesdf.Initialize();
+    info.m_sparsesdf.setDefaultVoxelsz(btScalar(0.25));
+    info.m_sparsesdf.Reset();
     world->setImplicit(true);
     world->setLineSearch(false);
     body_solver.setImplicit(true);
@@ -318,9 +354,13 @@ struct BulletImplicitWorld {
     body = std::make_unique<btSoftBody>(&info, int(a.x.size()), a.x.data(), a.m.data());
     for (const auto& [i, j] : a.springs) body->appendLink(i, j);
     body->resetLinkRestLengths();
-    body->m_cfg.kDF = 0;
+    body->m_cfg.kDF = 0;  // frictionless floor, as kudaku's
     body->m_cfg.kDP = 0;
-    body->m_cfg.collisions = btSoftBody::fCollision::SDF_RD;
+    // Rigid-versus-deformable contact for the deformable world (SDF_RD) and, within it, contact of
+    // the nodes with the rigid body's signed distance (SDF_RDN). SDF_RD alone selects the
+    // deformable handler but generates no node contact at all: the body then falls through.
+    // (Face contacts, SDF_RDF, need triangles; this lattice has only nodes and links.)
+    body->m_cfg.collisions = btSoftBody::fCollision::SDF_RD | btSoftBody::fCollision::SDF_RDN;
     body->getCollisionShape()->setMargin(btScalar(kMargin));
     body->setVelocity(btVector3(0, 0, btScalar(-kDropSpeed)));
     world->addSoftBody(body.get());
@@ -355,6 +395,12 @@ void run_bullet(benchmark::State& state, Lattice l, Args... args) {
   const SceneDesc scene = make_scene(l, true);
   const World reference(scene);
   const LatticeArrays a = lattice_arrays(reference);
+  std::string key = std::string(lattice_name(l)) + "/" + typeid(BulletWorld).name();
+  ((key += "/" + std::to_string(args)), ...);
+  const double lowest_z_mm = lowest_over_episode(
+      key, [&] { return std::make_unique<BulletWorld>(a, args...); },
+      [](BulletWorld& w) { w.step(); },
+      [](const BulletWorld& w) { return bullet_state(*w.body).min_z_mm; });
   double steps = 0, seconds = 0, cpu_seconds = 0;
   Episode last;
   for (auto _ : state) {
@@ -375,14 +421,52 @@ void run_bullet(benchmark::State& state, Lattice l, Args... args) {
   }
   last.step_us = steps > 0 ? 1e6 * seconds / steps : 0;
   last.cpu_step_us = steps > 0 ? 1e6 * cpu_seconds / steps : 0;
-  finish(state, lattice_name(l), Index(a.x.size()), Index(a.springs.size()), steps, last, false);
+  finish(state, lattice_name(l), Index(a.x.size()), Index(a.springs.size()), steps, last,
+         lowest_z_mm, false);
 }
 
 void BM_BulletLinks(benchmark::State& state, Lattice l, int piterations) {
   run_bullet<BulletLinksWorld>(state, l, piterations);
 }
+// Bullet's CG iterations per step, averaged over one untimed episode, counted through Bullet's
+// profiling zones: its CG ("CGSolve") does one matrix product ("multiply") before the loop and
+// one per iteration. Computed once per variant and process.
+int g_cg_solves = 0, g_cg_products = 0;
+std::vector<std::string> g_zones;
+void count_zone_enter(const char* name) {
+  const std::string n(name);
+  if (n == "CGSolve") ++g_cg_solves;
+  if (n == "multiply" && !g_zones.empty() && g_zones.back() == "CGSolve") ++g_cg_products;
+  g_zones.push_back(n);
+}
+void count_zone_leave() {
+  if (!g_zones.empty()) g_zones.pop_back();
+}
+
+double cg_iterations_per_step(Lattice l, bool capped) {
+  static std::map<std::pair<Lattice, bool>, double> cache;
+  if (auto it = cache.find({l, capped}); it != cache.end()) return it->second;
+  const World reference(make_scene(l, true));
+  const LatticeArrays a = lattice_arrays(reference);
+  BulletImplicitWorld w(a, capped);
+  btEnterProfileZoneFunc* const enter = btGetCurrentEnterProfileZoneFunc();
+  btLeaveProfileZoneFunc* const leave = btGetCurrentLeaveProfileZoneFunc();
+  g_cg_solves = g_cg_products = 0;
+  g_zones.clear();
+  btSetCustomEnterProfileZoneFunc(count_zone_enter);
+  btSetCustomLeaveProfileZoneFunc(count_zone_leave);
+  for (int k = 0; k < kEpisodeSteps; ++k) w.step();
+  btSetCustomEnterProfileZoneFunc(enter);
+  btSetCustomLeaveProfileZoneFunc(leave);
+  const double per_step = double(g_cg_products - g_cg_solves) / kEpisodeSteps;
+  cache[{l, capped}] = per_step;
+  return per_step;
+}
+
 void BM_BulletImplicit(benchmark::State& state, Lattice l, bool capped) {
+  const double cg_iterations = cg_iterations_per_step(l, capped);
   run_bullet<BulletImplicitWorld>(state, l, capped);
+  state.counters["cg_iter_per_step"] = cg_iterations;
 }
 
 // kudaku first on each lattice: the Bullet ratios refer to its time in the same run.
