@@ -8,6 +8,7 @@ add_library(kudaku_client_common STATIC
   clock.cpp
   control.cpp
   dds_options.cpp
+  output.cpp
   signals.cpp
   stats.cpp)
 target_include_directories(kudaku_client_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -5,6 +5,7 @@
 #include "latency/report.hpp"
 
 #include "kudaku_client/dds_options.hpp"
+#include "kudaku_client/output.hpp"
 #include "kudaku_client/signals.hpp"
 
 #include <CLI/CLI.hpp>
@@ -12,7 +13,6 @@
 #include <spdlog/spdlog.h>
 
 #include <cstdio>
-#include <fstream>
 #include <map>
 #include <string>
 
@@ -146,19 +146,8 @@ int main(int argc, char** argv) {
   if (!quiet) latency::print_result(json_path == "-" ? stderr : stdout, result);
   int rc = result.interrupted ? kExitInterrupted : kExitOk;
   if (!json_path.empty()) {
-    const std::string text = latency::result_json(result).dump(2) + "\n";
-    if (json_path == "-") {
-      std::fputs(text.c_str(), stdout);
-      std::fflush(stdout);
-    } else {
-      std::ofstream f(json_path);
-      f << text;
-      f.close();
-      if (!f) {
-        spdlog::error("cannot write the JSON summary to '{}'", json_path);
-        rc = kExitOutput;
-      }
-    }
+    if (!kudaku::client::write_summary(json_path, latency::result_json(result).dump(2) + "\n"))
+      rc = kExitOutput;
   }
   if (!png_prefix.empty()) {
     try {

@@ -6,6 +6,7 @@
 #include "tool/tool_client.hpp"
 
 #include "kudaku_client/dds_options.hpp"
+#include "kudaku_client/output.hpp"
 #include "kudaku_client/signals.hpp"
 
 #include <CLI/CLI.hpp>
@@ -16,7 +17,6 @@
 #include <algorithm>
 #include <array>
 #include <cstdio>
-#include <fstream>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -273,19 +273,8 @@ int main(int argc, char** argv) {
 
   if (!quiet) tool::print_summary(json_path == "-" ? stderr : stdout, summary);
   if (!json_path.empty()) {
-    const std::string text = tool::summary_json(summary).dump(2) + "\n";
-    if (json_path == "-") {
-      std::fputs(text.c_str(), stdout);
-      std::fflush(stdout);
-    } else {
-      std::ofstream f(json_path);
-      f << text;
-      f.close();
-      if (!f) {
-        spdlog::error("cannot write the JSON summary to '{}'", json_path);
-        return kExitOutput;
-      }
-    }
+    if (!kudaku::client::write_summary(json_path, tool::summary_json(summary).dump(2) + "\n"))
+      return kExitOutput;
   }
   return summary.interrupted ? kExitInterrupted : kExitOk;
 }
