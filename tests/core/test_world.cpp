@@ -7,19 +7,10 @@
 #include <cstdlib>
 #include <new>
 
-// Counting allocation hook: step() must not allocate (docs/architecture.md, real-time rules).
-namespace {
-std::atomic<long> g_allocations{0};
-std::atomic<bool> g_counting{false};
-}  // namespace
+#include "count_new.hpp"  // step() must not allocate: g_allocations, g_counting
 
-void* operator new(std::size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+using kudaku::test::g_allocations;
+using kudaku::test::g_counting;
 
 namespace kudaku::core {
 namespace {
