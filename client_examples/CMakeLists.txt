@@ -4,6 +4,8 @@
 find_package(spdlog REQUIRED)
 
 add_subdirectory(common)
+# The derived scene channels in Foxglove's schemas (kudaku-record, kudaku-bridge).
+add_subdirectory(foxglove)
 add_subdirectory(tool)
 add_subdirectory(recorder)
 add_subdirectory(replay)

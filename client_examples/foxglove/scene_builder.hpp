@@ -1,0 +1,110 @@
+// The derived scene channels (docs/foxglove.md): kudaku's native samples in, Foxglove
+// well-known messages out, shared by kudaku-record and kudaku-bridge.
+//
+//   foxglove/bodies  foxglove::SceneUpdate     per body: springs as two LINE_LIST lines
+//                                              (elastic or tool colour, yielded red; broken
+//                                              springs left out), masses as spheres
+//   foxglove/tools   foxglove::SceneUpdate     per tool: its force as an arrow from the tool
+//                                              body's centroid
+//   foxglove/tf      foxglove::FrameTransform  per tool: world -> tool_<id>, the commanded pose
+//
+// Inputs are the serialized samples exactly as DDS delivers them (and kudaku-record stores
+// them), decoded and checked here: a sample that does not decode, a state whose sizes or
+// generation do not match its body's topology, a spring naming a mass out of range, a
+// non-finite number: each is dropped or left out and counted, never passed on.
+//
+// Thinning: BodyState, ToolFeedback and ToolInput are sampled at `rate_hz` of simulated time.
+// A sample is kept when its tick starts a new frame, frame = floor(tick * dt * rate_hz) (dt
+// from SceneInfo, 1 ms until one arrives), per body or tool: the same ticks for every body, a
+// steady rate whatever the server's state_every, and nothing while paused. rate_hz 0 keeps
+// every sample.
+#pragma once
+
+#include "foxglove/messages.hpp"
+
+#include <array>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace kudaku::foxglove {
+
+enum class SceneChannel : std::uint8_t { kBodies = 0, kTools = 1, kTransforms = 2 };
+inline constexpr std::size_t kSceneChannelCount = 3;
+
+struct SceneChannelInfo {
+  const char* topic;
+  std::string_view schema_name;
+};
+inline constexpr std::array<SceneChannelInfo, kSceneChannelCount> kSceneChannels = {{
+    {"foxglove/bodies", kSceneUpdateSchema},
+    {"foxglove/tools", kSceneUpdateSchema},
+    {"foxglove/tf", kFrameTransformSchema},
+}};
+
+/// The native topics the derived channels are built from; without BodyTopology and BodyState
+/// there is nothing to draw.
+bool scene_needs_topic(std::string_view topic) noexcept;
+
+struct SceneOptions {
+  double rate_hz = 30.0;              ///< frames per second of simulated time; 0: every sample
+  double force_scale_m_per_n = 0.02;  ///< arrow length per newton of tool force
+  bool masses = true;                 ///< masses as spheres (false: springs only)
+  double line_width_px = 2.0;         ///< spring lines, screen pixels
+  double mass_diameter_spacings = 0.2;  ///< sphere diameter, in lattice spacings
+  std::string world_frame = "world";
+};
+
+/// Checks a SceneOptions; returns "" or what is wrong (field, value, allowed range).
+std::string validate(const SceneOptions& o);
+
+/// One message of a derived channel. `time_ns` is the source sample's DDS source timestamp
+/// (wall clock, Unix epoch), also the message's own timestamp fields.
+struct DerivedMessage {
+  SceneChannel channel = SceneChannel::kBodies;
+  std::int64_t time_ns = 0;
+  std::vector<std::uint8_t> cdr;
+};
+
+/// What became of the inputs, for summaries and tests.
+struct SceneStats {
+  std::uint64_t undecodable = 0;      ///< samples that did not decode (malformed CDR)
+  std::uint64_t states_unmatched = 0; ///< BodyState without a topology of its generation, or of other sizes
+  std::uint64_t states_thinned = 0;   ///< BodyState dropped by the rate
+  std::uint64_t topologies_refused = 0;  ///< BodyTopology of more than 10 million masses
+  std::uint64_t springs_dropped = 0;  ///< topology springs naming a mass out of range
+  std::uint64_t nonfinite = 0;        ///< masses, forces or poses left out for a NaN or infinity
+  std::uint64_t generations = 0;      ///< scene changes seen (each clears the scene)
+  std::array<std::uint64_t, kSceneChannelCount> messages{};
+  std::array<std::uint64_t, kSceneChannelCount> bytes{};
+};
+
+class SceneBuilder {
+ public:
+  explicit SceneBuilder(SceneOptions options = {});
+  ~SceneBuilder();
+  SceneBuilder(const SceneBuilder&) = delete;
+  SceneBuilder& operator=(const SceneBuilder&) = delete;
+
+  /// Feeds one native sample of `topic` (encapsulation header + CDR) with its DDS source
+  /// timestamp; appends the derived messages it causes to `out`. Returns false only for a
+  /// BodyState that the rate thins out (kudaku-bridge then leaves out the native sample too),
+  /// true for everything else, including samples dropped as malformed.
+  bool on_sample(std::string_view topic, std::span<const std::uint8_t> cdr,
+                 std::int64_t source_time_ns, std::vector<DerivedMessage>& out);
+
+  const SceneStats& stats() const noexcept { return stats_; }
+  const SceneOptions& options() const noexcept { return options_; }
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  SceneOptions options_;
+  SceneStats stats_;
+};
+
+}  // namespace kudaku::foxglove
