@@ -13,12 +13,14 @@ configure_file(kudaku_idl_text.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/kuda
                @ONLY)
 
 add_library(kudaku_recorder_lib STATIC
+  foxglove_scene.cpp
   mcap_writer.cpp
   recorder.cpp)
 # Headers as "recorder/<name>.hpp".
 target_include_directories(kudaku_recorder_lib PUBLIC ${PROJECT_SOURCE_DIR}/client_examples
                            PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(kudaku_recorder_lib PUBLIC kudaku_dds kudaku_idl kudaku_client_common)
+target_link_libraries(kudaku_recorder_lib PUBLIC kudaku_dds kudaku_idl kudaku_client_common
+                      kudaku_foxglove)
 target_compile_features(kudaku_recorder_lib PUBLIC cxx_std_20)
 
 add_executable(kudaku-record main.cpp)

@@ -78,6 +78,16 @@ void print_summary(const std::string& path, const std::vector<TopicStats>& topic
               static_cast<unsigned long long>(drops));
 }
 
+// The derived scene channels (docs/foxglove.md), after the native table.
+void print_scene_summary(const kudaku::recorder::Recorder& recorder, double seconds) {
+  std::printf("  derived scene channels (Foxglove schemas):\n");
+  for (const auto& c : recorder.scene_stats())
+    std::printf("  %-26s %10llu %10.1f %12s  %s\n", c.topic.c_str(),
+                static_cast<unsigned long long>(c.messages),
+                seconds > 0 ? static_cast<double>(c.messages) / seconds : 0.0,
+                human_bytes(c.bytes).c_str(), c.type.c_str());
+}
+
 int recover(const std::vector<std::string>& files) {
   const auto r = kudaku::recorder::mcap::recover_mcap(files[0], files[1]);
   std::printf("recovered %s -> %s: %llu messages, %llu channels, %llu schemas from %llu chunks; "
@@ -137,6 +147,7 @@ int main(int argc, char** argv) {
   bool reset = false;
   double reset_wait = 10.0;
   std::vector<std::string> recover_files;
+  kudaku::recorder::SceneRecording scene;
   kudaku::client::DdsOptions dds;
   app.add_option("--topics", patterns,
                  "Record only topics matching this glob, on the full name (kudaku/Tool*) or the "
@@ -157,8 +168,25 @@ int main(int argc, char** argv) {
                  "IN.mcap OUT.mcap: finish a file whose recorder was killed, keeping every "
                  "complete record, and exit")
       ->expected(2);
+  bool no_scene = false;
+  app.add_flag("--no-scene", no_scene,
+               "Do not write the derived scene channels (foxglove/bodies, foxglove/tools, "
+               "foxglove/tf: the bodies, the tool force and the tool frame in Foxglove's "
+               "SceneUpdate and FrameTransform, for its 3D panel; docs/foxglove.md)");
+  app.add_option("--scene-rate", scene.options.rate_hz,
+                 "Frames per second of simulated time in the derived scene channels; 0: one per "
+                 "BodyState (default 30). The native topics are recorded whole")
+      ->check(CLI::Range(0.0, 1000.0));
+  bool no_masses = false;
+  app.add_flag("--no-scene-masses", no_masses,
+               "Leave the masses (spheres) out of foxglove/bodies: about a third of its bytes");
+  app.add_option("--force-scale", scene.options.force_scale_m_per_n,
+                 "Length of the tool force arrow per newton [m/N] (default 0.02)")
+      ->check(CLI::Range(1e-6, 10.0));
   kudaku::client::add_dds_options(app, dds);
   CLI11_PARSE(app, argc, argv);
+  scene.enabled = !no_scene;
+  scene.options.masses = !no_masses;
 
   try {
     if (!recover_files.empty()) return recover(recover_files);
@@ -166,9 +194,14 @@ int main(int argc, char** argv) {
 
     kudaku::client::install_stop_handlers();
     auto session = kudaku::client::open_dds(dds);
-    kudaku::recorder::Recorder recorder(session->participant->handle(), patterns, output);
+    kudaku::recorder::Recorder recorder(session->participant->handle(), patterns, output, {},
+                                        scene);
     std::fprintf(stderr, "kudaku-record: domain %d (%s), writing %s\n", dds.domain_id,
                  session->config_source.c_str(), output.c_str());
+    if (scene.enabled && !recorder.scene_enabled())
+      std::fprintf(stderr,
+                   "kudaku-record: no derived scene channels: they need kudaku/BodyTopology and "
+                   "kudaku/BodyState among the recorded topics\n");
 
     if (reset) reset_server(*session->participant, recorder, reset_wait);
 
@@ -195,6 +228,7 @@ int main(int argc, char** argv) {
     std::error_code ec;
     const auto size = std::filesystem::file_size(output, ec);
     print_summary(output, stats, seconds, ec ? recorder.file_bytes() : size);
+    if (recorder.scene_enabled()) print_scene_summary(recorder, seconds);
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "kudaku-record: %s\n", e.what());

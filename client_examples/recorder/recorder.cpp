@@ -6,6 +6,7 @@
 #include <dds/ddsi/ddsi_serdata.h>
 #include <fnmatch.h>
 
+#include <algorithm>
 #include <array>
 #include <stdexcept>
 
@@ -46,7 +47,8 @@ struct Recorder::Topic {
 };
 
 Recorder::Recorder(dds_entity_t participant, const std::vector<std::string>& patterns,
-                   const std::string& output, mcap::WriterOptions options) {
+                   const std::string& output, mcap::WriterOptions options,
+                   SceneRecording scene) {
   for (const auto& s : dds::kAllTopics) {
     if (!topic_selected(patterns, s.name)) continue;
     auto t = std::make_unique<Topic>();
@@ -83,6 +85,14 @@ Recorder::Recorder(dds_entity_t participant, const std::vector<std::string>& pat
     const uint16_t schema = writer_->add_schema(t->stats.type, "omgidl", idl_bytes);
     t->channel = writer_->add_channel(schema, t->stats.topic, "cdr");
   }
+  auto recorded = [&](std::string_view topic) {
+    for (const auto& t : topics_)
+      if (t->stats.topic == topic) return true;
+    return false;
+  };
+  if (scene.enabled && std::all_of(foxglove::kSceneRequiredTopics.begin(),
+                                   foxglove::kSceneRequiredTopics.end(), recorded))
+    scene_ = std::make_unique<SceneChannels>(*writer_, std::move(scene.options));
   writer_->flush();
   last_flush_ = dds_time();
 }
@@ -116,6 +126,7 @@ uint64_t Recorder::poll(dds_duration_t timeout) {
           ddsi_serdata_to_ser(data[i], 0, size, buffer_.data());
           writer_->write_message(t->channel, ++t->sequence, now,
                                  static_cast<uint64_t>(info[i].source_timestamp), buffer_);
+          if (scene_) scene_->on_sample(t->stats.topic, buffer_, now, info[i].source_timestamp);
           ++t->stats.messages;
           t->stats.bytes += size;
           ++written;
@@ -140,6 +151,8 @@ void Recorder::flush() {
 void Recorder::close() {
   if (!writer_) return;
   stats();  // last status readings
+  if (scene_) closed_scene_ = scene_->stats();
+  scene_.reset();
   std::unique_ptr<mcap::Writer> w = std::move(writer_);
   w->close();
   closed_bytes_ = w->stats().file_bytes;
@@ -161,6 +174,10 @@ std::vector<TopicStats> Recorder::stats() {
     out.push_back(t->stats);
   }
   return out;
+}
+
+std::vector<SceneChannelStats> Recorder::scene_stats() const {
+  return scene_ ? scene_->stats() : closed_scene_;
 }
 
 uint64_t Recorder::messages() const noexcept {

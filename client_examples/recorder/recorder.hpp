@@ -2,6 +2,7 @@
 // as Cyclone received them (dds_takecdr) and written as MCAP messages (docs/recording.md).
 #pragma once
 
+#include "recorder/foxglove_scene.hpp"
 #include "recorder/mcap_writer.hpp"
 
 #include <dds/dds.h>
@@ -42,9 +43,12 @@ class Recorder {
  public:
   static constexpr int32_t kHistoryDepth = 4096;  // per instance: room for seconds at 1 kHz
 
-  /// Throws std::runtime_error (no topic selected, DDS or file errors).
+  /// Throws std::runtime_error (no topic selected, DDS or file errors). With `scene` enabled
+  /// (the default) the derived scene channels are written too, when the selected topics
+  /// include BodyTopology and BodyState (scene_enabled() says whether they are).
   Recorder(dds_entity_t participant, const std::vector<std::string>& patterns,
-           const std::string& output, mcap::WriterOptions options = {});
+           const std::string& output, mcap::WriterOptions options = {},
+           SceneRecording scene = {});
   ~Recorder();
   Recorder(const Recorder&) = delete;
   Recorder& operator=(const Recorder&) = delete;
@@ -59,6 +63,9 @@ class Recorder {
 
   /// Per-topic counts; refreshes the lost/rejected statuses and matched writers.
   std::vector<TopicStats> stats();
+  /// The derived scene channels' counts (empty without them).
+  std::vector<SceneChannelStats> scene_stats() const;
+  bool scene_enabled() const noexcept { return scene_ != nullptr || !closed_scene_.empty(); }
   uint64_t messages() const noexcept;
   uint64_t file_bytes() const noexcept;
 
@@ -69,9 +76,11 @@ class Recorder {
   std::vector<std::unique_ptr<Topic>> topics_;
   dds_entity_t waitset_ = 0;
   std::unique_ptr<mcap::Writer> writer_;
+  std::unique_ptr<SceneChannels> scene_;  // after writer_: it refers to it
   std::vector<uint8_t> buffer_;
   dds_time_t last_flush_ = 0;
   uint64_t closed_bytes_ = 0, closed_messages_ = 0;
+  std::vector<SceneChannelStats> closed_scene_;
 };
 
 }  // namespace kudaku::recorder

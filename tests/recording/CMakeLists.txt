@@ -1,9 +1,10 @@
 # tests/recording: kudaku-record (client_examples/recorder). Unit tests of the MCAP writer and
 # recovery against the specification (parsed by a small reader of the tests' own, not the
-# writer's code), and end-to-end tests over loopback DDS (domain ids 220-229) whose files are
-# read by @mcap/core under node, and whose live session is decoded message by message with
-# Foxglove's OMG IDL decoder (installed with npm into the build tree on first use; if that
-# fails the tests fail).
+# writer's code), and end-to-end tests over loopback DDS (domain ids 220-229, and 170 for the
+# derived scene channels) whose files are read by @mcap/core under node, whose live session is
+# decoded message by message with Foxglove's OMG IDL decoder, and whose derived scene channels
+# are checked against Foxglove's published schema package (all installed with npm into the
+# build tree on first use; if that fails the tests fail).
 find_program(KUDAKU_NODE node REQUIRED)
 find_program(KUDAKU_NPM npm REQUIRED)
 
@@ -22,6 +23,7 @@ target_compile_definitions(test_recording PRIVATE
   KUDAKU_NODE="${KUDAKU_NODE}"
   KUDAKU_NPM="${KUDAKU_NPM}"
   KUDAKU_CHECK_MCAP_JS="${CMAKE_CURRENT_SOURCE_DIR}/check_mcap.cjs"
+  KUDAKU_CHECK_FOXGLOVE_JS="${CMAKE_CURRENT_SOURCE_DIR}/check_foxglove.cjs"
   KUDAKU_NODE_PREFIX="${CMAKE_CURRENT_BINARY_DIR}/node"
   KUDAKU_IDL_PATH="${PROJECT_SOURCE_DIR}/idl/kudaku.idl"
   KUDAKU_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")

@@ -1,6 +1,8 @@
 // Reads an MCAP file with @mcap/core (an MCAP reader that is not kudaku's code) and checks it
 // against expectations given as JSON on the command line:
 //   node check_mcap.cjs FILE.mcap '{"counts": {"kudaku/ToolCommand": 50, ...}, "exact": true}'
+// (counts: per topic, exact or at least; types: schema name per topic; channels: how many;
+// firstU32: the first uint32 of the first message per topic).
 // Prints a JSON report; exits 1 on the first mismatch.
 "use strict";
 const fs = require("fs");
@@ -44,8 +46,11 @@ async function main() {
   for (const s of reader.schemasById.values()) {
     if (s.encoding !== "omgidl") fail(`schema ${s.name}: encoding ${s.encoding}`);
     const text = new TextDecoder().decode(s.data);
-    if (!text.includes("module kudaku")) fail(`schema ${s.name}: data is not kudaku.idl`);
-    const short = s.name.replace(/^kudaku::/, "");
+    // kudaku's own types (idl/kudaku.idl) and the derived scene channels' Foxglove types
+    // (client_examples/foxglove/foxglove_scene.idl, checked by check_foxglove.cjs).
+    const module = s.name.startsWith("foxglove::") ? "foxglove" : "kudaku";
+    if (!text.includes(`module ${module}`)) fail(`schema ${s.name}: data is not ${module}'s IDL`);
+    const short = s.name.replace(/^(kudaku|foxglove)::/, "");
     if (!new RegExp(`struct ${short}\\b`).test(text)) fail(`schema ${s.name} not in its IDL`);
     schemas[s.id] = s.name;
   }
@@ -78,6 +83,8 @@ async function main() {
       if (expect.exact ? got !== n : got < n) fail(`${topic}: ${what} count ${got}, expected ${n}`);
     }
   }
+  if (expect.channels !== undefined && reader.channelsById.size !== expect.channels)
+    fail(`${reader.channelsById.size} channels, expected ${expect.channels}`);
   for (const [topic, type] of Object.entries(expect.types || {}))
     if (channelInfo[topic] !== type) fail(`${topic}: schema ${channelInfo[topic]}, expected ${type}`);
   // First message's first field after the 4-byte encapsulation header (uint32 LE), e.g. a key.

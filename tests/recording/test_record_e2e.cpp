@@ -4,6 +4,7 @@
 // tools' OMG IDL decoder (@foxglove/omgidl-serialization).
 #include "child_process.hpp"
 #include "dds/kudaku_dds.hpp"
+#include "node_packages.hpp"
 
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -31,45 +32,24 @@ namespace fs = std::filesystem;
 
 // Loopback domain ids of tests/recording: 220..229.
 enum class TestDomain : dds_domainid_t { kSigint = 220, kKill9 = 221, kLive = 222 };
+// The derived scene channels' test (docs/foxglove.md): 170 (of 170..179).
+constexpr int kSceneDomain = 170;
 
 constexpr int kSamples = 200;
 
-std::string sh_quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
+using ::kudaku::test::run_command;
+std::string sh_quote(const std::string& s) { return ::kudaku::test::shell_quote(s); }
+int run(const std::string& cmd, std::string& out) { return run_command(cmd, out); }
 
-// Runs a shell command; returns its exit status and appends its output to `out`.
-int run(const std::string& cmd, std::string& out) {
-  FILE* p = ::popen((cmd + " 2>&1").c_str(), "r");
-  if (p == nullptr) return -1;
-  std::array<char, 4096> buf{};
-  while (std::fgets(buf.data(), buf.size(), p) != nullptr) out += buf.data();
-  const int st = ::pclose(p);
-  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-}
-
-// Installs @mcap/core and Foxglove's OMG IDL parser and CDR decoder (pinned to the versions the
-// tests were written against) into the build tree once. No skipping: without them these tests
-// fail.
+// @mcap/core, Foxglove's OMG IDL parser and CDR decoder, and Foxglove's published schema
+// package (pinned to the versions the tests were written against), installed into the build
+// tree once. No skipping: without them these tests fail.
 void ensure_mcap_core() {
-  const std::string prefix = KUDAKU_NODE_PREFIX;
-  const char* packages[] = {"@mcap/core", "@foxglove/omgidl-parser",
-                            "@foxglove/omgidl-serialization"};
-  bool all = true;
-  for (const char* p : packages)
-    all = all && fs::exists(prefix + "/node_modules/" + p + "/package.json");
-  if (all) return;
-  fs::create_directories(prefix);
-  std::string out;
-  const int rc = run(std::string(KUDAKU_NPM) + " install --prefix " + sh_quote(prefix) +
-                         " --no-audit --no-fund @mcap/core@2.2.2 @foxglove/omgidl-parser@1.1.0 "
-                         "@foxglove/omgidl-serialization@1.0.3",
-                     out);
-  ASSERT_EQ(rc, 0) << "npm install failed (is the npm registry reachable?):\n" << out;
-  for (const char* p : packages)
-    ASSERT_TRUE(fs::exists(prefix + "/node_modules/" + p + "/package.json")) << p << ": " << out;
+  ::kudaku::test::ensure_node_packages(KUDAKU_NPM, KUDAKU_NODE_PREFIX,
+                             {{"@mcap/core", "2.2.2"},
+                              {"@foxglove/omgidl-parser", "1.1.0"},
+                              {"@foxglove/omgidl-serialization", "1.0.3"},
+                              {"@foxglove/schemas", "2.1.0"}});
 }
 
 int check_with_node(const std::string& file, const std::string& expect_json, std::string& out) {
@@ -264,6 +244,121 @@ TEST(RecordE2e, LiveSessionDecodesWithTheMcapToolsDecoder) {
   EXPECT_GT(report.value("feedbackTouching", 0), 0) << "the tool never touched the block";
   // Loss on loopback is rare; more than 1 % of the ticks would be a recorder problem.
   EXPECT_LT(report.value("statusLostTicks", 0), report["counts"].value("kudaku/SimStatus", 0L) / 100);
+}
+
+// The recorder's summary lines per channel: native ("  kudaku/X  N  rate  bytes unit  lost
+// rejected") and derived ("  foxglove/X  N  rate  bytes unit  schema").
+struct SummaryLine {
+  long messages = 0, lost = 0;
+};
+std::map<std::string, SummaryLine> read_summary(const std::string& path) {
+  std::map<std::string, SummaryLine> out;
+  std::ifstream summary(path);
+  for (std::string line; std::getline(summary, line);) {
+    std::istringstream in(line);
+    std::string topic, bytes, unit;
+    double rate = 0;
+    SummaryLine l;
+    if (!(in >> topic) || (topic.rfind("kudaku/", 0) != 0 && topic.rfind("foxglove/", 0) != 0))
+      continue;
+    in >> l.messages >> rate >> bytes >> unit;
+    if (topic.rfind("kudaku/", 0) == 0) in >> l.lost;
+    out[topic] = l;
+  }
+  return out;
+}
+
+std::string node_run(const std::string& script, const std::vector<std::string>& args,
+                     int& rc) {
+  std::string cmd = "NODE_PATH=" + sh_quote(std::string(KUDAKU_NODE_PREFIX) + "/node_modules") +
+                    " " + KUDAKU_NODE + " " + sh_quote(script);
+  for (const auto& a : args) cmd += " " + sh_quote(a);
+  std::string out;
+  rc = run(cmd, out);
+  return out;
+}
+
+// What the README's commands make: kudaku-server with config/server.yaml and its default scene
+// (poke.yaml, BodyState every 10 ticks), kudaku-tool poking the block as scripts/demo.sh does,
+// and `kudaku-record -o FILE.mcap` with its defaults. The file must open in Foxglove's
+// libraries with the 3D scene channels decoding against Foxglove's published definitions and
+// showing what the native topics hold (check_foxglove.cjs); a second recorder with --no-scene
+// beside it writes the native channels alone.
+TEST(RecordE2e, ReadmeRecordingShowsTheSceneInFoxgloveSchemas) {
+  ensure_mcap_core();
+  if (HasFatalFailure()) return;
+  using kudaku::test::Child;
+  const std::string domain = std::to_string(kSceneDomain);
+  const std::string src = KUDAKU_SOURCE_DIR, file = tmp_path("scene.mcap"),
+                    native_only = tmp_path("scene-native.mcap");
+  fs::remove(file);
+  fs::remove(native_only);
+  const std::string cfg = src + "/config/cyclonedds.xml";
+  Child server({KUDAKU_SERVER_BIN, "-c", src + "/config/server.yaml", "--scene",
+                src + "/config/scenes/poke.yaml", "--domain", domain, "--dds-config", cfg},
+               tmp_path("scene-server.log"));
+  Child recorder({KUDAKU_RECORD_BIN, "-o", file, "-q", "--domain", domain, "--dds-config", cfg},
+                 tmp_path("scene-record.out"), tmp_path("scene-record.err"));
+  Child plain({KUDAKU_RECORD_BIN, "-o", native_only, "-q", "--no-scene", "--domain", domain,
+               "--dds-config", cfg},
+              tmp_path("scene-native.out"), tmp_path("scene-native.err"));
+  Child tool({KUDAKU_TOOL_BIN, "--tool-id", "1", "--wait-server", "20", "--duration", "4", "-q",
+              "--domain", domain, "--dds-config", cfg, "poke", "--start", "0.0021", "-0.0013",
+              "0.07", "--target", "0.0021", "-0.0013", "0.049", "--depth", "0.005", "--speed",
+              "0.02", "--dwell", "0.5", "--pause", "0.3", "--repeat", "1000"},
+             tmp_path("scene-tool.out"));
+  ASSERT_EQ(tool.wait(60), 0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  ::kill(recorder.pid(), SIGINT);
+  ::kill(plain.pid(), SIGINT);
+  ASSERT_EQ(recorder.wait(30), 0);
+  ASSERT_EQ(plain.wait(30), 0);
+  server.stop();
+
+  const auto summary = read_summary(tmp_path("scene-record.out"));
+  ASSERT_EQ(summary.size(), 14u) << "eleven native and three derived channels";
+  nlohmann::json expect = {{"exact", true}, {"counts", nlohmann::json::object()},
+                           {"types", {{"foxglove/bodies", "foxglove::SceneUpdate"},
+                                      {"foxglove/tools", "foxglove::SceneUpdate"},
+                                      {"foxglove/tf", "foxglove::FrameTransform"}}}};
+  for (const auto& [topic, line] : summary) expect["counts"][topic] = line.messages;
+  std::string checked;
+  EXPECT_EQ(check_with_node(file, expect.dump(), checked), 0) << checked;
+
+  // Every message, native and derived, decodes with the schema text in the file.
+  int rc = 0;
+  std::string out = node_run(KUDAKU_DECODE_MCAP_JS, {file, src + "/config/scenes/poke.yaml"}, rc);
+  ASSERT_EQ(rc, 0) << out;
+  auto decoded = nlohmann::json::parse(out.substr(out.find('{')));
+  for (const auto& [topic, line] : summary)
+    EXPECT_EQ(decoded["counts"].value(topic, 0L), line.messages) << topic;
+
+  // The derived channels against Foxglove's published definitions and the native topics.
+  out = node_run(KUDAKU_CHECK_FOXGLOVE_JS, {file, "30", "0.02"}, rc);
+  std::printf("%s", out.c_str());
+  ASSERT_EQ(rc, 0) << out;
+  const auto report = nlohmann::json::parse(out.substr(out.find('{')));
+  EXPECT_EQ(report["definitions"].value("types", 0), 22) << "SceneUpdate, FrameTransform and "
+                                                            "the 20 types they use";
+  for (const char* topic : {"foxglove/bodies", "foxglove/tools", "foxglove/tf"})
+    EXPECT_EQ(report["counts"].value(topic, 0L), summary.at(topic).messages) << topic;
+  // About 4 s of two bodies at 30 Hz from BodyState at 100 Hz: every frame checked.
+  EXPECT_GT(report.value("statesCompared", 0), 150);
+  EXPECT_EQ(report.value("framesChecked", 0), report.value("statesCompared", 0));
+  EXPECT_GT(report.value("arrowsCompared", 0), 60);
+  EXPECT_GT(report.value("transformsCompared", 0), 60);
+  // The derived channels are thinned; the native BodyState is recorded whole.
+  EXPECT_LT(summary.at("foxglove/bodies").messages, summary.at("kudaku/BodyState").messages / 2);
+
+  // --no-scene: the eleven native channels only.
+  const auto native = read_summary(tmp_path("scene-native.out"));
+  EXPECT_EQ(native.size(), 11u);
+  EXPECT_EQ(native.count("foxglove/bodies"), 0u);
+  nlohmann::json expect_native = {{"counts", {{"kudaku/BodyState", 1}}},
+                                  {"channels", 11}};
+  checked.clear();
+  EXPECT_EQ(check_with_node(native_only, expect_native.dump(), checked), 0) << checked;
+  EXPECT_EQ(checked.find("foxglove/"), std::string::npos) << checked;
 }
 
 }  // namespace
