@@ -67,10 +67,6 @@ struct KeptSample {
 
 }  // namespace
 
-bool scene_needs_topic(std::string_view topic) noexcept {
-  return topic == kudaku_TOPIC_BODY_TOPOLOGY || topic == kudaku_TOPIC_BODY_STATE;
-}
-
 std::string validate(const SceneOptions& o) {
   if (!(o.rate_hz >= 0 && o.rate_hz <= 1000))
     return "scene rate " + num(o.rate_hz) + " Hz is not in 0..1000 (0: every sample)";
@@ -178,6 +174,7 @@ bool SceneBuilder::on_sample(std::string_view topic, std::span<const std::uint8_
     }
     if (!s.have_generation || t.generation != s.generation) {
       // A new scene (load or reset): forget the old one and clear what Foxglove shows of it.
+      const bool had_scene = s.have_generation;
       s.have_generation = true;
       s.generation = t.generation;
       s.bodies.clear();
@@ -186,10 +183,12 @@ bool SceneBuilder::on_sample(std::string_view topic, std::span<const std::uint8_
       s.kept_inputs.clear();
       s.tool_targets.clear();
       ++stats_.generations;
-      SceneUpdate clear;
-      clear.deletions.push_back({stamp, DeletionType::kAll, ""});
-      push(out, stats_, SceneChannel::kBodies, source_time_ns, clear);
-      push(out, stats_, SceneChannel::kTools, source_time_ns, clear);
+      if (had_scene) {
+        SceneUpdate clear;
+        clear.deletions.push_back({stamp, DeletionType::kAll, ""});
+        push(out, stats_, SceneChannel::kBodies, source_time_ns, clear);
+        push(out, stats_, SceneChannel::kTools, source_time_ns, clear);
+      }
     }
     Impl::Body b;
     b.generation = t.generation;

@@ -13,6 +13,9 @@
 // generation do not match its body's topology, a spring naming a mass out of range, a
 // non-finite number: each is dropped or left out and counted, never passed on.
 //
+// A BodyTopology of another generation than the last one (a scene load or reset, or another
+// server) starts a new scene: both SceneUpdate channels get a deletion of every entity first.
+//
 // Thinning: BodyState, ToolFeedback and ToolInput are sampled at `rate_hz` of simulated time.
 // A sample is kept when its tick starts a new frame, frame = floor(tick * dt * rate_hz) (dt
 // from SceneInfo, 1 ms until one arrives), per body or tool: the same ticks for every body, a
@@ -21,6 +24,7 @@
 #pragma once
 
 #include "foxglove/messages.hpp"
+#include "kudaku.h"
 
 #include <array>
 #include <cstdint>
@@ -46,9 +50,10 @@ inline constexpr std::array<SceneChannelInfo, kSceneChannelCount> kSceneChannels
     {"foxglove/tf", kFrameTransformSchema},
 }};
 
-/// The native topics the derived channels are built from; without BodyTopology and BodyState
-/// there is nothing to draw.
-bool scene_needs_topic(std::string_view topic) noexcept;
+/// The native topics without which there is nothing to draw (the others, ToolFeedback,
+/// ToolInput and SceneInfo, add the tools and the tick length when they are there).
+inline constexpr std::array<const char*, 2> kSceneRequiredTopics = {kudaku_TOPIC_BODY_TOPOLOGY,
+                                                                    kudaku_TOPIC_BODY_STATE};
 
 struct SceneOptions {
   double rate_hz = 30.0;              ///< frames per second of simulated time; 0: every sample

@@ -90,17 +90,13 @@ SceneUpdate decode_update(const DerivedMessage& m) {
   return u;
 }
 
-TEST(SceneBuilder, FirstTopologyClearsTheSceneThenStatesDrawTheBody) {
+TEST(SceneBuilder, StatesDrawTheBodyOfTheirTopology) {
   SceneBuilder b;
   RowBody body(1, 5);
   auto out = feed(b, kudaku_TOPIC_BODY_TOPOLOGY, body.topology());
-  ASSERT_EQ(out.size(), 2u);  // a deletion of everything on foxglove/bodies and foxglove/tools
-  EXPECT_EQ(out[0].channel, SceneChannel::kBodies);
-  EXPECT_EQ(out[1].channel, SceneChannel::kTools);
-  const SceneUpdate clear = decode_update(out[0]);
-  ASSERT_EQ(clear.deletions.size(), 1u);
-  EXPECT_EQ(clear.deletions[0].type, DeletionType::kAll);
-  EXPECT_TRUE(clear.entities.empty());
+  EXPECT_TRUE(out.empty()) << "the first scene has nothing before it to clear";
+  EXPECT_TRUE(feed(b, kudaku_TOPIC_BODY_STATE, RowBody(3, 2).state(0)).empty())
+      << "a body without a topology is not drawn";
 
   body.states = {kudaku_SPRING_ELASTIC, kudaku_SPRING_YIELDED, kudaku_SPRING_BROKEN,
                  kudaku_SPRING_ELASTIC};
@@ -149,7 +145,8 @@ TEST(SceneBuilder, FirstTopologyClearsTheSceneThenStatesDrawTheBody) {
     EXPECT_EQ(e.spheres[i].pose.position.z, double{body.positions[i].z});
     EXPECT_DOUBLE_EQ(e.spheres[i].size.x, 0.002);
   }
-  EXPECT_EQ(b.stats().messages[0], 2u);
+  EXPECT_EQ(b.stats().messages[0], 1u);
+  EXPECT_EQ(b.stats().states_unmatched, 1u);
 }
 
 TEST(SceneBuilder, StatesAreThinnedToTheRateOfSimulatedTime) {
@@ -216,8 +213,15 @@ TEST(SceneBuilder, ANewGenerationClearsTheSceneAndOldStatesAreDropped) {
   EXPECT_EQ(feed(b, kudaku_TOPIC_BODY_STATE, body.state(500)).size(), 1u);
   body.generation = 2;
   const auto out = feed(b, kudaku_TOPIC_BODY_TOPOLOGY, body.topology());
-  ASSERT_EQ(out.size(), 2u);
-  EXPECT_EQ(decode_update(out[0]).deletions.size(), 1u);
+  ASSERT_EQ(out.size(), 2u);  // a deletion of everything on foxglove/bodies and foxglove/tools
+  EXPECT_EQ(out[0].channel, SceneChannel::kBodies);
+  EXPECT_EQ(out[1].channel, SceneChannel::kTools);
+  for (const auto& m : out) {
+    const SceneUpdate clear = decode_update(m);
+    ASSERT_EQ(clear.deletions.size(), 1u);
+    EXPECT_EQ(clear.deletions[0].type, DeletionType::kAll);
+    EXPECT_TRUE(clear.entities.empty());
+  }
   // Tick 0 of the new generation is drawn although tick 500 was the last one kept.
   EXPECT_EQ(feed(b, kudaku_TOPIC_BODY_STATE, body.state(0)).size(), 1u);
   body.generation = 1;
