@@ -8,6 +8,8 @@ add_subdirectory(common)
 add_subdirectory(foxglove)
 add_subdirectory(tool)
 add_subdirectory(recorder)
+# Live topics and the derived scene channels for Foxglove (websocketpp + asio).
+add_subdirectory(bridge)
 add_subdirectory(replay)
 # Headless PNG snapshots (cairo via kudaku_render; no display needed).
 add_subdirectory(snapshot)

@@ -186,8 +186,8 @@ bool SceneBuilder::on_sample(std::string_view topic, std::span<const std::uint8_
       if (had_scene) {
         SceneUpdate clear;
         clear.deletions.push_back({stamp, DeletionType::kAll, ""});
-        push(out, stats_, SceneChannel::kBodies, source_time_ns, clear);
-        push(out, stats_, SceneChannel::kTools, source_time_ns, clear);
+        for (const SceneChannel c : {SceneChannel::kBodies, SceneChannel::kTools})
+          if (wanted(c)) push(out, stats_, c, source_time_ns, clear);
       }
     }
     Impl::Body b;
@@ -259,6 +259,7 @@ bool SceneBuilder::on_sample(std::string_view topic, std::span<const std::uint8_
       ++stats_.states_thinned;
       return false;
     }
+    if (!wanted(SceneChannel::kBodies)) return true;
 
     SceneUpdate& u = s.update;
     u.deletions.clear();
@@ -335,7 +336,9 @@ bool SceneBuilder::on_sample(std::string_view topic, std::span<const std::uint8_
       return true;
     }
     const kudaku_ToolFeedback& fb = *f;
-    if (!admit(s.kept_feedback, fb.tool_id, 0, fb.tick, s.dt_s, options_.rate_hz)) return true;
+    if (!admit(s.kept_feedback, fb.tool_id, 0, fb.tick, s.dt_s, options_.rate_hz) ||
+        !wanted(SceneChannel::kTools))
+      return true;
 
     SceneUpdate& u = s.update;
     u.deletions.clear();
@@ -404,7 +407,8 @@ bool SceneBuilder::on_sample(std::string_view topic, std::span<const std::uint8_
       return true;
     }
     s.tool_targets[ti.tool_id] = {p[0], p[1], p[2]};
-    if (!admit(s.kept_inputs, ti.tool_id, ti.generation, ti.tick, s.dt_s, options_.rate_hz))
+    if (!admit(s.kept_inputs, ti.tool_id, ti.generation, ti.tick, s.dt_s, options_.rate_hz) ||
+        !wanted(SceneChannel::kTransforms))
       return true;
     FrameTransform t;
     t.timestamp = stamp;

@@ -102,14 +102,23 @@ class SceneBuilder {
   bool on_sample(std::string_view topic, std::span<const std::uint8_t> cdr,
                  std::int64_t source_time_ns, std::vector<DerivedMessage>& out);
 
+  /// Whether messages of `channel` are wanted (all are, at first). An unwanted channel's
+  /// messages are not built; the state they depend on is still kept, so the channel is right
+  /// from its next message when it is wanted again (kudaku-bridge: nobody subscribed).
+  void set_wanted(SceneChannel channel, bool wanted) noexcept {
+    wanted_[static_cast<std::size_t>(channel)] = wanted;
+  }
+
   const SceneStats& stats() const noexcept { return stats_; }
   const SceneOptions& options() const noexcept { return options_; }
 
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
+  bool wanted(SceneChannel c) const noexcept { return wanted_[static_cast<std::size_t>(c)]; }
   SceneOptions options_;
   SceneStats stats_;
+  std::array<bool, kSceneChannelCount> wanted_{true, true, true};
 };
 
 }  // namespace kudaku::foxglove

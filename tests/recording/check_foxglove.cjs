@@ -21,63 +21,12 @@ const fs = require("fs");
 const { McapIndexedReader } = require("@mcap/core");
 const { parseIDL } = require("@foxglove/omgidl-parser");
 const { MessageReader } = require("@foxglove/omgidl-serialization");
-const { foxgloveMessageSchemas } = require("@foxglove/schemas/internal");
-const { generateOmgIdl } = require("@foxglove/schemas/dist/internal/generateOmgIdl");
+const { packageDefinitions, compareDefinitions, same } =
+  require(require("path").join(__dirname, "../support/foxglove_definitions.cjs"));
 
 function fail(msg) {
   console.error("check_foxglove: " + msg);
   process.exit(1);
-}
-
-// The package's definitions of `roots` and of everything they use, parsed.
-function packageDefinitions(roots) {
-  const seen = new Map();
-  const visit = (schema) => {
-    if (seen.has(schema.name)) return;
-    seen.set(schema.name, schema);
-    for (const f of schema.fields || []) {
-      if (f.type.type === "nested") visit(f.type.schema);
-      if (f.type.type === "enum") seen.set(f.type.enum.name, f.type.enum);
-    }
-  };
-  for (const r of roots) visit(foxgloveMessageSchemas[r]);
-  // Each generated file #includes its dependencies; here they are all in one text instead.
-  const text = [...seen.values()]
-    .map((s) => generateOmgIdl(s).replace(/^#include .*$/gm, ""))
-    .join("\n");
-  return parseIDL(text);
-}
-
-const MEMBER_KEYS = ["name", "type", "isComplex", "isArray", "arrayLengths", "arrayUpperBound",
-                     "upperBound", "enumType", "isConstant", "value", "defaultValue"];
-
-function compareDefinitions(ours, theirs) {
-  const byName = new Map(ours.map((d) => [d.name, d]));
-  let members = 0;
-  for (const t of theirs) {
-    const o = byName.get(t.name);
-    if (!o) fail(`kudaku's schema lacks ${t.name}`);
-    if (o.aggregatedKind !== t.aggregatedKind)
-      fail(`${t.name}: ${o.aggregatedKind} in kudaku's schema, ${t.aggregatedKind} in @foxglove/schemas`);
-    if (o.definitions.length !== t.definitions.length)
-      fail(`${t.name}: ${o.definitions.length} members in kudaku's schema, ${t.definitions.length} in @foxglove/schemas`);
-    t.definitions.forEach((tm, i) => {
-      const om = o.definitions[i];
-      for (const k of MEMBER_KEYS)
-        if (JSON.stringify(om[k]) !== JSON.stringify(tm[k]))
-          fail(`${t.name} member ${i} (${tm.name}): ${k} is ${JSON.stringify(om[k])} in kudaku's schema, ${JSON.stringify(tm[k])} in @foxglove/schemas`);
-      ++members;
-    });
-    byName.delete(t.name);
-  }
-  for (const name of byName.keys())
-    if (name.startsWith("foxglove::")) fail(`kudaku's schema defines ${name}, which the package does not use here`);
-  return { types: theirs.length, members };
-}
-
-function same(a, b) {
-  const j = (v) => JSON.stringify(v, (k, x) => (typeof x === "bigint" ? x.toString() + "n" : x));
-  return j(a) === j(b);
 }
 
 const meta = (e, key) => (e.metadata.find((kv) => kv.key === key) || {}).value;
@@ -101,7 +50,7 @@ async function main() {
     if (!s.name.startsWith("foxglove::")) continue;
     if (s.encoding !== "omgidl") fail(`schema ${s.name}: encoding ${s.encoding}`);
     const ours = parseIDL(new TextDecoder().decode(s.data));
-    compared = compareDefinitions(ours, theirs);
+    compared = compareDefinitions(ours, theirs, fail);
     kudakuReaders.set(s.id, new MessageReader(s.name, ours));
     packageReaders.set(s.id, new MessageReader(s.name, theirs));
   }
