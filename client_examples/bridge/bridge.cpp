@@ -63,13 +63,21 @@ struct Bridge::Impl {
   BridgeOptions options;
 
   // ---- DDS side (the polling thread) ----
+  // One per topic the bridge may read. The reader exists only while someone needs its topic
+  // (a client subscribed to it, or to a derived channel made from it): a DDS reader costs the
+  // server a send on every write, so an idle bridge costs it nothing but the rare latched topics.
   struct Reader {
     TopicStats stats;
+    const dds::TopicSpec* spec = nullptr;
     dds::Entity topic, reader, readcond;
     std::uint32_t channel = 0;  // 0: read for the scene only, not served
     bool latched = false;       // transient-local: late subscribers get the current samples
+    bool always = false;        // read whether or not anyone needs it (the latched topics)
+    std::int64_t unneeded_since_ns = 0;
+    std::uint64_t lost_before = 0;  // sample-lost counts of closed readers
   };
   std::vector<std::unique_ptr<Reader>> readers;
+  dds_entity_t participant = 0;
   dds_entity_t waitset = 0;
   std::unique_ptr<foxglove::SceneBuilder> scene;
   std::array<std::uint32_t, foxglove::kSceneChannelCount> scene_channel{};
@@ -255,6 +263,62 @@ struct Bridge::Impl {
     }
   }
 
+  // Whether a topic's reader is needed now (DDS thread).
+  bool needed(const Reader& r) const {
+    if (r.always) return true;
+    if (r.channel != 0 && subscribers[r.channel].load() > 0) return true;
+    if (!scene) return false;
+    auto wanted = [&](foxglove::SceneChannel c) {
+      return subscribers[scene_channel[static_cast<std::size_t>(c)]].load() > 0;
+    };
+    const std::string_view t = r.stats.topic;
+    const bool bodies = wanted(foxglove::SceneChannel::kBodies),
+               tools = wanted(foxglove::SceneChannel::kTools),
+               frames = wanted(foxglove::SceneChannel::kTransforms);
+    if (t == kudaku_TOPIC_BODY_STATE) return bodies || tools;  // tools: the arrow's tail
+    if (t == kudaku_TOPIC_TOOL_FEEDBACK) return tools;
+    if (t == kudaku_TOPIC_TOOL_INPUT) return tools || frames;
+    return false;
+  }
+
+  void open_reader(Reader& r) {
+    dds::Qos qos = dds::preset_qos(r.spec->preset);
+    qos.keep_last(kHistoryDepth).deadline(DDS_INFINITY);
+    r.reader = dds::Entity(dds::check_entity(
+        dds_create_reader(participant, r.topic.get(), qos.get(), nullptr), "dds_create_reader",
+        r.stats.topic));
+    r.readcond = dds::Entity(dds::check_entity(
+        dds_create_readcondition(r.reader.get(), DDS_ANY_STATE), "dds_create_readcondition",
+        r.stats.topic));
+    dds::check(dds_waitset_attach(waitset, r.readcond.get(), 0), "dds_waitset_attach",
+               r.stats.topic);
+  }
+
+  void close_reader(Reader& r) {
+    dds_sample_lost_status_t lost{};
+    if (dds_get_sample_lost_status(r.reader.get(), &lost) == DDS_RETCODE_OK)
+      r.lost_before += lost.total_count;
+    (void)dds_waitset_detach(waitset, r.readcond.get());
+    r.readcond.reset();
+    r.reader.reset();
+  }
+
+  // Opens the readers needed now; closes those unneeded for kReaderLinger (so a client that
+  // resubscribes at once does not wait for discovery again).
+  void update_readers() {
+    static constexpr std::int64_t kReaderLinger = 3'000'000'000;
+    const std::int64_t now = steady_ns();
+    for (auto& r : readers) {
+      const bool need = needed(*r);
+      if (need) r->unneeded_since_ns = 0;
+      if (need && !r->reader) open_reader(*r);
+      if (!need && r->reader) {
+        if (r->unneeded_since_ns == 0) r->unneeded_since_ns = now;
+        if (now - r->unneeded_since_ns >= kReaderLinger) close_reader(*r);
+      }
+    }
+  }
+
   void add_channel(const std::string& topic, std::string_view schema_name,
                    std::string_view schema) {
     Channel c;
@@ -279,27 +343,23 @@ Bridge::Bridge(dds_entity_t participant, BridgeOptions options)
            t == kudaku_TOPIC_TOOL_FEEDBACK || t == kudaku_TOPIC_TOOL_INPUT ||
            t == kudaku_TOPIC_SCENE_INFO;
   };
+  m.participant = participant;
+  m.waitset = dds::check_entity(dds_create_waitset(participant), "dds_create_waitset");
   for (const auto& s : dds::kAllTopics) {
     const bool served = recorder::topic_selected(m.options.topics, s.name);
     if (!served && !(m.options.scene && scene_input(s.name))) continue;
     auto r = std::make_unique<Impl::Reader>();
     r->stats.topic = s.name;
-    dds::Qos qos = dds::preset_qos(s.preset);
-    qos.keep_last(kHistoryDepth).deadline(DDS_INFINITY);
+    r->spec = &s;
     r->topic = dds::Entity(dds::check_entity(
         dds_create_topic(participant, s.descriptor, s.name, dds::preset_qos(s.preset).get(),
                          nullptr),
         "dds_create_topic", s.name));
-    r->reader = dds::Entity(dds::check_entity(
-        dds_create_reader(participant, r->topic.get(), qos.get(), nullptr), "dds_create_reader",
-        s.name));
-    r->readcond = dds::Entity(dds::check_entity(
-        dds_create_readcondition(r->reader.get(), DDS_ANY_STATE), "dds_create_readcondition",
-        s.name));
+    r->always = s.preset == dds::QosPreset::kTopology;
     if (served) {
       m.add_channel(s.name, s.descriptor->m_typename, recorder::kudaku_idl_text());
       r->channel = m.channels.back().id;
-      r->latched = s.preset == dds::QosPreset::kTopology;
+      r->latched = r->always;
     }
     m.readers.push_back(std::move(r));
   }
@@ -313,10 +373,7 @@ Bridge::Bridge(dds_entity_t participant, BridgeOptions options)
     }
   }
   m.subscribers = std::vector<std::atomic<std::uint32_t>>(m.channels.size() + 1);
-  m.waitset = dds::check_entity(dds_create_waitset(participant), "dds_create_waitset");
-  for (const auto& r : m.readers)
-    dds::check(dds_waitset_attach(m.waitset, r->readcond.get(), 0), "dds_waitset_attach",
-               r->stats.topic);
+  m.update_readers();
 
   m.session_id = std::to_string(dds_time());
   WsServer::Options wo;
@@ -347,6 +404,7 @@ void Bridge::poll(dds_duration_t timeout) {
   Impl& m = *impl_;
   if (m.stopped) return;
   if (const std::string f = m.server->failure(); !f.empty()) throw std::runtime_error(f);
+  m.update_readers();
   (void)dds_waitset_wait(m.waitset, nullptr, 0, timeout);
   if (m.scene) {
     for (std::size_t i = 0; i < foxglove::kSceneChannelCount; ++i)
@@ -362,6 +420,7 @@ void Bridge::poll(dds_duration_t timeout) {
   std::array<ddsi_serdata*, kTakeBatch> data{};
   std::array<dds_sample_info_t, kTakeBatch> info{};
   for (auto& r : m.readers) {
+    if (!r->reader) continue;
     const bool wanted = r->channel != 0 && m.subscribers[r->channel].load() > 0;
     for (;;) {
       const dds_return_t n =
@@ -416,11 +475,14 @@ BridgeStats Bridge::stats() {
   Impl& m = *impl_;
   BridgeStats s;
   for (auto& r : m.readers) {
+    r->stats.lost = r->lost_before;
+    r->stats.matched_writers = 0;
     dds_sample_lost_status_t lost{};
-    if (dds_get_sample_lost_status(r->reader.get(), &lost) == DDS_RETCODE_OK)
-      r->stats.lost = lost.total_count;
+    if (r->reader && dds_get_sample_lost_status(r->reader.get(), &lost) == DDS_RETCODE_OK)
+      r->stats.lost += lost.total_count;
     dds_subscription_matched_status_t matched{};
-    if (dds_get_subscription_matched_status(r->reader.get(), &matched) == DDS_RETCODE_OK)
+    if (r->reader &&
+        dds_get_subscription_matched_status(r->reader.get(), &matched) == DDS_RETCODE_OK)
       r->stats.matched_writers = matched.current_count;
     if (r->channel != 0) s.topics.push_back(r->stats);
   }

@@ -138,7 +138,21 @@ TEST(BridgeE2e, FoxgloveClientSubscribesToEveryChannelAndDecodesIt) {
   std::string out;
   const auto r = run_client({"subscribe", s.url(), "3", "30"}, out);
   std::printf("%s", out.c_str());
+  // With nobody subscribed, the bridge closes its stream readers after 3 s (an idle bridge
+  // costs the server no sends); the latched topics' readers stay.
+  std::this_thread::sleep_for(std::chrono::milliseconds(4500));
   const auto summary = s.stop_bridge();
+  for (const auto& t : summary["topics"]) {
+    const std::string topic = t["topic"];
+    if (topic == "kudaku/SimStatus" || topic == "kudaku/ToolFeedback" ||
+        topic == "kudaku/BodyState") {
+      EXPECT_GT(t.value("taken", 0), 1000 * (topic != "kudaku/BodyState")) << topic;
+      EXPECT_EQ(t.value("matched_writers", -1), 0) << topic << " reader still open";
+    }
+    if (topic == "kudaku/BodyTopology") {
+      EXPECT_EQ(t.value("matched_writers", -1), 1);
+    }
+  }
 
   EXPECT_EQ(r["definitions"].value("types", 0), 22);
   const auto& counts = r["counts"];
@@ -166,7 +180,9 @@ TEST(BridgeE2e, FoxgloveClientSubscribesToEveryChannelAndDecodesIt) {
   EXPECT_EQ(c.value("refused", -1), 0);
   EXPECT_EQ(summary.value("backlog_dropped", -1), 0);
   for (const auto& t : summary["topics"]) {
-    if (t["topic"] == "kudaku/BodyState") EXPECT_GT(t.value("thinned", 0), 0);
+    if (t["topic"] == "kudaku/BodyState") {
+      EXPECT_GT(t.value("thinned", 0), 0);
+    }
   }
 }
 
