@@ -3,7 +3,8 @@
 // histogram of a phase is the difference of the last LoopStats before its end and the last one
 // before its start. Reads the file with @mcap/core and decodes with Foxglove's OMG IDL decoder.
 //   node bridge_cost.cjs FILE.mcap NAME:START_NS:END_NS ...
-// Prints one line per phase and histogram: count, mean, p50, p90, p99, p99.9, max [us].
+// Prints one line per phase and histogram: count, mean, p50, p90, p99, p99.9, max [us], and
+// the mean of tick compute minus step compute (the DDS side of the tick).
 "use strict";
 const fs = require("fs");
 const { McapIndexedReader } = require("@mcap/core");
@@ -55,8 +56,10 @@ async function main() {
     const [name, start, end] = p.split(":");
     const a = before(BigInt(start)), b = before(BigInt(end));
     if (!b) { console.log(`${name}: no LoopStats`); continue; }
+    const means = {};
     for (const h of ["wake_lateness", "tick_compute", "step_compute"]) {
       const d = difference(a && a[h], b[h]);
+      means[h] = d.mean_us;
       const f = (x) => (Number.isFinite(x) ? x.toFixed(1) : "-");
       const max = d.buckets.length ? Number(d.buckets[d.buckets.length - 1][0]) / 1000 : NaN;
       rows.push(`${name.padEnd(14)} ${h.padEnd(14)} ticks ${String(d.count).padStart(6)}  mean ${f(d.mean_us).padStart(6)}` +
@@ -65,7 +68,10 @@ async function main() {
                 `  max<= ${f(max).padStart(7)}`);
     }
     const overruns = Number(b.overruns) - (a ? Number(a.overruns) : 0);
-    rows.push(`${name.padEnd(14)} overruns ${overruns}`);
+    // The tick's work besides World::step: taking commands, writing feedback, status and state
+    // (where each DDS reader of a topic costs the server its send).
+    rows.push(`${name.padEnd(14)} tick - step    mean ${(means.tick_compute - means.step_compute).toFixed(1).padStart(6)}` +
+              `  overruns ${overruns}`);
   }
   console.log(rows.join("\n"));
 }

@@ -3,11 +3,14 @@
 # (docs/foxglove.md, "What the bridge costs the server").
 #
 # kudaku-server (SCHED_FIFO at PRIORITY on CPU 1, config/server.yaml, poke.yaml) serves a
-# kudaku-tool poking the block at 1 kHz for three phases of PHASE seconds each:
-#   without   no bridge
-#   with      kudaku-bridge running and a client (tests/bridge/check_bridge.cjs: Foxglove's
-#             @foxglove/ws-protocol client) subscribed to every channel, decoding everything
-#   after     the bridge stopped again
+# kudaku-tool poking the block at 1 kHz through five phases of PHASE seconds each:
+#   without     no bridge
+#   idle        kudaku-bridge running, no client connected
+#   scene       a client subscribed to the derived scene channels only (what Foxglove's 3D
+#               panel shows: foxglove/bodies, foxglove/tools, foxglove/tf)
+#   everything  a client subscribed to every channel (tests/bridge/check_bridge.cjs subscribe:
+#               Foxglove's @foxglove/ws-protocol client, decoding everything)
+#   after       the bridge stopped again
 # The server's loop histograms of each phase come from its kudaku/LoopStats (recorded by a
 # kudaku-record of that topic alone, 1 Hz), differenced at the phase boundaries. cyclictest runs
 # on CPU 0 during each phase, beside the tool, the recorder, the bridge and the client, as the
@@ -52,12 +55,13 @@ cyclic() {  # phase name: cyclictest on CPU 0 for the phase
 now() { date +%s%N; }
 
 cd "$root"
-echo "bridge_cost: 3 x ${phase} s, server SCHED_FIFO ${prio} on CPU 1; output in $out"
-ticks=$(( (3 * phase + 20) * 1000 ))
+echo "bridge_cost: 5 x ${phase} s, server SCHED_FIFO ${prio} on CPU 1; output in $out"
+echo "load before: $(cut -d' ' -f1-3 /proc/loadavg)"
+ticks=$(( (5 * phase + 30) * 1000 ))
 "$server" -c config/server.yaml --priority "$prio" --cpu 1 --mlock --domain "$domain" \
   --ticks "$ticks" --log-level warn > "$out/server.txt" 2>&1 &
 srv=$!
-taskset -c 0 "$tool" --domain "$domain" --tool-id 1 --wait-server 10 --duration $((3 * phase + 15)) \
+taskset -c 0 "$tool" --domain "$domain" --tool-id 1 --wait-server 10 --duration $((5 * phase + 25)) \
   -q poke --start 0.0021 -0.0013 0.07 --target 0.0021 -0.0013 0.049 --depth 0.004 --speed 0.02 \
   --dwell 0.3 --repeat 100000 > "$out/tool.txt" 2>&1 &
 tl=$!
@@ -66,39 +70,56 @@ taskset -c 0 "$record" --domain "$domain" --topics LoopStats --no-scene -q -o "$
 rec=$!
 sleep 3
 
-t0=$(now); cyclic without; t1=$(now)
+phases=()
+measure() {  # name: one phase, cyclictest beside it
+  local a b
+  a=$(now); cyclic "$1"; b=$(now)
+  phases+=("$1:$a:$b")
+}
+
+measure without
 
 taskset -c 0 "$bridge" --domain "$domain" --port 0 -q --json "$out/bridge.json" \
   > "$out/bridge.txt" 2>&1 &
 br=$!
 for _ in $(seq 100); do grep -q 'ws://' "$out/bridge.txt" 2>/dev/null && break; sleep 0.05; done
 url=$(grep -o 'ws://[^ ]*' "$out/bridge.txt" | head -1)
-sleep 2  # discovery: the bridge's readers match the server's writers
-taskset -c 0 node "$root/tests/bridge/check_bridge.cjs" subscribe "$url" "$phase" 30 \
+sleep 2
+measure idle
+
+taskset -c 0 node "$root/tests/bridge/check_bridge.cjs" watch "$url" $((phase + 3)) foxglove/ \
+  > "$out/client-scene.txt" 2>&1 &
+cl=$!
+sleep 2  # the bridge opens the readers the scene needs; discovery
+measure scene
+wait "$cl" || echo "bridge_cost: the scene client failed (see $out/client-scene.txt)"
+
+taskset -c 0 node "$root/tests/bridge/check_bridge.cjs" subscribe "$url" $((phase + 3)) 30 \
   > "$out/client.txt" 2>&1 &
 cl=$!
-sleep 1
-t2=$(now); cyclic with; t3=$(now)
+sleep 2
+measure everything
 wait "$cl" || echo "bridge_cost: the client failed (see $out/client.txt)"
 kill -INT "$br"; wait "$br" || true
 sleep 2
 
-t4=$(now); cyclic after; t5=$(now)
+measure after
 kill -INT "$rec"; wait "$rec" || true
 kill -INT "$tl" 2>/dev/null; wait "$tl" 2>/dev/null || true
 kill -TERM "$srv" 2>/dev/null; wait "$srv" 2>/dev/null || true
 
 echo
+echo "load after: $(cut -d' ' -f1-3 /proc/loadavg)"
 echo "server loop per phase [us] (bucket upper edges, as the server's own summary):"
-node "$root/scripts/bridge_cost.cjs" "$out/loopstats.mcap" "without:$t0:$t1" "with-bridge:$t2:$t3" \
-  "after:$t4:$t5" | sed 's/^/  /'
+node "$root/scripts/bridge_cost.cjs" "$out/loopstats.mcap" "${phases[@]}" | sed 's/^/  /'
 echo "cyclictest on CPU 0 [us]:"
-for p in without with after; do
+for p in without idle scene everything after; do
   f="$out/cyclictest-$p.txt"
   printf "  %-12s p50 %5s  p99 %5s  max %5s\n" "$p" "$(hist_pct "$f" 0.50)" "$(hist_pct "$f" 0.99)" \
     "$(grep -oE 'Max Latencies: *[0-9]+' "$f" | grep -oE '[0-9]+$' | sed 's/^0*\([0-9]\)/\1/')"
 done
-echo "the client during 'with-bridge':"
-sed 's/^/  /' "$out/client.txt" | cut -c1-400
+echo "the clients:"
+sed 's/^/  scene: /' "$out/client-scene.txt" | cut -c1-300
+sed 's/^/  everything: /' "$out/client.txt" | cut -c1-400
 echo "the bridge's clients (sent, dropped):"
 grep -E '^\s+[0-9]+ +127' "$out/bridge.txt" | sed 's/^/  /' || true

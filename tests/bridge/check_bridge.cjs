@@ -13,6 +13,9 @@
 //       subscriptions, binary data, deep nesting), expects one error status for each and the
 //       connection still streaming; a handshake without the subprotocol is refused; a message
 //       over 64 KiB closes the connection.
+//   node check_bridge.cjs watch URL SECONDS PREFIX
+//       subscribes to the channels whose topic starts with PREFIX ("foxglove/": what a 3D
+//       panel shows), decodes everything for SECONDS and reports the counts.
 //   node check_bridge.cjs slow URL SECONDS
 //       one client subscribes to everything and stops reading; another reads SimStatus; after
 //       SECONDS reports what the second received.
@@ -217,6 +220,25 @@ async function hostile(url) {
   console.log(JSON.stringify({ errors, oversizeCloseCode: code, receivedWhileHostile: received }));
 }
 
+async function watch(url, seconds, prefix) {
+  const c = connect(url);
+  await waitFor("advertise", () => c.channels.length > 0);
+  const subs = new Map();
+  const counts = {};
+  c.client.on("message", ({ subscriptionId, data }) => {
+    const e = subs.get(subscriptionId);
+    e.reader.readMessage(new Uint8Array(data.buffer, data.byteOffset, data.byteLength));
+    counts[e.topic] = (counts[e.topic] || 0) + 1;
+  });
+  for (const ch of c.channels)
+    if (ch.topic.startsWith(prefix))
+      subs.set(c.client.subscribe(ch.id), { topic: ch.topic, reader: new MessageReader(ch.schemaName, parseIDL(ch.schema)) });
+  if (subs.size === 0) fail(`no channel starts with ${prefix}`);
+  await sleep(seconds * 1000);
+  c.client.close();
+  console.log(JSON.stringify({ counts }));
+}
+
 async function slow(url, seconds) {
   // The stalled client: subscribes to everything, then never reads again.
   const a = connect(url);
@@ -245,5 +267,6 @@ const [mode, url, a1, a2] = process.argv.slice(2);
 const run = mode === "subscribe" ? subscribeAll(url, Number(a1), Number(a2))
           : mode === "hostile" ? hostile(url)
           : mode === "slow" ? slow(url, Number(a1))
+          : mode === "watch" ? watch(url, Number(a1), a2)
           : Promise.reject(new Error(`unknown mode ${mode}`));
 run.then(() => process.exit(0)).catch((e) => fail(e.stack || String(e)));
