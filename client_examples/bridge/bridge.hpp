@@ -7,6 +7,11 @@
 // network thread (asio, websocketpp) owns the connections and writes each message to every
 // connection subscribed to its channel.
 //
+// A topic's DDS reader exists only while a client needs it (subscribed to it, or to a derived
+// channel made from it; closed 3 s after the last one leaves): every reader costs the server a
+// send per write, so an idle bridge costs it nothing but the latched topics (BodyTopology,
+// SceneInfo: read always, kept per instance and sent to each new subscriber first).
+//
 // A slow client never slows anything else: the bridge is one more DDS subscriber (best-effort
 // readers for the streams; the server's writers do not wait for it), the DDS thread never waits
 // for the network thread (a batch that would exceed `backlog_bytes` of work not yet handled is
@@ -85,7 +90,7 @@ class Bridge {
   /// One thread calls it in a loop.
   void poll(dds_duration_t timeout);
 
-  /// A copy of the counts (any thread).
+  /// A copy of the counts (the thread that calls poll()).
   BridgeStats stats();
 
   /// Closes every connection and stops the network thread. Idempotent; the destructor calls it.

@@ -100,7 +100,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 1000.0));
   app.add_flag("--no-scene-masses", no_masses, "Leave the masses (spheres) out of foxglove/bodies");
   app.add_option("--force-scale", opt.scene_options.force_scale_m_per_n,
-                 "Length of the tool force arrow per newton [m/N] (default 0.02)")
+                 "Length of the tool force arrow per newton [m/N] (default 0.05)")
       ->check(CLI::Range(1e-6, 10.0));
   app.add_option("--client-buffer", client_buffer_mib,
                  "MiB a connection may have unsent before its messages are dropped (default 8)")

@@ -21,3 +21,9 @@ target_include_directories(kudaku_foxglove PUBLIC ${PROJECT_SOURCE_DIR}/client_e
                            PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(kudaku_foxglove PUBLIC kudaku_dds kudaku_idl)
 target_compile_features(kudaku_foxglove PUBLIC cxx_std_20)
+
+# Pictures of the derived channels from a recording, drawn by kudaku_render (docs/foxglove.md).
+add_library(kudaku_foxglove_picture STATIC scene_picture.cpp)
+target_link_libraries(kudaku_foxglove_picture PUBLIC kudaku_foxglove kudaku_render kudaku_mcap)
+add_executable(kudaku-scene-png scene_png.cpp)
+target_link_libraries(kudaku-scene-png PRIVATE kudaku_foxglove_picture CLI11::CLI11)

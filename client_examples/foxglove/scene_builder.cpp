@@ -10,14 +10,6 @@ namespace kudaku::foxglove {
 
 namespace {
 
-// The colours of kudaku-view and server/render (docs/viewer.md), opaque.
-constexpr Color kElasticColor{0.0, 0.78, 0.82, 1.0};
-constexpr Color kYieldedColor{0.92, 0.12, 0.10, 1.0};
-constexpr Color kToolSpringColor{0.70, 0.70, 0.76, 1.0};
-constexpr Color kMassColor{0.85, 0.87, 0.90, 1.0};
-constexpr Color kToolMassColor{0.95, 0.75, 0.30, 1.0};
-constexpr Color kForceColor{1.0, 0.85, 0.10, 1.0};
-
 // Larger lattices than this are refused as implausible (a hostile topology must not make the
 // builder allocate without bound).
 constexpr std::uint32_t kMaxMasses = 10'000'000;

@@ -50,6 +50,14 @@ inline constexpr std::array<SceneChannelInfo, kSceneChannelCount> kSceneChannels
     {"foxglove/tf", kFrameTransformSchema},
 }};
 
+/// The colours of the derived messages: kudaku-view's and server/render's (docs/viewer.md).
+inline constexpr Color kElasticColor{0.0, 0.78, 0.82, 1.0};
+inline constexpr Color kYieldedColor{0.92, 0.12, 0.10, 1.0};
+inline constexpr Color kToolSpringColor{0.70, 0.70, 0.76, 1.0};
+inline constexpr Color kMassColor{0.85, 0.87, 0.90, 1.0};
+inline constexpr Color kToolMassColor{0.95, 0.75, 0.30, 1.0};
+inline constexpr Color kForceColor{1.0, 0.85, 0.10, 1.0};
+
 /// The native topics without which there is nothing to draw (the others, ToolFeedback,
 /// ToolInput and SceneInfo, add the tools and the tick length when they are there).
 inline constexpr std::array<const char*, 2> kSceneRequiredTopics = {kudaku_TOPIC_BODY_TOPOLOGY,
@@ -57,10 +65,10 @@ inline constexpr std::array<const char*, 2> kSceneRequiredTopics = {kudaku_TOPIC
 
 struct SceneOptions {
   double rate_hz = 30.0;              ///< frames per second of simulated time; 0: every sample
-  double force_scale_m_per_n = 0.02;  ///< arrow length per newton of tool force
+  double force_scale_m_per_n = 0.05;  ///< arrow length per newton of tool force
   bool masses = true;                 ///< masses as spheres (false: springs only)
   double line_width_px = 2.0;         ///< spring lines, screen pixels
-  double mass_diameter_spacings = 0.2;  ///< sphere diameter, in lattice spacings
+  double mass_diameter_spacings = 0.15;  ///< sphere diameter, in lattice spacings
   std::string world_frame = "world";
 };
 

@@ -181,7 +181,7 @@ int main(int argc, char** argv) {
   app.add_flag("--no-scene-masses", no_masses,
                "Leave the masses (spheres) out of foxglove/bodies: about a third of its bytes");
   app.add_option("--force-scale", scene.options.force_scale_m_per_n,
-                 "Length of the tool force arrow per newton [m/N] (default 0.02)")
+                 "Length of the tool force arrow per newton [m/N] (default 0.05)")
       ->check(CLI::Range(1e-6, 10.0));
   kudaku::client::add_dds_options(app, dds);
   CLI11_PARSE(app, argc, argv);

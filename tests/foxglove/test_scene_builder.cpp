@@ -138,12 +138,12 @@ TEST(SceneBuilder, StatesDrawTheBodyOfTheirTopology) {
   EXPECT_LT(e.lines[0].color.r, 0.1);  // cyan
   EXPECT_TRUE(e.lines[0].scale_invariant);
 
-  // Masses as spheres, at the float positions exactly, 0.2 spacings wide.
+  // Masses as spheres, at the float positions exactly, 0.15 spacings wide.
   ASSERT_EQ(e.spheres.size(), 5u);
   for (std::uint32_t i = 0; i < 5; ++i) {
     EXPECT_EQ(e.spheres[i].pose.position.x, double{body.positions[i].x});
     EXPECT_EQ(e.spheres[i].pose.position.z, double{body.positions[i].z});
-    EXPECT_DOUBLE_EQ(e.spheres[i].size.x, 0.002);
+    EXPECT_DOUBLE_EQ(e.spheres[i].size.x, 0.0015);
   }
   EXPECT_EQ(b.stats().messages[0], 1u);
   EXPECT_EQ(b.stats().states_unmatched, 1u);
@@ -316,7 +316,7 @@ TEST(SceneBuilder, ToolForceIsAnArrowFromTheToolCentroid) {
     EXPECT_NEAR(a.pose.position.y, 0.5, 1e-7);
     EXPECT_NEAR(a.pose.position.z, 0.5, 1e-7);
     const double mag = std::sqrt(f.x * f.x + f.y * f.y + f.z * f.z);
-    EXPECT_NEAR(a.shaft_length + a.head_length, 0.02 * mag, 1e-12);
+    EXPECT_NEAR(a.shaft_length + a.head_length, 0.05 * mag, 1e-12);
     const Vector3 dir = rotate(a.pose.orientation, {1, 0, 0});
     EXPECT_NEAR(dir.x, f.x / mag, 1e-12);
     EXPECT_NEAR(dir.y, f.y / mag, 1e-12);
@@ -366,6 +366,29 @@ TEST(SceneBuilder, ToolInputIsAFrameTransformInFoxgloveQuaternionOrder) {
   for (double& q : in.orientation) q = 0;
   EXPECT_TRUE(feed(b, kudaku_TOPIC_TOOL_INPUT, encode_sample(in)).empty());
   EXPECT_EQ(b.stats().nonfinite, 2u);
+}
+
+TEST(SceneBuilder, UnwantedChannelsAreNotBuiltButTheirStateIsKept) {
+  SceneBuilder b;
+  RowBody tool(2, 3, true);
+  feed(b, kudaku_TOPIC_BODY_TOPOLOGY, tool.topology());
+  b.set_wanted(SceneChannel::kBodies, false);
+  b.set_wanted(SceneChannel::kTools, false);
+  bool kept = false;
+  EXPECT_TRUE(feed(b, kudaku_TOPIC_BODY_STATE, tool.state(0), kT0, &kept).empty());
+  EXPECT_TRUE(kept) << "the thinning still decides (kudaku-bridge forwards the native sample)";
+  EXPECT_TRUE(feed(b, kudaku_TOPIC_BODY_STATE, tool.state(1), kT0, &kept).empty());
+  EXPECT_FALSE(kept);
+  EXPECT_TRUE(feed(b, kudaku_TOPIC_TOOL_FEEDBACK, encode_sample(feedback(0, 0, 0, 1))).empty());
+  // Wanted again: the next frame's messages come, the arrow from the centroid kept meanwhile.
+  b.set_wanted(SceneChannel::kBodies, true);
+  b.set_wanted(SceneChannel::kTools, true);
+  EXPECT_EQ(feed(b, kudaku_TOPIC_BODY_STATE, tool.state(40)).size(), 1u);
+  const auto out = feed(b, kudaku_TOPIC_TOOL_FEEDBACK, encode_sample(feedback(40, 0, 0, 1)));
+  ASSERT_EQ(out.size(), 1u);
+  const SceneUpdate u = decode_update(out[0]);
+  ASSERT_EQ(u.entities[0].arrows.size(), 1u);
+  EXPECT_NEAR(u.entities[0].arrows[0].pose.position.x, 0.01, 1e-7);
 }
 
 TEST(SceneBuilder, OptionsAreValidatedWithTheirRange) {

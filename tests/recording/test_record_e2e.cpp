@@ -334,7 +334,7 @@ TEST(RecordE2e, ReadmeRecordingShowsTheSceneInFoxgloveSchemas) {
     EXPECT_EQ(decoded["counts"].value(topic, 0L), line.messages) << topic;
 
   // The derived channels against Foxglove's published definitions and the native topics.
-  out = node_run(KUDAKU_CHECK_FOXGLOVE_JS, {file, "30", "0.02"}, rc);
+  out = node_run(KUDAKU_CHECK_FOXGLOVE_JS, {file, "30", "0.05"}, rc);
   std::printf("%s", out.c_str());
   ASSERT_EQ(rc, 0) << out;
   const auto report = nlohmann::json::parse(out.substr(out.find('{')));
