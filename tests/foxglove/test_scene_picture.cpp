@@ -8,8 +8,10 @@
 #include "recorder/mcap_writer.hpp"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <filesystem>
+#include <fstream>
 
 namespace kudaku::foxglove {
 namespace {
@@ -133,6 +135,21 @@ TEST(ScenePicture, PrimitivesAreDrawnInTheirColoursWhereTheCameraPutsThem) {
   EXPECT_TRUE(near(pixel_at({0, 0.04, 0}), white)) << std::hex << pixel_at({0, 0.04, 0});
   EXPECT_TRUE(near(pixel_at({0, -0.04, 0.02}), gold)) << std::hex << pixel_at({0, -0.04, 0.02});
   EXPECT_FALSE(near(pixel_at({0, 0.02, 0.03}), red)) << "background between them";
+}
+
+// The saved layout (config/foxglove/kudaku-layout.json, docs/foxglove.md) shows the derived
+// channels by their names and follows the frame they are in.
+TEST(FoxgloveLayout, ShowsEveryDerivedChannelInTheWorldFrame) {
+  std::ifstream in(std::string(KUDAKU_SOURCE_DIR) + "/config/foxglove/kudaku-layout.json");
+  ASSERT_TRUE(in.good());
+  const auto layout = nlohmann::json::parse(in);
+  const std::string panel = layout.at("layout");
+  const auto& three_d = layout.at("configById").at(panel);
+  EXPECT_EQ(panel.rfind("3D!", 0), 0u) << "a 3D panel";
+  EXPECT_EQ(three_d.at("followTf"), SceneOptions{}.world_frame);
+  EXPECT_EQ(three_d.at("topics").size(), kSceneChannelCount);
+  for (const auto& c : kSceneChannels)
+    EXPECT_TRUE(three_d.at("topics").at(c.topic).at("visible").get<bool>()) << c.topic;
 }
 
 }  // namespace
