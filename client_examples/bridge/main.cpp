@@ -126,6 +126,12 @@ int main(int argc, char** argv) {
                 opt.address.c_str(), static_cast<unsigned>(bridge.port()), dds.domain_id,
                 session->config_source.c_str(), bridge.channels().size(),
                 opt.scene ? ", scene included" : "");
+    if (opt.address != "127.0.0.1" && opt.address != "::1" && opt.address != "localhost")
+      std::fprintf(stderr,
+                   "kudaku-bridge: listening on %s, not loopback: anyone who can reach this port "
+                   "can watch the session (an SSH tunnel to 127.0.0.1 is the safer way; "
+                   "docs/foxglove.md)\n",
+                   opt.address.c_str());
     std::fflush(stdout);
 
     const bool live = !quiet && isatty(STDERR_FILENO) == 1;
