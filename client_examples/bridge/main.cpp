@@ -98,7 +98,8 @@ int main(int argc, char** argv) {
                  "Frames per second of simulated time of BodyState (native and derived) and of "
                  "the derived tool channels; 0: every sample (default 30)")
       ->check(CLI::Range(0.0, 1000.0));
-  app.add_flag("--no-scene-masses", no_masses, "Leave the masses (spheres) out of foxglove/bodies");
+  app.add_flag("--no-scene-masses", no_masses,
+               "Leave the masses (spheres) out of foxglove/bodies: about two thirds of its bytes");
   app.add_option("--force-scale", opt.scene_options.force_scale_m_per_n,
                  "Length of the tool force arrow per newton [m/N] (default 0.05)")
       ->check(CLI::Range(1e-6, 10.0));

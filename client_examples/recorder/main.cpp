@@ -179,7 +179,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 1000.0));
   bool no_masses = false;
   app.add_flag("--no-scene-masses", no_masses,
-               "Leave the masses (spheres) out of foxglove/bodies: about a third of its bytes");
+               "Leave the masses (spheres) out of foxglove/bodies: about two thirds of its bytes");
   app.add_option("--force-scale", scene.options.force_scale_m_per_n,
                  "Length of the tool force arrow per newton [m/N] (default 0.05)")
       ->check(CLI::Range(1e-6, 10.0));
