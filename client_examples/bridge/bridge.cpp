@@ -192,7 +192,8 @@ struct Bridge::Impl {
       if (before.count(sub) != 0) continue;
       const auto l = latched.find(channel);
       if (l == latched.end()) continue;
-      for (const auto& [key, m] : l->second) send_data(id, s, sub, m.log_time_ns, m.bytes.data(), m.bytes.size());
+      for (const auto& [key, m] : l->second)
+        send_data(id, s, sub, m.log_time_ns, m.bytes.data(), m.bytes.size());
     }
     publish_client(s);
   }

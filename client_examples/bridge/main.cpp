@@ -163,7 +163,8 @@ int main(int argc, char** argv) {
     const double seconds = static_cast<double>(kudaku::client::monotonic_ns() - start) * 1e-9;
     const auto stats = bridge.stats();
     print_summary(stats, seconds);
-    if (!json_path.empty() && !kudaku::client::write_summary(json_path, to_json(stats, seconds).dump(2) + "\n"))
+    if (!json_path.empty() &&
+        !kudaku::client::write_summary(json_path, to_json(stats, seconds).dump(2) + "\n"))
       return 1;
     return 0;
   } catch (const std::exception& e) {

@@ -27,7 +27,8 @@ struct Channel {
 
 enum class StatusLevel : int { kInfo = 0, kWarning = 1, kError = 2 };
 
-std::string server_info_json(std::string_view name, const std::map<std::string, std::string>& metadata,
+std::string server_info_json(std::string_view name,
+                             const std::map<std::string, std::string>& metadata,
                              std::string_view session_id);
 std::string advertise_json(const std::vector<Channel>& channels);
 /// `id` (optional, "" for none) lets a later status with the same id replace it.

@@ -185,7 +185,8 @@ std::size_t skip_others(CdrReader& r, int kind) {
   // kind: 0 cubes, 1 cylinders, 2 triangles, 3 texts, 4 models
   static constexpr std::size_t kMin[5] = {kPoseBytes + kVectorBytes + kColorBytes,
                                           kPoseBytes + kVectorBytes + 16 + kColorBytes,
-                                          kPoseBytes + 4 + kColorBytes + 8, kPoseBytes + 15 + kColorBytes,
+                                          kPoseBytes + 4 + kColorBytes + 8,
+                                          kPoseBytes + 15 + kColorBytes,
                                           kPoseBytes + kVectorBytes + kColorBytes + 13};
   static constexpr const char* kName[5] = {"cubes", "cylinders", "triangles", "texts", "models"};
   const std::size_t n = r.count(kMin[kind], kName[kind]);

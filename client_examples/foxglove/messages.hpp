@@ -126,7 +126,7 @@ void encode(const FrameTransform& m, std::vector<std::uint8_t>& out);
 
 /// Decodes CDR (as encode() writes it, or any plain little-endian CDR of the type) into `m`.
 /// Every length is checked against the buffer; on malformed input returns false with the
-/// reason in `error`. Trailing bytes after the message are refused too.
+/// reason in `error`. More than 7 bytes after the message (more than padding) are refused too.
 bool decode(std::span<const std::uint8_t> bytes, SceneUpdate& m, std::string& error);
 bool decode(std::span<const std::uint8_t> bytes, FrameTransform& m, std::string& error);
 

@@ -86,7 +86,8 @@ struct DerivedMessage {
 /// What became of the inputs, for summaries and tests.
 struct SceneStats {
   std::uint64_t undecodable = 0;      ///< samples that did not decode (malformed CDR)
-  std::uint64_t states_unmatched = 0; ///< BodyState without a topology of its generation, or of other sizes
+  /// BodyState without a topology of its generation, or of other sizes than it
+  std::uint64_t states_unmatched = 0;
   std::uint64_t states_thinned = 0;   ///< BodyState dropped by the rate
   std::uint64_t topologies_refused = 0;  ///< BodyTopology of more than 10 million masses
   std::uint64_t springs_dropped = 0;  ///< topology springs naming a mass out of range

@@ -78,7 +78,8 @@ render::ScenePrimitives primitives(const SceneAt& scene) {
       };
       auto segment = [&](std::size_t a, std::size_t b) {
         const Point3 *pa = point(a), *pb = point(b);
-        if (pa && pb) p.segments.push_back({in_frame(line.pose, *pa), in_frame(line.pose, *pb), colour(a)});
+        if (pa && pb)
+          p.segments.push_back({in_frame(line.pose, *pa), in_frame(line.pose, *pb), colour(a)});
       };
       if (line.type == LineType::kLineList) {
         for (std::size_t k = 0; k + 1 < n; k += 2) segment(k, k + 1);
@@ -88,7 +89,8 @@ render::ScenePrimitives primitives(const SceneAt& scene) {
       }
     }
     for (const auto& s : e.spheres)
-      p.spheres.push_back({vec(s.pose.position), rgb(s.color), (s.size.x + s.size.y + s.size.z) / 3});
+      p.spheres.push_back(
+          {vec(s.pose.position), rgb(s.color), (s.size.x + s.size.y + s.size.z) / 3});
     for (const auto& a : e.arrows) {
       const double length = a.shaft_length + a.head_length;
       p.arrows.push_back({vec(a.pose.position), in_frame(a.pose, {length, 0, 0}), rgb(a.color),

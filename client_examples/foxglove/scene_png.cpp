@@ -21,8 +21,10 @@ int main(int argc, char** argv) {
   app.add_option("recording", input, "MCAP file written by kudaku-record")->required();
   app.add_option("-o,--output", output, "PNG file to write")->required();
   app.add_option("--at", at_s, "Seconds after the recording's first message (default: the end)");
-  app.add_option("--width", o.width, "Image width [px] (default 960)")->check(CLI::Range(16, 8192));
-  app.add_option("--height", o.height, "Image height [px] (default 640)")->check(CLI::Range(16, 8192));
+  app.add_option("--width", o.width, "Image width [px] (default 960)")
+      ->check(CLI::Range(16, 8192));
+  app.add_option("--height", o.height, "Image height [px] (default 640)")
+      ->check(CLI::Range(16, 8192));
   app.add_option("--azimuth", o.camera.azimuth_deg, "Camera azimuth [deg] about z (default 35)");
   app.add_option("--elevation", o.camera.elevation_deg, "Camera elevation [deg] (default 25)")
       ->check(CLI::Range(-90.0, 90.0));

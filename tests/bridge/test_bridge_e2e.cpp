@@ -67,7 +67,8 @@ struct Session {
                                   "--dds-config", cfg, "--json", tmp_path(name + "-bridge.json")};
     b.insert(b.end(), bridge_args.begin(), bridge_args.end());
     // Old output would show an old port: start from nothing.
-    for (const char* f : {"-bridge.json", "-bridge.out", "-bridge.err"}) fs::remove(tmp_path(name + f));
+    for (const char* f : {"-bridge.json", "-bridge.out", "-bridge.err"})
+      fs::remove(tmp_path(name + f));
     bridge = std::make_unique<Child>(b, tmp_path(name + "-bridge.out"),
                                      tmp_path(name + "-bridge.err"));
     tool = std::make_unique<Child>(

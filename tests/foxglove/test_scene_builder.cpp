@@ -301,7 +301,8 @@ TEST(SceneBuilder, ToolForceIsAnArrowFromTheToolCentroid) {
   for (const Vector3 f : {Vector3{0, 0, 2}, Vector3{-1.5, 0, 0}, Vector3{0.3, -0.4, 1.2}}) {
     static std::uint64_t tick = 0;
     tick += 100;
-    const auto out = feed(b, kudaku_TOPIC_TOOL_FEEDBACK, encode_sample(feedback(tick, f.x, f.y, f.z)));
+    const auto out =
+        feed(b, kudaku_TOPIC_TOOL_FEEDBACK, encode_sample(feedback(tick, f.x, f.y, f.z)));
     ASSERT_EQ(out.size(), 1u);
     EXPECT_EQ(out[0].channel, SceneChannel::kTools);
     const SceneUpdate u = decode_update(out[0]);

@@ -128,7 +128,8 @@ TEST(ScenePicture, PrimitivesAreDrawnInTheirColoursWhereTheCameraPutsThem) {
   };
   auto near = [](std::uint32_t got, const render::Rgb& c) {
     const int r = (got >> 16) & 0xff, g = (got >> 8) & 0xff, b = got & 0xff;
-    return std::abs(r - c.r * 255) < 30 && std::abs(g - c.g * 255) < 30 && std::abs(b - c.b * 255) < 30;
+    return std::abs(r - c.r * 255) < 30 && std::abs(g - c.g * 255) < 30 &&
+           std::abs(b - c.b * 255) < 30;
   };
   // The segment runs along x, seen end on: its pixel is at the image centre.
   EXPECT_TRUE(near(pixel_at({0, 0, 0}), red)) << std::hex << pixel_at({0, 0, 0});

@@ -58,11 +58,11 @@ inline void ensure_node_packages(const std::string& npm, const std::string& pref
   std::string specs;
   for (const auto& p : packages) specs += " " + shell_quote(p.name + "@" + p.version);
   std::string out;
-  const int rc =
-      run_command(npm + " install --prefix " + shell_quote(prefix) + " --no-audit --no-fund" + specs,
-                  out);
+  const int rc = run_command(
+      npm + " install --prefix " + shell_quote(prefix) + " --no-audit --no-fund" + specs, out);
   ASSERT_EQ(rc, 0) << "npm install failed (is the npm registry reachable?):\n" << out;
-  for (const auto& p : packages) ASSERT_TRUE(installed(p)) << p.name << "@" << p.version << ": " << out;
+  for (const auto& p : packages)
+    ASSERT_TRUE(installed(p)) << p.name << "@" << p.version << ": " << out;
 }
 
 }  // namespace kudaku::test
