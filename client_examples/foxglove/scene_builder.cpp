@@ -169,11 +169,10 @@ bool SceneBuilder::on_sample(std::string_view topic, std::span<const std::uint8_
       const bool had_scene = s.have_generation;
       s.have_generation = true;
       s.generation = t.generation;
+      // The tools' state stays: their streams go on across a reset (ticks restarting is a new
+      // frame for admit()), and the commanded position keeps the arrow in place meanwhile.
       s.bodies.clear();
       s.kept_states.clear();
-      s.kept_feedback.clear();
-      s.kept_inputs.clear();
-      s.tool_targets.clear();
       ++stats_.generations;
       if (had_scene) {
         SceneUpdate clear;
@@ -268,7 +267,7 @@ bool SceneBuilder::on_sample(std::string_view topic, std::span<const std::uint8_
     std::uint32_t counts[3] = {0, 0, 0};
     e.lines.clear();
     for (int kind = 0; kind < 2; ++kind) {
-      const std::uint8_t wanted = kind == 0 ? kudaku_SPRING_ELASTIC : kudaku_SPRING_YIELDED;
+      const std::uint8_t drawn = kind == 0 ? kudaku_SPRING_ELASTIC : kudaku_SPRING_YIELDED;
       LinePrimitive line;
       line.type = LineType::kLineList;
       line.thickness = options_.line_width_px;
@@ -279,7 +278,7 @@ bool SceneBuilder::on_sample(std::string_view topic, std::span<const std::uint8_
         std::uint8_t state = st.spring_state._buffer[b.spring_index[k]];
         if (state > kudaku_SPRING_BROKEN) state = kudaku_SPRING_BROKEN;  // unknown: not drawn
         if (kind == 0) ++counts[state];
-        if (state != wanted) continue;
+        if (state != drawn) continue;
         const std::uint32_t a = b.spring_a[k], c = b.spring_b[k];
         if (!s.position_ok[a] || !s.position_ok[c]) continue;
         for (const std::uint32_t m : {a, c}) {

@@ -13,7 +13,7 @@
 //    BodyState's positions, its two lines the elastic and the yielded springs of BodyTopology
 //    with that state (broken ones absent); bodies are thinned to RATE_HZ of simulated time
 //    (exactly one derived state per frame the native BodyStates cover); each tool arrow is
-//    that tick's ToolFeedback force times FORCE_SCALE; each FrameTransform the pose of a
+//    that tick's ToolFeedback force times FORCE_SCALE (none before the tool's first position); each FrameTransform the pose of a
 //    ToolInput with the same source timestamp.
 // Prints a JSON report; exits 1 on the first failure.
 "use strict";
@@ -74,6 +74,9 @@ async function main() {
   const arrows = [];           // [tick, tool_id, entity]
   const transforms = [];       // [publishTime, FrameTransform]
   let deletions = 0;
+  // Per body or tool: when its position first appeared (a body entity or a transform); before
+  // that a tool's force has no place for its arrow.
+  const firstPosition = new Map();
   for await (const m of reader.readMessages({ topics: Object.keys(expectSchema) })) {
     const topic = channelOf[m.channelId];
     let ours, pkg;
@@ -89,6 +92,8 @@ async function main() {
     if (topic === "foxglove/tf") {
       if (stampNs(pkg.timestamp) !== m.publishTime) fail(`foxglove/tf ${m.sequence}: timestamp is not the publish time`);
       transforms.push([m.publishTime, pkg]);
+      const tool = Number(pkg.child_frame_id.replace(/^tool_/, ""));
+      if (!firstPosition.has(tool)) firstPosition.set(tool, m.logTime);
       continue;
     }
     deletions += pkg.deletions.length;
@@ -99,10 +104,11 @@ async function main() {
         const body = Number(meta(e, "body_id")), tick = BigInt(meta(e, "tick"));
         if (e.id !== `body_${body}`) fail(`body entity id ${e.id} for body ${body}`);
         bodies.set(`${body}/${tick}/${meta(e, "generation")}`, e);
+        if (!firstPosition.has(body)) firstPosition.set(body, m.logTime);
         if (!bodyTicks.has(body)) bodyTicks.set(body, []);
         bodyTicks.get(body).push(tick);
       } else {
-        arrows.push([BigInt(meta(e, "tick")), Number(meta(e, "tool_id")), e]);
+        arrows.push([BigInt(meta(e, "tick")), Number(meta(e, "tool_id")), e, m.logTime]);
       }
     }
   }
@@ -197,12 +203,18 @@ async function main() {
   }
 
   // Tool arrows and frames.
-  let arrowsCompared = 0;
-  for (const [tick, tool, e] of arrows) {
+  let arrowsCompared = 0, arrowsBeforePosition = 0;
+  for (const [tick, tool, e, logTime] of arrows) {
     const f = feedback.get(`${tool}/${tick}`);
     if (!f) continue;
     const mag = Math.hypot(f.force[0], f.force[1], f.force[2]);
     if (Math.abs(Number(meta(e, "force_magnitude_n")) - mag) > 1e-5 * Math.max(1, mag)) fail(`tool ${tool} tick ${tick}: force ${meta(e, "force_magnitude_n")}, feedback ${mag}`);
+    const placed = firstPosition.has(tool) && firstPosition.get(tool) <= logTime;
+    if (!placed) {
+      if (e.arrows.length !== 0) fail(`tool ${tool} tick ${tick}: an arrow before any position of the tool`);
+      ++arrowsBeforePosition;
+      continue;
+    }
     if (mag > 1e-9) {
       if (e.arrows.length !== 1) fail(`tool ${tool} tick ${tick}: force ${mag} N without an arrow`);
       const a = e.arrows[0];
@@ -224,7 +236,7 @@ async function main() {
 
   console.log(JSON.stringify({
     counts, definitions: compared, deletions, statesCompared, springsCompared, springs: counted,
-    framesChecked, arrowsCompared, transformsCompared, dt, rate,
+    framesChecked, arrowsCompared, arrowsBeforePosition, transformsCompared, dt, rate,
   }));
 }
 
