@@ -46,10 +46,10 @@ int run(const std::string& cmd, std::string& out) { return run_command(cmd, out)
 // tree once. No skipping: without them these tests fail.
 void ensure_mcap_core() {
   ::kudaku::test::ensure_node_packages(KUDAKU_NPM, KUDAKU_NODE_PREFIX,
-                             {{"@mcap/core", "2.2.2"},
-                              {"@foxglove/omgidl-parser", "1.1.0"},
-                              {"@foxglove/omgidl-serialization", "1.0.3"},
-                              {"@foxglove/schemas", "2.1.0"}});
+                                       {{"@mcap/core", "2.2.2"},
+                                        {"@foxglove/omgidl-parser", "1.1.0"},
+                                        {"@foxglove/omgidl-serialization", "1.0.3"},
+                                        {"@foxglove/schemas", "2.1.0"}});
 }
 
 int check_with_node(const std::string& file, const std::string& expect_json, std::string& out) {
