@@ -4,8 +4,12 @@
 find_package(spdlog REQUIRED)
 
 add_subdirectory(common)
+# The derived scene channels in Foxglove's schemas (kudaku-record, kudaku-bridge).
+add_subdirectory(foxglove)
 add_subdirectory(tool)
 add_subdirectory(recorder)
+# Live topics and the derived scene channels for Foxglove (websocketpp + asio).
+add_subdirectory(bridge)
 add_subdirectory(replay)
 # Headless PNG snapshots (cairo via kudaku_render; no display needed).
 add_subdirectory(snapshot)
