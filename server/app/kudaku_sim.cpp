@@ -14,6 +14,8 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -46,6 +48,7 @@ struct Options {
   // --snapshot: PNG images of the run.
   std::string snapshot_dir;
   double snapshot_every_s = -1.0;
+  double sample_every_s = -1.0;  // --sample-every: time series in the JSON summary
   std::vector<double> snapshot_at_s;
   std::string snapshot_size = "800x600";
   std::string snapshot_view = "35,25";
@@ -276,6 +279,11 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 8));
   app.add_option("--json", opt.json_path, "write the JSON summary to FILE, or - for stdout");
   app.add_flag("--quiet,-q", opt.quiet, "no progress display and no human summary");
+  app.add_option("--sample-every", opt.sample_every_s,
+                 "add a time series to the JSON summary: every SECONDS of simulated time (and at "
+                 "0), each body's centre of mass and broken / yielded fractions, and the kinetic "
+                 "and elastic energy")
+      ->check(CLI::PositiveNumber);
   app.add_flag("--paths", opt.list_paths, "list the scene paths that --set accepts and exit");
   app.add_option("--commands", opt.commands_path,
                  "feed the per-tick tool poses of a kudaku-server --log-commands FILE into the "
@@ -400,7 +408,14 @@ int main(int argc, char** argv) {
 
   core::WorldOptions world_options;
   world_options.threads = opt.threads;
-  core::World world(scene, world_options);
+  std::unique_ptr<core::World> world_ptr;
+  try {
+    world_ptr = std::make_unique<core::World>(scene, world_options);
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "kudaku-sim: " << opt.scene_path << ": " << e.what() << '\n';
+    return 2;
+  }
+  core::World& world = *world_ptr;
   for (const CommandLog::Entry& e : command_log.entries) {
     if (e.tool >= world.model().tools.size()) {
       std::cerr << "kudaku-sim: " << opt.commands_path << ": tool " << e.tool
@@ -450,8 +465,30 @@ int main(int argc, char** argv) {
   bool non_finite = false;
   double cg_sum = 0;
   int cg_max = 0;
-  std::uint64_t contacts = 0, overflow = 0;
+  std::uint64_t contacts = 0, overflow = 0, list_builds = 0;
   core::StepProfile phase_sum;
+  // --sample-every: the time series.
+  const std::uint64_t sample_every =
+      opt.sample_every_s > 0.0
+          ? std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(opt.sample_every_s / scene.dt_s)))
+          : 0;
+  nlohmann::json samples = nlohmann::json::array();
+  auto take_sample = [&] {
+    nlohmann::json bodies = nlohmann::json::array();
+    for (core::Index b = 0; b < world.model().bodies.size(); ++b) {
+      const core::BodyStats st = world.body_stats(b);
+      bodies.push_back({{"center_of_mass_m", {st.center_of_mass_m.x(), st.center_of_mass_m.y(),
+                                              st.center_of_mass_m.z()}},
+                        {"broken_fraction", st.broken_fraction},
+                        {"yielded_fraction", st.yielded_fraction},
+                        {"largest_fragment_share", st.largest_fragment_share}});
+    }
+    samples.push_back({{"t_s", static_cast<double>(world.state().tick) * scene.dt_s},
+                       {"kinetic_j", world.kinetic_energy_j()},
+                       {"elastic_j", world.elastic_energy_j()},
+                       {"bodies", bodies}});
+  };
+  if (sample_every) take_sample();
   for (std::uint64_t k = 0; k < steps && !g_interrupted.load(); ++k) {
     for (; next_command < command_log.entries.size() && command_log.entries[next_command].tick <= k;
          ++next_command) {
@@ -472,6 +509,8 @@ int main(int argc, char** argv) {
     phase_sum.plasticity_us += p.plasticity_us;
     phase_sum.fragments_us += p.fragments_us;
     overflow += p.contact_overflow;
+    list_builds += p.contact_list_builds;
+    if (sample_every && world.state().tick % sample_every == 0) take_sample();
     if (snapshots) take_snapshots();
     if (!world.all_finite()) {
       non_finite = true;
@@ -510,13 +549,25 @@ int main(int argc, char** argv) {
                         {"contact", phase_sum.contact_us / nd},
                         {"plasticity", phase_sum.plasticity_us / nd},
                         {"fragments", phase_sum.fragments_us / nd}};
+  const core::Model& model = world.model();
+  j["integrator"] = std::string(core::integrator_name(model.integrator));
+  j["substeps"] = model.substeps;
+  j["stability"] = {{"omega_max_rad_per_s", model.stability.omega_max_rad_per_s},
+                    {"damping_max_per_s", model.stability.damping_max_per_s},
+                    {"substep_limit_s", model.stability.substep_limit_s},
+                    {"substeps_stable", model.stability.substeps_stable},
+                    {"substep_max_s", model.stability.substep_max_s},
+                    {"substeps_required", model.stability.substeps_required},
+                    {"safety", scene.solver.substep_safety}};
   j["cg_iterations"] = {{"mean", done ? cg_sum / done : 0.0}, {"max", cg_max}};
+  j["contact_list_builds"] = list_builds;
   j["contacts"] = contacts;
   j["contact_overflow"] = overflow;
   j["state_hash"] = hash;
   j["finite"] = !non_finite;
   j["interrupted"] = g_interrupted.load();
   if (snapshots) j["snapshots"] = snap_files;
+  if (sample_every) j["samples"] = samples;
   j["bodies"] = nlohmann::json::array();
   for (core::Index b = 0; b < world.model().bodies.size(); ++b) {
     const core::BodyStats st = world.body_stats(b);
@@ -528,6 +579,8 @@ int main(int argc, char** argv) {
                            {"fragments", st.fragments},
                            {"debris", st.debris},
                            {"largest_fragment_share", st.largest_fragment_share},
+                           {"shape_change", st.shape_change},
+                           {"shape_change_m", st.shape_change_m},
                            {"class", std::string(core::outcome_name(st.outcome))},
                            {"center_of_mass_m", vec(st.center_of_mass_m)},
                            {"velocity_m_per_s", vec(st.velocity_m_per_s)},
@@ -540,8 +593,17 @@ int main(int argc, char** argv) {
     std::fprintf(out, "%s: %llu steps of %.3g ms (%.3f s simulated) in %.2f s wall%s\n",
                  scene.name.c_str(), static_cast<unsigned long long>(done), scene.dt_s * 1e3,
                  done * scene.dt_s, wall_s, g_interrupted.load() ? " (interrupted)" : "");
-    std::fprintf(out, "  step time: p50 %.1f us, p99 %.1f us, max %.1f us; CG %.1f iterations/step\n",
-                 pct.p50, pct.p99, pct.max, done ? cg_sum / done : 0.0);
+    if (model.integrator == core::Integrator::kSymplectic) {
+      std::fprintf(out,
+                   "  symplectic Euler, %d substeps per step (stability limit %d, bound at safety %g: %d)\n",
+                   model.substeps, model.stability.substeps_stable, scene.solver.substep_safety,
+                   model.stability.substeps_required);
+      std::fprintf(out, "  step time: p50 %.1f us, p99 %.1f us, max %.1f us\n", pct.p50, pct.p99,
+                   pct.max);
+    } else {
+      std::fprintf(out, "  implicit Euler; step time: p50 %.1f us, p99 %.1f us, max %.1f us; CG %.1f iterations/step\n",
+                   pct.p50, pct.p99, pct.max, done ? cg_sum / done : 0.0);
+    }
     std::fprintf(out,
                  "  phases (mean): forces %.1f, solve %.1f, integrate %.1f, contact %.1f, "
                  "plasticity %.1f, fragments %.1f us\n",

@@ -8,27 +8,15 @@
 
 namespace kudaku {
 
-namespace {
-
-template <typename T>
-void update(XXH3_state_t* st, const std::vector<T>& v) {
-  if (!v.empty()) XXH3_64bits_update(st, v.data(), v.size() * sizeof(T));
-}
-
-}  // namespace
-
 std::uint64_t state_hash(const core::State& s) {
-  // A streaming state on the stack: no allocation, so the 1 kHz loop may call it.
+  // A streaming state on the stack: no allocation, so the 1 kHz loop may call it. Every field of
+  // core::KUDAKU_STATE_FIELDS, in list order: all that influences the next step.
   XXH3_state_t st;
   XXH3_64bits_reset(&st);
-  XXH3_64bits_update(&st, &s.tick, sizeof(s.tick));
-  static_assert(sizeof(core::Vec3) == 3 * sizeof(double), "Vec3 must be packed");
-  update(&st, s.position_m);
-  update(&st, s.velocity_m_per_s);
-  update(&st, s.spring_yield_ratio);
-  update(&st, s.spring_plastic_m);
-  update(&st, s.spring_connected);
-  update(&st, s.spring_loading);
+  core::for_each_state_field(s, [&st](const core::StateField&, const auto& value) {
+    const auto bytes = core::state_field_bytes(value);
+    if (!bytes.empty()) XXH3_64bits_update(&st, bytes.data(), bytes.size());
+  });
   return XXH3_64bits_digest(&st);
 }
 

@@ -1,6 +1,7 @@
-// A 64-bit hash of a world's state: the tick, positions, velocities and every spring's state.
-// The server publishes it every tick and the offline runner prints it, so equal hashes mean
-// bit-identical simulations.
+// A 64-bit hash (XXH3) of a world's state: every field of core::KUDAKU_STATE_FIELDS
+// (core/state.hpp), in list order, so everything that influences the next step. The server
+// publishes it every tick and the offline runner prints it, so equal hashes mean bit-identical
+// simulations.
 #pragma once
 
 #include <cstdint>

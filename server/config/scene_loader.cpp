@@ -615,6 +615,11 @@ constexpr IntRange kMaxPairs{1, 64};
 constexpr IntRange kMaxIterations{1, 100000};
 constexpr Range kTolerance = Range::open(0, 1);
 constexpr Range kShare = Range::closed(0, 1);
+constexpr Range kShapeChange = Range::closed(0, 10);
+constexpr IntRange kSubsteps{0, 1000};  // 0: from the stability bound
+constexpr IntRange kMaxSubsteps{1, 1000};
+constexpr Range kSubstepSafety = Range::open_closed(0, 1);
+constexpr Range kSkinRatio = Range::closed(0, 2);
 constexpr Range kMass = Range::open_closed(0, 1000);
 constexpr Range kK1 = Range::open_closed(0, 1e9);
 constexpr Range kK2 = Range::closed(0, 1e9);  // and at most k1
@@ -844,8 +849,20 @@ core::BodyDesc read_body(const Field& f, const NamedMaterials& materials) {
     b.angular_velocity_rad_per_s = to_vec3(v.vec3(kAny, "rad/s"));
   }
   if (const Field v = m.get("drive"); v.present()) {
-    const MapFields drive = v.map({"handle_fraction", "velocity", "duration"});
-    drive.read("handle_fraction", b.drive_handle_fraction, kHandleFraction);
+    const MapFields drive = v.map({"hold", "handle_fraction", "velocity", "duration"});
+    std::string hold = "handle";
+    if (const Field h = drive.get("hold"); h.present()) {
+      hold = h.string();
+      if (hold != "handle" && hold != "center_of_mass") h.fail("must be handle or center_of_mass");
+    }
+    if (hold == "center_of_mass") {
+      if (const Field hf = drive.get("handle_fraction"); hf.present()) {
+        hf.fail("a drive that holds the center_of_mass has no handle_fraction");
+      }
+      b.drive_center_of_mass = true;
+    } else {
+      drive.read("handle_fraction", b.drive_handle_fraction, kHandleFraction);
+    }
     drive.read("duration", b.drive_duration_s, kDriveDuration, "s");
     if (const Field dv = drive.get("velocity"); dv.present()) {
       b.drive_velocity_m_per_s = to_vec3(dv.vec3(kAny, "m/s"));
@@ -857,7 +874,7 @@ core::BodyDesc read_body(const Field& f, const NamedMaterials& materials) {
     tool.read("handle_fraction", b.tool.handle_fraction, kToolHandleFraction);
     tool.read("stiffness", b.tool.stiffness_n_per_m, kToolStiffness, "N/m");
     tool.read("damping", b.tool.damping_ns_per_m, kToolDamping, "N s/m");
-    if (b.drive_handle_fraction > 0.0) {
+    if (b.drive_handle_fraction > 0.0 || b.drive_center_of_mass) {
       v.fail("a body cannot have both a drive and a tool coupling");
     }
   }
@@ -882,28 +899,42 @@ core::SceneDesc read_scene(const Field& root) {
   }
   if (const Field f = m.get("contact"); f.present()) {
     const MapFields contact = f.map({"enabled", "distance_ratio", "max_pairs_per_mass",
-                                     "tool_distance_ratio", "tool_stiffness", "tool_damping"});
+                                     "tool_distance_ratio", "tool_stiffness", "tool_damping",
+                                     "skin_ratio"});
     contact.read("enabled", scene.contact.enabled);
     contact.read("distance_ratio", scene.contact.distance_ratio, kDistanceRatio);
     contact.read("max_pairs_per_mass", scene.contact.max_pairs_per_mass, kMaxPairs);
     contact.read("tool_distance_ratio", scene.contact.tool_distance_ratio, kToolDistanceRatio);
     contact.read("tool_stiffness", scene.contact.tool_stiffness_n_per_m, kToolContactStiffness, "N/m");
     contact.read("tool_damping", scene.contact.tool_damping_ns_per_m, kToolDamping, "N s/m");
+    contact.read("skin_ratio", scene.contact.skin_ratio, kSkinRatio);
   }
   if (const Field f = m.get("solver"); f.present()) {
-    const MapFields solver = f.map({"max_iterations", "tolerance"});
+    const MapFields solver = f.map({"integrator", "substeps", "substep_safety", "max_substeps",
+                                    "max_iterations", "tolerance"});
+    if (const Field in = solver.get("integrator"); in.present()) {
+      const std::string name = in.string();
+      if (name == "symplectic") {
+        scene.solver.integrator = core::Integrator::kSymplectic;
+      } else if (name == "implicit") {
+        scene.solver.integrator = core::Integrator::kImplicit;
+      } else {
+        in.fail("must be symplectic or implicit");
+      }
+    }
+    solver.read("substeps", scene.solver.substeps, kSubsteps);
+    solver.read("substep_safety", scene.solver.substep_safety, kSubstepSafety);
+    solver.read("max_substeps", scene.solver.max_substeps, kMaxSubsteps);
     solver.read("max_iterations", scene.solver.max_iterations, kMaxIterations);
     solver.read("tolerance", scene.solver.tolerance, kTolerance);
   }
   if (const Field f = m.get("classifier"); f.present()) {
     const MapFields c = f.map({"smash_max_largest_share", "disunion_max_largest_share",
-                               "crush_min_yielded", "crush_max_broken",
-                               "stability_max_yielded"});
+                               "crush_min_shape_change", "stability_max_yielded"});
     core::ClassifierDesc& cd = scene.classifier;
     c.read("smash_max_largest_share", cd.smash_max_largest_share, kShare);
     c.read("disunion_max_largest_share", cd.disunion_max_largest_share, kShare);
-    c.read("crush_min_yielded", cd.crush_min_yielded, kShare);
-    c.read("crush_max_broken", cd.crush_max_broken, kShare);
+    c.read("crush_min_shape_change", cd.crush_min_shape_change, kShapeChange);
     c.read("stability_max_yielded", cd.stability_max_yielded, kShare);
     if (cd.smash_max_largest_share > cd.disunion_max_largest_share) {
       const Field smash = c.get("smash_max_largest_share");
@@ -1043,16 +1074,31 @@ std::vector<std::string> scene_paths_help() {
   h.push_back(help_line("contact.tool_stiffness",
                         num(kToolContactStiffness, "N/m", s.contact.tool_stiffness_n_per_m)));
   h.push_back(help_line("contact.tool_damping", num(kToolDamping, "N s/m", s.contact.tool_damping_ns_per_m)));
-  h.push_back(help_line("solver.max_iterations", integer(kMaxIterations, s.solver.max_iterations)));
-  h.push_back(help_line("solver.tolerance", num(kTolerance, "", s.solver.tolerance)));
+  h.push_back(help_line("contact.skin_ratio",
+                        num(kSkinRatio, "", s.contact.skin_ratio) +
+                            "; contact list skin / smallest spacing (cost only, never the result)"));
+  h.push_back(help_line("solver.integrator",
+                        "symplectic|implicit, default " + std::string(core::integrator_name(s.solver.integrator))));
+  h.push_back(help_line("solver.substeps", integer(kSubsteps, s.solver.substeps) +
+                                               "; symplectic substeps per tick, 0: from the stability bound"));
+  h.push_back(help_line("solver.substep_safety",
+                        num(kSubstepSafety, "", s.solver.substep_safety) +
+                            "; symplectic: share of the stability limit a substep uses"));
+  h.push_back(help_line("solver.max_substeps", integer(kMaxSubsteps, s.solver.max_substeps) +
+                                                   "; a scene needing more is refused"));
+  h.push_back(help_line("solver.max_iterations", integer(kMaxIterations, s.solver.max_iterations) +
+                                                     "; implicit: CG iteration cap"));
+  h.push_back(help_line("solver.tolerance", num(kTolerance, "", s.solver.tolerance) +
+                                                "; implicit: CG relative residual"));
   const core::ClassifierDesc& c = s.classifier;
   h.push_back(help_line("classifier.smash_max_largest_share",
                         num(kShare, "", c.smash_max_largest_share) +
                             ", <= disunion_max_largest_share"));
   h.push_back(help_line("classifier.disunion_max_largest_share",
                         num(kShare, "", c.disunion_max_largest_share)));
-  h.push_back(help_line("classifier.crush_min_yielded", num(kShare, "", c.crush_min_yielded)));
-  h.push_back(help_line("classifier.crush_max_broken", num(kShare, "", c.crush_max_broken)));
+  h.push_back(help_line("classifier.crush_min_shape_change",
+                        num(kShapeChange, "", c.crush_min_shape_change) +
+                            "; shape change of the largest piece / body size"));
   h.push_back(help_line("classifier.stability_max_yielded", num(kShare, "", c.stability_max_yielded)));
   // Material keys, for materials.NAME and for a body's inline material alike.
   const auto material_lines = [&](const std::string& prefix) {
@@ -1098,12 +1144,15 @@ std::vector<std::string> scene_paths_help() {
   h.push_back(help_line(body + ".velocity", vec("[m/s]", b.velocity_m_per_s)));
   h.push_back(help_line(body + ".angular_velocity", vec("[rad/s]", b.angular_velocity_rad_per_s) +
                                                         ", about the body origin"));
+  h.push_back(help_line(body + ".drive.hold",
+                        "handle|center_of_mass, default handle; what the drive holds at its velocity"));
   h.push_back(help_line(body + ".drive.handle_fraction",
-                        num(kHandleFraction, "", b.drive_handle_fraction) + ", 0: no drive"));
+                        num(kHandleFraction, "", b.drive_handle_fraction) +
+                            ", 0: no drive; hold: handle only"));
   h.push_back(help_line(body + ".drive.velocity", vec("[m/s]", b.drive_velocity_m_per_s)));
   h.push_back(help_line(body + ".drive.duration",
                         std::string("[s] ") + kDriveDuration.str() +
-                            ", default: held for the whole run"));
+                            ", default: for the whole run"));
   h.push_back(help_line(body + ".tool.handle_fraction",
                         num(kToolHandleFraction, "", b.tool.handle_fraction) +
                             "; the key 'tool' makes the body a haptic tool"));

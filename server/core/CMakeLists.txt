@@ -1,8 +1,21 @@
 # The physics core: Eigen only. No DDS, no logging, no file I/O.
+# One file per phase of the step (core/phases.hpp).
 add_library(kudaku_core STATIC
   classify.cpp
+  contact_broad.cpp
+  contact_narrow.cpp
+  contact_resolve.cpp
+  drives.cpp
+  forces.cpp
+  fragments.cpp
+  integrate_implicit.cpp
+  integrate_symplectic.cpp
   lattice.cpp
+  model_compile.cpp
+  plasticity.cpp
   shape.cpp
+  spring_kernel.cpp
+  tool.cpp
   world.cpp
   worker_pool.cpp)
 target_include_directories(kudaku_core PUBLIC ${PROJECT_SOURCE_DIR}/server)

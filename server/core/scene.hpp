@@ -3,8 +3,10 @@
 #pragma once
 
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "core/shape.hpp"
@@ -35,14 +37,19 @@ struct BodyDesc {
   Quat orientation = Quat::Identity();
   Vec3 velocity_m_per_s = Vec3::Zero();
   Vec3 angular_velocity_rad_per_s = Vec3::Zero();  ///< about the body origin
-  /// A drive holds part of the body (its handle) at a constant velocity, as a hand would: the
-  /// paper's patterns move one body "at a constant speed" into another. The handle is the
-  /// `drive_handle_fraction` of the masses farthest back along the drive velocity (lowest along
-  /// +z when the velocity is zero). 0 means no drive. Handle masses are kinematic: they ignore
-  /// forces, the floor, and act as infinitely heavy in contacts.
+  /// A drive moves the body at a constant velocity (docs/model.md, "Drives"), in one of two ways:
+  /// - handle (drive_handle_fraction > 0): the `drive_handle_fraction` of the masses farthest back
+  ///   along the drive velocity (lowest along +z when it is zero) are held at that velocity, as a
+  ///   hand would hold them. They are kinematic: they ignore forces and the floor, and act as
+  ///   infinitely heavy in contacts.
+  /// - centre of mass (drive_center_of_mass): every substep the same velocity change is added to
+  ///   every mass of the body so that its centre of mass moves at that velocity; no mass is held,
+  ///   so the body deforms, breaks and smashes freely while it is pushed on at a constant speed.
+  /// Neither (the default): the body only has its initial velocity.
   double drive_handle_fraction = 0.0;
+  bool drive_center_of_mass = false;
   Vec3 drive_velocity_m_per_s = Vec3::Zero();
-  /// How long the drive holds the handle [s]; then the whole body is free. Infinite: for good.
+  /// How long the drive acts [s]; then the whole body is free. Infinite: for good.
   double drive_duration_s = std::numeric_limits<double>::infinity();
   ToolCouplingDesc tool;
 };
@@ -57,7 +64,9 @@ struct ContactDesc {
   /// d_c as a ratio of the smallest lattice spacing in the scene; sqrt(3)/3 is the distance from a
   /// tetrahedron face's centroid to its vertices, so a mass cannot slip through a face.
   double distance_ratio = std::sqrt(3.0) / 3.0;
-  /// Capacity of the candidate-pair array, per mass; pairs past it are dropped and counted.
+  /// Capacity of the contact list (pairs within contact distance plus skin), per mass of the scene;
+  /// pairs past it are dropped and counted (StepProfile::contact_overflow), the same ones for any
+  /// thread count.
   int max_pairs_per_mass = 8;
   /// Contacts of a haptic tool's masses are unilateral springs solved implicitly with the body
   /// (docs/model.md, "Tools"), so the device feels a force that grows smoothly with depth.
@@ -67,20 +76,51 @@ struct ContactDesc {
   double tool_distance_ratio = 1.0;
   double tool_stiffness_n_per_m = 500.0;
   double tool_damping_ns_per_m = 0.05;
+  /// The contact list's skin as a ratio of the smallest lattice spacing: the list holds every
+  /// candidate pair within its contact distance plus the skin, and is rebuilt only when a mass
+  /// moved more than half the skin or a spring broke (docs/model.md, "Contact"). It changes the
+  /// cost of a step, never its result.
+  double skin_ratio = 0.5;
+};
+
+/// How the world advances by one tick (docs/model.md, "One step").
+enum class Integrator : std::uint8_t {
+  kSymplectic = 0,  ///< symplectic (semi-implicit) Euler with N substeps per tick
+  kImplicit = 1,    ///< linearized implicit Euler over the whole tick, block-Jacobi CG
 };
 
 struct SolverDesc {
-  int max_iterations = 40;          ///< CG iteration cap: bounds the cost of a step
-  double tolerance = 1e-4;          ///< relative residual at which CG stops early (docs/model.md)
+  Integrator integrator = Integrator::kSymplectic;
+  /// Symplectic: substeps per tick; 0 derives them from the stability bound and the safety share
+  /// (docs/model.md, "Stability bound"). A fixed count below the stability limit is refused.
+  int substeps = 0;
+  /// Symplectic: the share of the stability limit a substep may use, s in h w <= 2 s (with the
+  /// damping term, (h w)^2 + 2 h beta <= 4 s^2). Set by the accuracy study (docs/model.md).
+  double substep_safety = 0.5;
+  /// Symplectic: a scene whose bound needs more substeps than this is refused (bounds the cost).
+  int max_substeps = 64;
+  /// Symplectic, tests only (not a scene key): run a fixed `substeps` even below the bound.
+  bool allow_unstable = false;
+  int max_iterations = 40;          ///< implicit: CG iteration cap, bounds the cost of a step
+  double tolerance = 1e-4;          ///< implicit: relative residual at which CG stops early
 };
 
-/// Thresholds of the outcome classifier (docs/model.md, "Outcome classes").
+std::string_view integrator_name(Integrator i);
+
+/// Thresholds of the outcome classifier (docs/model.md, "Outcome classes"), each read from the
+/// paper's description of its class (its 3.1), not fitted to any map.
 struct ClassifierDesc {
-  double smash_max_largest_share = 0.5;     ///< largest fragment below this share: smash
-  double disunion_max_largest_share = 0.95; ///< below this (and not smash): disunion
-  double crush_min_yielded = 0.5;           ///< yielded fraction at least this ...
-  double crush_max_broken = 0.05;           ///< ... and broken fraction at most this: crush
-  double stability_max_yielded = 0.01;      ///< yielded fraction above this, or any break: crack
+  /// smash, "fragmented into many small pieces": no piece holds half of the masses.
+  double smash_max_largest_share = 0.5;
+  /// disunion, "a large fragment and several small pieces": pieces other than the largest hold at
+  /// least a twentieth of the masses (otherwise the body counts as one piece, maybe with debris).
+  double disunion_max_largest_share = 0.95;
+  /// crush, "the shape collapsed": the piece's shape changed by a tenth of the body's size (RMS
+  /// distance from the initial positions after the best rigid motion, over the initial radius of
+  /// gyration; a sphere flattened by about 12 %). Below it the shape counts as kept (crack, dent).
+  double crush_min_shape_change = 0.1;
+  /// stability, "no spring left the elastic range": the share of yielded springs allowed.
+  double stability_max_yielded = 0.0;
 };
 
 struct SceneDesc {

@@ -72,13 +72,13 @@ dt: 0.0005
 duration: 1.5
 gravity: [0, 0, -9.81]
 floor: {enabled: false, height: -0.25}
-contact: {enabled: false, distance_ratio: 0.5, max_pairs_per_mass: 12}
-solver: {max_iterations: 80, tolerance: 1.0e-6}
+contact: {enabled: false, distance_ratio: 0.5, max_pairs_per_mass: 12, skin_ratio: 0.3}
+solver: {integrator: implicit, substeps: 5, substep_safety: 0.7, max_substeps: 20, max_iterations: 80,
+         tolerance: 1.0e-6}
 classifier:
   smash_max_largest_share: 0.4
   disunion_max_largest_share: 0.8
-  crush_min_yielded: 0.6
-  crush_max_broken: 0.1
+  crush_min_shape_change: 0.2
   stability_max_yielded: 0.02
 materials:
   clay: {mass: 2.0e-4, k1: 50, k2: 0.5, gamma: 0.02, yield_ratio: 1.01, break_ratio: 1.02}
@@ -123,12 +123,16 @@ TEST(ConfigSceneLoader, FullSceneTopLevelValues) {
   EXPECT_FALSE(s.contact.enabled);
   EXPECT_EQ(s.contact.distance_ratio, 0.5);
   EXPECT_EQ(s.contact.max_pairs_per_mass, 12);
+  EXPECT_EQ(s.contact.skin_ratio, 0.3);
+  EXPECT_EQ(s.solver.integrator, core::Integrator::kImplicit);
+  EXPECT_EQ(s.solver.substeps, 5);
+  EXPECT_EQ(s.solver.substep_safety, 0.7);
+  EXPECT_EQ(s.solver.max_substeps, 20);
   EXPECT_EQ(s.solver.max_iterations, 80);
   EXPECT_EQ(s.solver.tolerance, 1e-6);
   EXPECT_EQ(s.classifier.smash_max_largest_share, 0.4);
   EXPECT_EQ(s.classifier.disunion_max_largest_share, 0.8);
-  EXPECT_EQ(s.classifier.crush_min_yielded, 0.6);
-  EXPECT_EQ(s.classifier.crush_max_broken, 0.1);
+  EXPECT_EQ(s.classifier.crush_min_shape_change, 0.2);
   EXPECT_EQ(s.classifier.stability_max_yielded, 0.02);
   ASSERT_EQ(s.bodies.size(), 3u);
 }
@@ -222,6 +226,55 @@ TEST(ConfigSceneLoader, ToolErrors) {
   expect_contains(error_of(zero), {"test.yaml:4", "bodies[0].tool.handle_fraction", "(0, 1]"});
 }
 
+TEST(ConfigSceneLoader, SolverIntegratorAndSubsteps) {
+  const core::SceneDesc def = load_scene_string("bodies: [{name: b, shape: {sphere: {radius: 0.02}}}]\n", "t.yaml");
+  EXPECT_EQ(def.solver.integrator, core::Integrator::kSymplectic);
+  EXPECT_EQ(def.solver.substeps, 0);
+  const core::SceneDesc s = load_scene_string("solver: {integrator: symplectic, substeps: 3}\nbodies: [{name: b, shape: {sphere: {radius: 0.02}}}]\n", "t.yaml");
+  EXPECT_EQ(s.solver.integrator, core::Integrator::kSymplectic);
+  EXPECT_EQ(s.solver.substeps, 3);
+  expect_contains(error_of("solver: {integrator: rk4}\nbodies: [{name: b, shape: {sphere: {radius: 0.02}}}]\n"),
+                  {"test.yaml:1", "solver.integrator", "rk4", "symplectic or implicit"});
+  expect_contains(error_of("solver: {substeps: -1}\nbodies: [{name: b, shape: {sphere: {radius: 0.02}}}]\n"), {"solver.substeps", "[0, 1000]"});
+  expect_contains(error_of("solver: {substep_safety: 0}\nbodies: [{name: b, shape: {sphere: {radius: 0.02}}}]\n"), {"solver.substep_safety", "(0, 1]"});
+  expect_contains(error_of("solver: {max_substeps: 0}\nbodies: [{name: b, shape: {sphere: {radius: 0.02}}}]\n"), {"solver.max_substeps", "[1, 1000]"});
+  expect_contains(error_of("contact: {skin_ratio: 3}\nbodies: [{name: b, shape: {sphere: {radius: 0.02}}}]\n"), {"contact.skin_ratio", "[0, 2]"});
+  expect_contains(error_of("classifier: {crush_min_shape_change: -0.1}\nbodies: [{name: b, shape: {sphere: {radius: 0.02}}}]\n"),
+                  {"classifier.crush_min_shape_change", "[0, 10]"});
+}
+
+TEST(ConfigSceneLoader, CenterOfMassDrive) {
+  const core::SceneDesc s = load_scene_string(R"(bodies:
+  - name: d
+    shape: {sphere: {radius: 0.02}}
+    drive: {hold: center_of_mass, velocity: [0, 0, -0.3], duration: 0.15}
+)", "t.yaml");
+  ASSERT_EQ(s.bodies.size(), 1u);
+  EXPECT_TRUE(s.bodies[0].drive_center_of_mass);
+  EXPECT_EQ(s.bodies[0].drive_handle_fraction, 0.0);
+  EXPECT_EQ(s.bodies[0].drive_velocity_m_per_s, Vec3(0, 0, -0.3));
+  EXPECT_DOUBLE_EQ(s.bodies[0].drive_duration_s, 0.15);
+  expect_contains(error_of(R"(bodies:
+  - name: d
+    shape: {sphere: {radius: 0.02}}
+    drive: {hold: center_of_mass, handle_fraction: 0.5}
+)"),
+                  {"test.yaml:4", "bodies[0].drive.handle_fraction", "no handle_fraction"});
+  expect_contains(error_of(R"(bodies:
+  - name: d
+    shape: {sphere: {radius: 0.02}}
+    drive: {hold: hand}
+)"),
+                  {"bodies[0].drive.hold", "handle or center_of_mass"});
+  expect_contains(error_of(R"(bodies:
+  - name: d
+    shape: {sphere: {radius: 0.02}}
+    drive: {hold: center_of_mass}
+    tool: {}
+)"),
+                  {"bodies[0].tool", "both a drive and a tool"});
+}
+
 TEST(ConfigSceneLoader, RotationsAreAboutFixedXThenYThenZ) {
   const core::SceneDesc s = load_scene_string(kFull, "full.yaml");
   ASSERT_EQ(s.bodies.size(), 3u);
@@ -273,8 +326,10 @@ TEST(ConfigSceneLoader, OmittedTopLevelKeysKeepTheStructDefaults) {
   EXPECT_EQ(s.solver.tolerance, def.solver.tolerance);
   EXPECT_EQ(s.classifier.smash_max_largest_share, def.classifier.smash_max_largest_share);
   EXPECT_EQ(s.classifier.disunion_max_largest_share, def.classifier.disunion_max_largest_share);
-  EXPECT_EQ(s.classifier.crush_min_yielded, def.classifier.crush_min_yielded);
-  EXPECT_EQ(s.classifier.crush_max_broken, def.classifier.crush_max_broken);
+  EXPECT_EQ(s.classifier.crush_min_shape_change, def.classifier.crush_min_shape_change);
+  EXPECT_EQ(s.solver.integrator, def.solver.integrator);
+  EXPECT_EQ(s.solver.substeps, def.solver.substeps);
+  EXPECT_EQ(s.contact.skin_ratio, def.contact.skin_ratio);
   EXPECT_EQ(s.classifier.stability_max_yielded, def.classifier.stability_max_yielded);
   ASSERT_EQ(s.bodies.size(), 1u);
   expect_material_eq(s.bodies[0].material, core::Material{});
@@ -563,7 +618,7 @@ TEST(ConfigSceneOverrides, ChangeTheRightValues) {
       kFull, "full.yaml",
       {"bodies.ball.velocity=[0, 0, -1]", "bodies.1.position=[0,0,0.1]",
        "materials.clay.yield_ratio=1.015", "solver.max_iterations=90",
-       "classifier.crush_min_yielded=0.4", "bodies.bits.shape={box: {masses: [3,3,3]}}",
+       "classifier.crush_min_shape_change=0.4", "bodies.bits.shape={box: {masses: [3,3,3]}}",
        "bodies.block.material.k1=200", "name = renamed"});
   ASSERT_EQ(s.bodies.size(), 3u);
   EXPECT_EQ(s.bodies[0].velocity_m_per_s, Vec3(0, 0, -1));
@@ -572,7 +627,7 @@ TEST(ConfigSceneOverrides, ChangeTheRightValues) {
   EXPECT_EQ(s.bodies[0].material.break_ratio, 1.02);  // the rest of the material is untouched
   EXPECT_EQ(s.solver.max_iterations, 90);
   EXPECT_EQ(s.solver.tolerance, 1e-6);
-  EXPECT_EQ(s.classifier.crush_min_yielded, 0.4);
+  EXPECT_EQ(s.classifier.crush_min_shape_change, 0.4);
   EXPECT_EQ(s.bodies[2].shape.kind, Shape::Kind::kBox);
   EXPECT_EQ(s.bodies[2].shape.box_masses, (std::array<int, 3>{3, 3, 3}));
   EXPECT_EQ(s.bodies[1].material.k1_n_per_m, 200);
@@ -666,7 +721,9 @@ TEST(ConfigSceneHelp, ListsEveryPathWithRangeAndDefault) {
                               "contact.max_pairs_per_mass", "solver.tolerance",
                               "classifier.smash_max_largest_share",
                               "classifier.disunion_max_largest_share",
-                              "classifier.crush_min_yielded", "classifier.crush_max_broken",
+                              "classifier.crush_min_shape_change", "solver.integrator", "solver.substeps",
+                              "solver.substep_safety", "solver.max_substeps", "contact.skin_ratio",
+                              "bodies.NAME.drive.hold",
                               "classifier.stability_max_yielded", "bodies.NAME.material.k2",
                               "bodies.NAME.position", "bodies.NAME.drive.velocity"}) {
     EXPECT_FALSE(line_of(p).empty()) << p;

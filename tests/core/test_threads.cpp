@@ -91,21 +91,6 @@ SceneDesc tool_scene() {
   return s;
 }
 
-template <class T>
-bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
-  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
-}
-
-bool same_state(const State& a, const State& b) {
-  return a.tick == b.tick && same_bits(a.position_m, b.position_m) &&
-         same_bits(a.velocity_m_per_s, b.velocity_m_per_s) &&
-         same_bits(a.spring_yield_ratio, b.spring_yield_ratio) &&
-         same_bits(a.spring_plastic_m, b.spring_plastic_m) &&
-         same_bits(a.spring_connected, b.spring_connected) &&
-         same_bits(a.spring_loading, b.spring_loading) &&
-         same_bits(a.solver_warm_start, b.solver_warm_start);
-}
-
 WorldOptions threads(int t) {
   WorldOptions o;
   o.threads = t;
@@ -133,8 +118,9 @@ RunCounts expect_identical(const SceneDesc& scene, int steps, bool move_tool = f
     }
     w1.step();
     w2.step();
-    EXPECT_TRUE(same_state(w1.state(), w2.state())) << scene.bodies[0].name << " step " << k;
-    if (!same_state(w1.state(), w2.state())) break;
+    EXPECT_TRUE(w1.state() == w2.state())
+        << scene.bodies[0].name << " step " << k << ": " << first_difference(w1.state(), w2.state());
+    if (!(w1.state() == w2.state())) break;
     EXPECT_EQ(w1.profile().cg_iterations, w2.profile().cg_iterations);
     EXPECT_EQ(w1.profile().contacts, w2.profile().contacts);
     n.broken += w1.profile().springs_broken;
@@ -183,7 +169,7 @@ TEST(Threads, ThreeThreadsMatchToo) {
     w1.step();
     w3.step();
   }
-  EXPECT_TRUE(same_state(w1.state(), w3.state()));
+  EXPECT_TRUE(w1.state() == w3.state());
 }
 
 TEST(Threads, BelowTheThresholdTheCallerStepsAlone) {
@@ -225,7 +211,7 @@ TEST(Threads, AMovedWorldKeepsStepping) {
     b.step();
     ref.step();
   }
-  EXPECT_TRUE(same_state(b.state(), ref.state()));
+  EXPECT_TRUE(b.state() == ref.state());
 }
 
 TEST(Threads, StepOnTwoThreadsDoesNotAllocate) {

@@ -26,11 +26,34 @@ BodyDesc ball(const std::string& name, double yp, double bp, const Vec3& pos, co
   return b;
 }
 
-SceneDesc free_flight() {
+// Most tests run for both integrators (the Integrator parameter of the fixture below).
+Integrator g_integrator = Integrator::kSymplectic;
+
+SceneDesc scene() {
   SceneDesc s;
+  s.solver.integrator = g_integrator;
+  return s;
+}
+
+SceneDesc free_flight() {
+  SceneDesc s = scene();
   s.floor.enabled = false;
   s.contact.enabled = false;
   return s;
+}
+
+class WorldTest : public ::testing::TestWithParam<Integrator> {
+ protected:
+  void SetUp() override { g_integrator = GetParam(); }
+  void TearDown() override { g_integrator = Integrator::kSymplectic; }
+};
+
+}  // namespace
+void PrintTo(Integrator i, std::ostream* os) { *os << integrator_name(i); }
+namespace {
+
+std::string integrator_label(const ::testing::TestParamInfo<Integrator>& info) {
+  return std::string(integrator_name(info.param));
 }
 
 double relative_momentum_error(const Vec3& p0, const Vec3& p1, double scale) {
@@ -63,7 +86,7 @@ double total_mass(const World& w) {
   return m;
 }
 
-TEST(World, FreeFlightConservesLinearMomentumElastic) {
+TEST_P(WorldTest, FreeFlightConservesLinearMomentumElastic) {
   World w = spinning_world(1.5, 2.0);
   const Vec3 p0 = w.linear_momentum();
   const double scale = total_mass(w) * 1.0;  // momentum of the body at 1 m/s
@@ -72,7 +95,7 @@ TEST(World, FreeFlightConservesLinearMomentumElastic) {
   EXPECT_LT(relative_momentum_error(p0, w.linear_momentum(), p0.norm()), 1e-9);
 }
 
-TEST(World, FreeFlightConservesLinearMomentumWhileYieldingAndBreaking) {
+TEST_P(WorldTest, FreeFlightConservesLinearMomentumWhileYieldingAndBreaking) {
   World w = spinning_world(1.01, 1.03);
   const Vec3 p0 = w.linear_momentum();
   int broken = 0, yielded = 0;
@@ -86,21 +109,30 @@ TEST(World, FreeFlightConservesLinearMomentumWhileYieldingAndBreaking) {
   EXPECT_LT(relative_momentum_error(p0, w.linear_momentum(), p0.norm()), 1e-9);
 }
 
-TEST(World, MechanicalEnergyNeverRisesInFreeFlight) {
+// Implicit Euler dissipates: the mechanical energy never rises. Symplectic Euler keeps a nearby
+// energy and so oscillates about it by O((h w)^2) while the dashpots and the plastic work take it
+// down: it never exceeds the start by more than that, and it falls over the run.
+TEST_P(WorldTest, MechanicalEnergyNeverRisesInFreeFlight) {
   for (const auto& [yp, bp] : {std::pair{1.5, 2.0}, std::pair{1.01, 1.03}}) {
     World w = spinning_world(yp, bp);
-    double e_prev = w.kinetic_energy_j() + w.elastic_energy_j();
+    const double e0 = w.kinetic_energy_j() + w.elastic_energy_j();
+    double e_prev = e0, e_max = e0;
     for (int k = 0; k < 2000; ++k) {
       w.step();
       const double e = w.kinetic_energy_j() + w.elastic_energy_j();
-      ASSERT_LE(e, e_prev * (1.0 + 1e-12)) << "step " << k << " yp " << yp;
+      if (GetParam() == Integrator::kImplicit) {
+        ASSERT_LE(e, e_prev * (1.0 + 1e-12)) << "step " << k << " yp " << yp;
+      }
+      e_max = std::max(e_max, e);
       e_prev = e;
     }
+    EXPECT_LE(e_max, e0 * 1.01) << "yp " << yp;
+    EXPECT_LT(e_prev, e0) << "yp " << yp;
   }
 }
 
-TEST(World, StepDoesNotAllocate) {
-  SceneDesc s;
+TEST_P(WorldTest, StepDoesNotAllocate) {
+  SceneDesc s = scene();
   s.bodies.push_back(ball("a", 1.01, 1.02, Vec3(0, 0, 0.05), Vec3(0, 0, -0.6)));
   s.bodies.push_back(ball("b", 1.01, 1.05, Vec3(0.2, 0, 0.05), Vec3(-0.5, 0, -0.3)));
   World w(s);
@@ -116,8 +148,8 @@ TEST(World, StepDoesNotAllocate) {
   EXPECT_EQ(g_allocations.load(), 0);
 }
 
-TEST(World, SameSceneGivesBitIdenticalStates) {
-  SceneDesc s;
+TEST_P(WorldTest, SameSceneGivesBitIdenticalStates) {
+  SceneDesc s = scene();
   s.bodies.push_back(ball("a", 1.01, 1.05, Vec3(0, 0, 0.045), Vec3(0, 0, -0.6)));
   World w1(s), w2(s);
   for (int k = 0; k < 400; ++k) {
@@ -136,8 +168,8 @@ TEST(World, SameSceneGivesBitIdenticalStates) {
   EXPECT_EQ(a.spring_plastic_m, b.spring_plastic_m);
 }
 
-TEST(World, FloorBouncesABodyBackUp) {
-  SceneDesc s;
+TEST_P(WorldTest, FloorBouncesABodyBackUp) {
+  SceneDesc s = scene();
   s.contact.enabled = false;
   s.bodies.push_back(ball("a", 1.5, 2.0, Vec3(0, 0, 0.045), Vec3(0, 0, -0.6)));
   World w(s);
@@ -149,7 +181,7 @@ TEST(World, FloorBouncesABodyBackUp) {
 
 // Two-mass dumbbells (a 2 x 1 x 1 box) placed by hand.
 SceneDesc dumbbells(int count) {
-  SceneDesc s;
+  SceneDesc s = scene();
   s.floor.enabled = false;
   for (int i = 0; i < count; ++i) {
     BodyDesc b;
@@ -161,8 +193,9 @@ SceneDesc dumbbells(int count) {
   return s;
 }
 
-TEST(World, ContactTakesTheClosestPairAndEachMassOnce) {
+TEST_P(WorldTest, ContactTakesTheClosestPairAndEachMassOnce) {
   SceneDesc s = dumbbells(3);
+  s.solver.substeps = 1;  // a dumbbell is stable at one substep: contacts once per step
   World w(s);
   ASSERT_EQ(w.model().mass_count(), 6u);
   const double L = 0.01, dc = w.model().contact_distance_m;
@@ -188,7 +221,7 @@ TEST(World, ContactTakesTheClosestPairAndEachMassOnce) {
   EXPECT_EQ(x[4], Vec3(0, -0.5 * L, 0));             // not touched this step
 }
 
-TEST(World, ContactExchangesTheNormalVelocity) {
+TEST_P(WorldTest, ContactExchangesTheNormalVelocity) {
   SceneDesc s = dumbbells(2);
   World w(s);
   State st = w.state();
@@ -206,8 +239,8 @@ TEST(World, ContactExchangesTheNormalVelocity) {
   EXPECT_LT((w.linear_momentum() - p0).norm(), 1e-18);
 }
 
-TEST(World, DebrisTakesNoContact) {
-  SceneDesc s;
+TEST_P(WorldTest, DebrisTakesNoContact) {
+  SceneDesc s = scene();
   s.floor.enabled = false;
   for (int i = 0; i < 2; ++i) {
     BodyDesc b;
@@ -224,7 +257,7 @@ TEST(World, DebrisTakesNoContact) {
   EXPECT_DOUBLE_EQ(w.state().velocity_m_per_s[0].y(), 0.5);
 }
 
-TEST(World, FragmentsFollowBreaks) {
+TEST_P(WorldTest, FragmentsFollowBreaks) {
   SceneDesc s = free_flight();
   BodyDesc b;
   b.name = "bar";
@@ -258,8 +291,8 @@ TEST(World, FragmentsFollowBreaks) {
   EXPECT_EQ(*std::max_element(size.begin(), size.end()), bs.largest_fragment);
 }
 
-TEST(World, DriveHoldsTheHandleAtConstantVelocity) {
-  SceneDesc s;
+TEST_P(WorldTest, DriveHoldsTheHandleAtConstantVelocity) {
+  SceneDesc s = scene();
   s.floor.enabled = false;
   BodyDesc pusher = ball("pusher", 1.01, 1.03, Vec3(0, 0, 0), Vec3::Zero());
   pusher.shape = Shape::sphere(0.02);
@@ -295,8 +328,8 @@ TEST(World, DriveHoldsTheHandleAtConstantVelocity) {
   EXPECT_GT(p.x(), 0.0);
 }
 
-TEST(World, DriveLetsGoAfterItsDuration) {
-  SceneDesc s;
+TEST_P(WorldTest, DriveLetsGoAfterItsDuration) {
+  SceneDesc s = scene();
   s.floor.enabled = false;
   s.contact.enabled = false;
   BodyDesc b = ball("pusher", 1.5, 2.0, Vec3::Zero(), Vec3(0.5, 0, 0));
@@ -312,15 +345,15 @@ TEST(World, DriveLetsGoAfterItsDuration) {
   for (Index i = 0; i < w.model().mass_count(); ++i) EXPECT_FALSE(w.held_by_drive(i));
 }
 
-TEST(World, AnEmptySceneSteps) {
-  World w{SceneDesc{}};
+TEST_P(WorldTest, AnEmptySceneSteps) {
+  World w{scene()};
   for (int k = 0; k < 3; ++k) w.step();
   EXPECT_EQ(w.state().tick, 3u);
   EXPECT_TRUE(w.all_finite());
   EXPECT_EQ(w.kinetic_energy_j(), 0.0);
 }
 
-TEST(World, SpringCountsTrackBreaks) {
+TEST_P(WorldTest, SpringCountsTrackBreaks) {
   World w = spinning_world(1.01, 1.03);
   for (int k = 0; k < 200; ++k) w.step();
   for (Index i = 0; i < w.model().mass_count(); ++i) {
@@ -331,6 +364,9 @@ TEST(World, SpringCountsTrackBreaks) {
     ASSERT_EQ(c, w.spring_count_at(i));
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(Integrators, WorldTest,
+                         ::testing::Values(Integrator::kSymplectic, Integrator::kImplicit), integrator_label);
 
 }  // namespace
 }  // namespace kudaku::core

@@ -1,0 +1,102 @@
+// The Model: what does not change after a World is built (MuJoCo's mjModel). Compiled from a
+// SceneDesc by compile_model (core/model_compile.cpp); the mutable part is core::State.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/scene.hpp"
+#include "core/spring_law.hpp"
+#include "core/types.hpp"
+
+namespace kudaku::core {
+
+struct BodyInfo {
+  Index first_mass = 0;
+  Index mass_count = 0;
+  Index first_spring = 0;
+  Index spring_count = 0;
+  Material material;
+};
+
+/// The stability bound of symplectic Euler for the scene (docs/model.md, "Stability bound"):
+/// the largest angular frequency and damping rate any mode can have, from each mass's springs,
+/// tool coupling and tool contact allowance, and the substep length and count that follow.
+struct StabilityBound {
+  double omega_max_rad_per_s = 0.0;    ///< w_max: sqrt of the bound on the stiffness per mass
+  double damping_max_per_s = 0.0;      ///< beta_max: bound on the damping rate per mass
+  double substep_limit_s = 0.0;        ///< the largest stable substep, (h w)^2 + 2 h beta = 4
+  int substeps_stable = 1;             ///< ceil(dt / substep_limit_s): fewer are unstable
+  double substep_max_s = 0.0;          ///< the largest substep at the safety share s
+  int substeps_required = 1;           ///< ceil(dt / substep_max_s): what solver.substeps = 0 runs
+  Index limiting_mass = 0;             ///< the mass with the largest w
+};
+
+/// What does not change after construction.
+struct Model {
+  double dt_s = 1e-3;
+  Vec3 gravity_m_per_s2 = Vec3::Zero();
+  FloorDesc floor;
+  bool contact_enabled = true;
+  double contact_distance_m = 0.0;
+  double tool_contact_distance_m = 0.0;  // rest length of a tool contact spring
+  double tool_contact_k = 0.0;           // [N/m]
+  double tool_contact_c = 0.0;           // [N s/m]
+  double contact_skin_m = 0.0;           // skin of the contact list
+  int max_pairs_per_mass = 8;
+  SolverDesc solver;
+  ClassifierDesc classifier;
+  /// The integrator and, for symplectic Euler, the substeps per tick (1 for implicit).
+  Integrator integrator = Integrator::kSymplectic;
+  int substeps = 1;
+  StabilityBound stability;
+
+  std::vector<BodyInfo> bodies;
+  std::vector<std::string> body_names;   // cold
+  std::vector<double> mass_kg;           // per mass
+  std::vector<double> inv_mass;          // per mass
+  std::vector<Vec3> initial_position_m;  // per mass: where the scene put it (shape change)
+  std::vector<std::uint8_t> driven;      // per mass: 1 for a drive's handle mass
+  std::vector<std::uint64_t> drive_release_tick;  // per body: the tick its drive lets go
+  std::vector<std::uint8_t> drive_center_of_mass; // per body: 1 for a centre-of-mass drive
+  std::vector<Vec3> drive_velocity_m_per_s;       // per body: a centre-of-mass drive's velocity
+  std::vector<Index> body_of_mass;       // per mass
+  std::vector<Index> spring_a, spring_b; // per spring, a < b, both in the same body
+  std::vector<SpringParams> spring_params;
+  std::vector<double> spring_gamma;
+  std::vector<double> spring_initial_yield_ratio;
+  struct Tool {
+    Index body = 0;
+    std::vector<Index> handle;           // handle masses
+    std::vector<Vec3> handle_offset_m;   // their positions in the body frame
+    double k_per_mass = 0.0;             // [N/m]
+    double c_per_mass = 0.0;             // [N s/m]
+  };
+  std::vector<Tool> tools;
+  std::vector<std::int32_t> tool_of_body;  // per body: tool index, or -1
+
+  // Adjacency (CSR): for mass i, entries [adj_offset[i], adj_offset[i+1]) hold a neighbour mass
+  // and the spring joining them: first the springs whose end a is i (to [adj_a_end[i])), then
+  // those whose end b is i, each group in ascending spring order. The force on i is summed in
+  // exactly this order (+ for the a group, - for the b group), whatever the thread count.
+  std::vector<Index> adj_offset, adj_a_end, adj_mass, adj_spring;
+
+  Index mass_count() const { return static_cast<Index>(mass_kg.size()); }
+  Index spring_count() const { return static_cast<Index>(spring_a.size()); }
+  bool is_tool_mass(Index i) const { return tool_of_body[body_of_mass[i]] >= 0; }
+};
+
+struct State;
+
+/// Builds the Model and the initial State of a scene (core/model_compile.cpp). Throws
+/// std::invalid_argument for a scene it cannot build (dt not positive; a symplectic scene whose
+/// stability bound needs more than solver.max_substeps substeps, or more than a fixed
+/// solver.substeps).
+void compile_model(const SceneDesc& scene, Model& model, State& state);
+
+/// The symplectic Euler stability bound of a compiled model, with the safety share s
+/// (docs/model.md, "Stability bound").
+StabilityBound stability_bound(const Model& model, double safety);
+
+}  // namespace kudaku::core

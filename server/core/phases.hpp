@@ -1,0 +1,96 @@
+// The phases of World::step (internal to core), one file each, in the order a step calls them
+// (docs/model.md, "One step"). Each works on a StepContext: the Model (read only), the State, the
+// Scratch of core/scratch.hpp, the threads, and the profile to count into. None allocates or
+// throws.
+#pragma once
+
+#include "core/model.hpp"
+#include "core/parallel.hpp"
+#include "core/scratch.hpp"
+#include "core/state.hpp"
+#include "core/world.hpp"
+
+namespace kudaku::core {
+
+struct StepContext {
+  const Model& model;
+  State& state;
+  Scratch& scratch;
+  const Parallel& parallel;
+  StepProfile& profile;
+};
+
+// Below this length a spring has no usable direction (only reachable under extreme crushing); it
+// then contributes neither force nor stiffness.
+inline constexpr double kMinSpringLength = 1e-12;
+
+// ---- model_compile.cpp ------------------------------------------------------------------------
+/// Sizes every buffer of the scratch for the model (World constructor).
+void allocate_scratch(const Model& model, int threads, Index chunk_masses, Scratch& scratch);
+
+// ---- drives.cpp ------------------------------------------------------------------------------
+/// Centre-of-mass drives: each driven body's velocity change that brings its centre of mass to the
+/// drive velocity, into scratch.body_drive_dv (the symplectic mass pass adds it); `apply`: add it to
+/// the velocities now (implicit, at the start of the step).
+void center_of_mass_drives(StepContext& c, bool apply);
+
+// ---- tool.cpp --------------------------------------------------------------------------------
+/// The couplings' targets at the start and end of the step and their velocity; resets the
+/// wrench sums.
+void tool_begin_step(StepContext& c);
+/// Symplectic, substep k of N: the tool contact springs (from the tool list, at the current
+/// positions) and the couplings (toward the target interpolated to the substep's end) into
+/// scratch.ext_force; adds the couplings' reactions to the wrench sums.
+void tool_forces_substep(StepContext& c, int k);
+/// Implicit: the tool contact springs and the couplings as forces, right-hand-side terms and
+/// preconditioner blocks (scratch.ext_*), and the contact springs' blocks for the products.
+void tool_forces_implicit(StepContext& c);
+/// The reaction of every coupling on its device after the step (scratch.wrench).
+void tool_end_step(StepContext& c);
+
+// ---- forces.cpp ------------------------------------------------------------------------------
+/// Symplectic: the return mapping of every connected spring at its current length, then its force
+/// (eq. 1 with the mapped state, plus the dashpot) into scratch.spring_f*; breaks into
+/// scratch.broken_events. Counts yields and breaks into the profile.
+void spring_forces(StepContext& c);
+
+// ---- integrate_symplectic.cpp ----------------------------------------------------------------
+/// One symplectic Euler substep of length h for every mass: the force from its springs (in
+/// adjacency order) and scratch.ext_force, v += h f / m (+ h g), x += h v, the floor; marks the
+/// contact list for a rebuild when a mass moved more than the trigger from its list position.
+void integrate_symplectic(StepContext& c, double h);
+
+// ---- integrate_implicit.cpp ------------------------------------------------------------------
+/// Implicit Euler over the whole step: assembly (forces, Jacobians, preconditioner), the CG solve,
+/// and the update of velocities and positions with the floor. Times its parts into the profile.
+void assemble_implicit(StepContext& c);
+void solve_implicit(StepContext& c);
+void integrate_implicit(StepContext& c);
+
+// ---- contact_broad.cpp -----------------------------------------------------------------------
+/// Rebuilds the contact list when it is marked dirty.
+void contact_list_refresh(StepContext& c);
+
+// ---- contact_narrow.cpp ----------------------------------------------------------------------
+/// The mass-mass pairs of the list closer than d_c now, sorted by (distance, a, b).
+void contact_narrow(StepContext& c);
+
+// ---- contact_resolve.cpp ---------------------------------------------------------------------
+/// Closest pair first, each mass in one contact at most: the elastic exchange of the normal
+/// velocity and the distance put back to d_c.
+void contact_resolve(StepContext& c);
+
+// ---- plasticity.cpp --------------------------------------------------------------------------
+/// The return mapping of every connected spring at its current length (the step's final
+/// positions). `track_loading`: set spring_loading (implicit's tangent) as well.
+void plasticity(StepContext& c, bool track_loading);
+/// Appends the breaks of the last spring pass (per thread range in scratch.broken_scratch) to the
+/// step's events and updates the springs per mass; marks the contact list dirty after a break.
+void gather_breaks(StepContext& c);
+
+// ---- fragments.cpp ---------------------------------------------------------------------------
+/// Connected components of the connected springs, per body counts (scratch.fragment_*,
+/// body_*).
+void update_fragments(const Model& model, const State& state, Scratch& scratch);
+
+}  // namespace kudaku::core

@@ -1,0 +1,150 @@
+// The scratch data of World::step (internal to core): every buffer a phase writes for another,
+// sized once in the World's constructor (allocate_scratch) and never resized (MuJoCo's mjData
+// arena, Box2D's step context). For each buffer: its shape, the phase that writes it and the
+// phases that read it. "n" is the mass count, "ns" the spring count, "T" the threads of a step.
+// Nothing here is part of the state: each buffer is either recomputed before it is read in every
+// step, or (the contact list) a cache whose content never changes a result.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "core/model.hpp"
+#include "core/types.hpp"
+#include "core/world.hpp"
+
+namespace kudaku::core {
+
+/// A contact pair of masses a < b and their squared distance.
+struct ContactPair {
+  double dist2;
+  Index a, b;
+};
+/// A pair of masses a < b in the contact list.
+struct IndexPair {
+  Index a, b;
+};
+
+struct Scratch {
+  // ---- Threads and chunks (World constructor) -----------------------------------------------
+  int threads = 1;
+  Index mass_chunks = 0;            // chunks of chunk_masses masses (the last may be shorter)
+  Index chunk_masses = 256;
+
+  // ---- Drives (refresh_drives, at construction, set_state and a drive's release tick) ----------
+  std::vector<double> free_dof;           // [n] 1 when the mass follows its forces, 0 when held
+  std::vector<double> inv_mass_eff;       // [n] 1/m, or 0 when held (kinematic in contacts)
+  std::vector<std::uint8_t> body_held;    // [bodies] a drive holds part of it, or it is a tool
+  bool any_held = false;                  // some body is held (a drive or a tool)
+  // Centre-of-mass drives (drives.cpp -> the mass passes): per body, whether one acts in this
+  // step, and the velocity change of this substep that brings the body's centre of mass to the
+  // drive velocity (added to every mass of the body).
+  std::vector<std::uint8_t> body_com_driven;  // [bodies]
+  std::vector<Vec3> body_drive_dv;            // [bodies]
+  bool any_com_driven = false;
+
+  // ---- Springs per mass (breaks update it; read by the contact list: surface masses) -----------
+  std::vector<std::uint8_t> mass_spring_count;  // [n] connected springs at each mass
+
+  // ---- Spring pass -> mass pass (forces.cpp -> integrate_*.cpp) ------------------------------
+  // Symplectic: the force of each spring on its end a [N] (end b gets the negative); broken: 0.
+  // Implicit: the same in assembly, then each CG product's spring term B_s (p_a - p_b).
+  std::vector<double> spring_fx, spring_fy, spring_fz;  // [ns]
+  // Implicit assembly only: h^2 (df_a/dx_b)(v_b - v_a) of each spring [kg m/s], and its block
+  // alpha u u^T + beta I of the system matrix (u: the unit vector from a to b).
+  std::vector<double> spring_kx, spring_ky, spring_kz;  // [ns]
+  struct Block {
+    double ux, uy, uz, alpha, beta;
+  };
+  std::vector<Block> spring_block;  // [ns]
+  // Breaks found by a spring pass: thread range [b, e) writes its breaks from index b on
+  // (each spring breaks once), counted in range_breaks; gathered into broken_events in order.
+  std::vector<Index> broken_scratch;  // [ns]
+  // Per thread range of the last parallel pass: where it began and what it counted (reset to
+  // zero before each pass that uses it).
+  struct alignas(64) RangeCount {
+    Index begin = 0, breaks = 0, yields = 0, floor = 0, pairs = 0, overflow = 0;
+    bool moved = false;
+  };
+  std::vector<RangeCount> range_count;  // [T]
+  bool use_avx2 = false;                // the CPU has AVX2: the spring kernel takes 4 at a time
+
+  // ---- Tool forces (tool.cpp -> the mass passes) ----------------------------------------------
+  // Forces of the tool contact springs and couplings of this substep [N], and for implicit their
+  // right-hand-side terms and preconditioner blocks; written on the calling thread before the
+  // mass pass, which reads them and clears them back to zero.
+  std::vector<Vec3> ext_force;                      // [n]
+  std::vector<Vec3> ext_rhs;                        // [n] implicit
+  std::vector<std::array<double, 6>> ext_precond;   // [n] implicit
+  bool ext_used = false;                            // some ext_* entry is not zero
+  // Per tool handle mass (all tools in order): the coupling's target at the start and at the end
+  // of the step and its velocity (tool_begin_step).
+  std::vector<Vec3> handle_target0_m, handle_target1_m, handle_target_velocity;
+  // Tool contact springs of this substep (implicit: of the step), from the tool list, in (a, b)
+  // order: the pair and its block for the implicit products.
+  std::vector<ContactPair> tool_springs;
+  std::vector<Block> tool_spring_block;
+  std::size_t tool_spring_count = 0;
+  // Mean of the couplings' reactions over the substeps (symplectic), per tool.
+  std::vector<Vec3> wrench_force_sum, wrench_torque_sum;
+
+  // ---- Contact list (contact_broad.cpp -> contact_narrow.cpp, tool.cpp) -----------------------
+  // Every pair of surface masses not joined by a spring within its contact distance plus the
+  // skin, built at list_position; rebuilt when list_dirty (a mass moved more than
+  // list_trigger_m from there, a spring broke, or the state was restored).
+  bool list_dirty = true;
+  double list_trigger2_m2 = 0.0;                    // squared trigger distance
+  std::vector<Vec3> list_position;                  // [n] positions at the last build
+  std::vector<Index> cand_mass;                     // [n] surface masses of the last build
+  std::vector<Vec3> cand_pos;                       // [n]
+  std::vector<std::uint32_t> cand_bucket;           // [n]
+  std::vector<Index> bucket_start, bucket_fill, bucket_entries;
+  std::uint32_t bucket_mask = 0;
+  Index cand_count = 0;
+  std::vector<std::vector<std::uint32_t>> stamp;    // [T][n] neighbour marks of the build
+  std::vector<std::uint32_t> stamp_epoch;           // [T] the last mark used
+  // The lists: thread t of a build writes from t * list_capacity on; the join appends the threads'
+  // pairs in order to the first list_capacity entries (pairs past it are dropped: the same ones
+  // whatever the thread count).
+  std::vector<IndexPair> list_pairs;                // [T * capacity] mass-mass pairs
+  std::vector<IndexPair> tool_list_pairs;           // [T * capacity] pairs with a tool mass, (a, b) order
+  std::size_t list_count = 0, tool_list_count = 0;
+  std::size_t list_capacity = 0;
+  Index list_overflow = 0;                          // pairs dropped in the last build
+
+  // ---- Narrow phase -> resolution (contact_narrow.cpp -> contact_resolve.cpp) -----------------
+  std::vector<ContactPair> pairs;                   // [list capacity] closer than d_c, sorted
+  std::size_t pair_count = 0;
+  std::vector<std::uint8_t> in_contact;             // [n] all 0 between phases
+
+  // ---- Implicit solve (integrate_implicit.cpp) ------------------------------------------------
+  std::vector<Vec3> force, rhs, dv, r, z, p, ap, w; // [n]
+  std::vector<std::array<double, 6>> precond;       // [n] symmetric 3x3: xx, xy, xz, yy, yz, zz
+  std::vector<double> diag_mass;                    // [n] mass + h c + h^2 k of a coupling
+  struct alignas(64) Partial {
+    double s0 = 0, s1 = 0, s2 = 0;
+  };
+  std::vector<Partial> partial;                     // [mass chunks] per-chunk sums
+  // Per (mass chunk, body) segments for the per-body residual sums of the momentum correction.
+  struct Segment {
+    Index body, begin, end;
+  };
+  std::vector<Segment> segments;
+  std::vector<Index> segment_offset;                // [mass chunks + 1]
+  std::vector<Vec3> segment_rsum;
+  std::vector<double> segment_msum;
+  std::vector<Vec3> body_correction;                // [bodies]
+  std::vector<std::uint8_t> body_corrected;         // [bodies]
+
+  // ---- Events and fragments (plasticity.cpp, fragments.cpp) -----------------------------------
+  std::vector<Index> broken_events;                 // [ns] springs broken in this step, sorted
+  std::size_t broken_event_count = 0;
+  std::vector<Index> fragment_root, fragment_size;  // [n]
+  std::vector<Index> body_fragments, body_largest_fragment, body_debris;  // [bodies]
+
+  // ---- Output of the step (tool.cpp) -----------------------------------------------------------
+  std::vector<ToolWrench> wrench;              // [tools]
+};
+
+}  // namespace kudaku::core
