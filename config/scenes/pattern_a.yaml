@@ -1,6 +1,7 @@
 # Collision pattern (a) of the paper (Fig. 5, Fig. 7a): the small sphere A1 (r = 0.011 m, 13
-# masses) moves at a constant 0.3 m/s into the sphere A2 (r = 0.04 m, 381 masses);
-# y_p = 1.12, b_p = 1.17 for both. A1 is held at constant speed by a drive on its back half.
+# masses) moves at 0.3 m/s into the sphere A2 (r = 0.04 m, 381 masses); y_p = 1.12, b_p = 1.17
+# for both. As the paper's 3.2 states it, the velocity is given to every mass of A1 (no gravity, so
+# A1 moves at a constant speed until it touches A2); docs/reproduction.md, "Drives".
 name: pattern_a
 dt: 0.001
 duration: 0.5
@@ -13,7 +14,6 @@ bodies:
     shape: {sphere: {radius: 0.011}}
     position: [-0.06, 0, 0]
     velocity: [0.3, 0, 0]
-    drive: {velocity: [0.3, 0, 0], handle_fraction: 0.5}
   - name: A2
     material: paper
     shape: {sphere: {radius: 0.04}}

@@ -1,6 +1,6 @@
-# Collision pattern (b) of the paper (Fig. 5, Fig. 7b): the sphere B2 moves at a constant 1.0 m/s
-# into the sphere B1; y_p = 1.01, b_p = 1.08 for both. B2 is held at constant speed by a drive on
-# its back half.
+# Collision pattern (b) of the paper (Fig. 5, Fig. 7b): the sphere B2 moves at 1.0 m/s into the
+# sphere B1; y_p = 1.01, b_p = 1.08 for both. The velocity is given to every mass of B2 (the
+# paper's 3.2; docs/reproduction.md, "Drives").
 name: pattern_b
 dt: 0.001
 duration: 0.2
@@ -17,4 +17,3 @@ bodies:
     shape: {sphere: {radius: 0.04}}
     position: [0.085, 0, 0]
     velocity: [-1.0, 0, 0]
-    drive: {velocity: [-1.0, 0, 0], handle_fraction: 0.5}

@@ -1,7 +1,7 @@
-# Collision pattern (c) of the paper (Fig. 5, Fig. 7c): the sphere C1 moves down at a constant
-# 0.1 m/s onto a corner of the cuboid C2 (10 x 10 x 10 masses) resting on the floor;
-# y_p = 1.06, b_p = 1.15 for both. C1 is held at constant speed by a drive on its top half for
-# 0.6 s (60 mm of travel, past the corner; then it is let go).
+# Collision pattern (c) of the paper (Fig. 5, Fig. 7c): the sphere C1 moves down at 0.1 m/s onto a
+# corner of the cuboid C2 (10 x 10 x 10 masses) resting on the floor; y_p = 1.06, b_p = 1.15 for
+# both. The velocity is given to every mass of C1 (the paper's 3.2; docs/reproduction.md,
+# "Drives").
 # C2's bottom layer lies on the floor: its layers sit at multiples of L sqrt(2/3) = 8.165 mm and the
 # lowest is 4 layers below its origin.
 name: pattern_c
@@ -16,7 +16,6 @@ bodies:
     shape: {sphere: {radius: 0.04}}
     position: [0.045, 0.035, 0.1185]
     velocity: [0, 0, -0.1]
-    drive: {velocity: [0, 0, -0.1], handle_fraction: 0.5, duration: 0.6}
   - name: C2
     material: paper
     shape: {box: {masses: [10, 10, 10]}}
