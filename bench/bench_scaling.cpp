@@ -15,6 +15,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdlib>
 #include <vector>
 
 #include "core/world.hpp"
@@ -39,6 +40,8 @@ constexpr int kSteps = 200;
 kudaku::core::SceneDesc scene_for(const Size& size) {
   kudaku::core::SceneDesc s;
   s.name = "scaling";
+  // KUDAKU_BENCH_SKIN: the contact list's skin ratio (it changes the cost, never the result).
+  if (const char* skin = std::getenv("KUDAKU_BENCH_SKIN")) s.contact.skin_ratio = std::atof(skin);
   kudaku::core::BodyDesc b;
   b.name = "body";
   b.material.yield_ratio = 1.02;
@@ -76,7 +79,7 @@ void BM_Scaling(benchmark::State& state) {
   std::vector<double> total;
   total.reserve(kSteps);
   double forces = 0, solve = 0, integrate = 0, contact = 0, plasticity = 0, fragments = 0;
-  double cg = 0, contacts = 0, floor = 0, broken = 0;
+  double cg = 0, contacts = 0, floor = 0, broken = 0, builds = 0, candidates = 0, list_pairs = 0;
   for (auto _ : state) {
     w.step();
     const kudaku::core::StepProfile& p = w.profile();
@@ -91,6 +94,9 @@ void BM_Scaling(benchmark::State& state) {
     contacts += p.contacts;
     floor += p.floor_contacts;
     broken += p.springs_broken;
+    builds += p.contact_list_builds;
+    candidates += p.contact_candidates;
+    list_pairs += p.contact_list_pairs;
   }
   const double n = static_cast<double>(total.size());
   state.counters["masses"] = w.model().mass_count();
@@ -99,6 +105,9 @@ void BM_Scaling(benchmark::State& state) {
   state.counters["contacts"] = contacts / n;
   state.counters["floor"] = floor / n;
   state.counters["broken"] = broken;
+  state.counters["substeps"] = w.model().substeps;
+  state.counters["list_builds"] = builds / n;
+  state.counters["list_pairs"] = list_pairs / n;
   state.counters["forces_us"] = forces / n;
   state.counters["solve_us"] = solve / n;
   state.counters["integr_us"] = integrate / n;

@@ -11,6 +11,7 @@ add_library(kudaku_core STATIC
   integrate_implicit.cpp
   integrate_symplectic.cpp
   lattice.cpp
+  mass_kernel.cpp
   model_compile.cpp
   plasticity.cpp
   shape.cpp

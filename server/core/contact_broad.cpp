@@ -1,14 +1,18 @@
 // The contact list (docs/model.md, "Contact"): every pair of surface masses (1 to 11 connected
 // springs) not joined by a connected spring whose distance is within its contact distance plus the
-// skin (d_c, or the tool contact distance when a tool's mass is in the pair). While no mass has
-// moved more than the trigger (0.45 skin) from where the list was built, every pair that can be in
-// contact is in the list; a break changes the surface and the joined pairs, so it rebuilds the list
+// skin (d_c, or the tool contact distance when a tool's mass is in the pair). While half the
+// diagonal of the bounds of the candidates' displacements since the build stays under the trigger
+// (0.45 skin), no pair's distance changed by more than 0.9 skin (a shift shared by all masses
+// changes none), so every pair that can be in contact is in the list; a break changes the surface and the joined pairs, so it rebuilds the list
 // too. The narrow phase measures the listed pairs again, so the list never changes a result, only
 // the cost (unless its capacity overflows: counted in StepProfile::contact_overflow).
 //
-// Build: a spatial hash of cells of edge 2 r (r the largest pair radius), filled by a counting
-// sort; each candidate looks into the 8 cells its r-ball overlaps, in parallel over ranges of
-// candidates, each range writing to its own part of the list, joined in order.
+// Build: a spatial hash of cells of edge r (the largest pair radius), filled by a counting sort;
+// each candidate looks at the masses after it in its own cell and at every mass of the 13 cells of
+// one half of its 26 neighbours (so each pair of cells is looked at once), in parallel over ranges
+// of the candidates in bucket order, each range writing to its own part of the list, joined in
+// order. A bucket may hold
+// masses of several cells (hash collisions): only those of the cell looked for are taken.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -19,15 +23,144 @@ namespace kudaku::core {
 
 namespace {
 
-std::uint32_t cell_hash(std::int32_t x, std::int32_t y, std::int32_t z) {
-  return (static_cast<std::uint32_t>(x) * 73856093u) ^ (static_cast<std::uint32_t>(y) * 19349663u) ^
-         (static_cast<std::uint32_t>(z) * 83492791u);
+// A cell as one 64-bit key: 21 bits per axis, biased to be positive (cells beyond +-2^20 - 2 are
+// clamped: 10 km at L = 1 cm; there the list would only hold more pairs, never miss one, since
+// the distance test decides). A neighbour's key is the key plus a constant (no carry between the
+// fields, as every field stays in [2, 2^21 - 3]).
+constexpr std::int64_t kBias = std::int64_t{1} << 20;
+inline std::uint64_t cell_key(double x, double y, double z, double inv_cell) {
+  auto axis = [inv_cell](double v) {
+    const double c = std::floor(v * inv_cell);
+    const double lim = static_cast<double>(kBias - 2);
+    return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::clamp(c, -lim, lim)) + kBias);
+  };
+  return (axis(x) << 42) | (axis(y) << 21) | axis(z);
+}
+constexpr std::uint64_t key_offset(std::int64_t dx, std::int64_t dy, std::int64_t dz) {
+  return static_cast<std::uint64_t>(dx * (std::int64_t{1} << 42) + dy * (std::int64_t{1} << 21) + dz);
+}
+// Multiplicative (Fibonacci) hashing: the product's top bits depend on every bit of the key.
+inline std::uint32_t bucket_of(std::uint64_t key, int bits) {
+  return static_cast<std::uint32_t>((key * 0x9E3779B97F4A7C15ull) >> (64 - bits));
+}
+// One half of the 26 neighbour cells: (dx, dy, dz) lexicographically after (0, 0, 0).
+constexpr std::array<std::uint64_t, 13> kHalf{
+    key_offset(0, 0, 1),  key_offset(0, 1, -1),  key_offset(0, 1, 0),  key_offset(0, 1, 1),
+    key_offset(1, -1, -1), key_offset(1, -1, 0), key_offset(1, -1, 1), key_offset(1, 0, -1),
+    key_offset(1, 0, 0),  key_offset(1, 0, 1),   key_offset(1, 1, -1), key_offset(1, 1, 0),
+    key_offset(1, 1, 1)};
+
+}  // namespace
+
+namespace {
+
+// A cell key's block (4 x 4 x 4 cells): each 21-bit field divided by 4 (the bias is a multiple of 4).
+inline std::uint64_t block_of_key(std::uint64_t key) {
+  constexpr std::uint64_t f = (std::uint64_t{1} << 21) - 1;
+  return (((key >> 42) & f) >> 2) << 42 | (((key >> 21) & f) >> 2) << 21 | ((key & f) >> 2);
+}
+
+// The block id of a block key, created when missing (open addressing, linear probing).
+Index block_id(Scratch& w, std::uint64_t bkey, bool create) {
+  std::uint32_t h = bucket_of(bkey, w.bucket_bits);
+  while (true) {
+    const Index id = w.block_map_id[h];
+    if (id == Scratch::kNoMass) {
+      if (!create) return Scratch::kNoMass;
+      const Index nid = w.block_count++;
+      w.block_map_id[h] = nid;
+      w.block_map_key[h] = bkey;
+      w.block_key[nid] = bkey;
+      double* b = w.block_bounds.data() + 8 * static_cast<std::size_t>(nid);
+      for (int j = 0; j < 4; ++j) {
+        b[j] = Scratch::kInf;
+        b[4 + j] = -Scratch::kInf;
+      }
+      return nid;
+    }
+    if (w.block_map_key[h] == bkey) return id;
+    h = (h + 1) & w.block_map_mask;
+  }
+}
+
+// Half the diagonal of the union of two blocks' bounds, squared, against the trigger.
+inline bool too_far(const double* a, const double* b, double trigger2) {
+  double d2 = 0.0;
+  for (int j = 0; j < 3; ++j) {
+    const double e = std::max(a[4 + j], b[4 + j]) - std::min(a[j], b[j]);
+    if (e > 0.0) d2 += e * e;
+  }
+  return 0.25 * d2 > trigger2;
+}
+
+void check_trigger(Scratch& w) {
+  w.bounds_pending = false;
+  const double* B = w.block_bounds.data();
+  for (Index b = 0; b < w.block_count && !w.list_dirty; ++b) {
+    const double* bb = B + 8 * static_cast<std::size_t>(b);
+    if (too_far(bb, bb, w.list_trigger2_m2)) {
+      w.list_dirty = true;
+      break;
+    }
+    if (b < w.built_blocks) {
+      for (Index q = w.block_nbr_offset[b]; q < w.block_nbr_offset[b + 1]; ++q) {
+        if (too_far(bb, B + 8 * static_cast<std::size_t>(w.block_nbr[q]), w.list_trigger2_m2)) {
+          w.list_dirty = true;
+          break;
+        }
+      }
+    } else {
+      // A block made by a late candidate: all 26 neighbours, looked up.
+      for (std::int64_t dx = -1; dx <= 1 && !w.list_dirty; ++dx) {
+        for (std::int64_t dy = -1; dy <= 1 && !w.list_dirty; ++dy) {
+          for (std::int64_t dz = -1; dz <= 1; ++dz) {
+            const Index nb = block_id(w, w.block_key[b] + key_offset(dx, dy, dz), false);
+            if (nb == Scratch::kNoMass || nb == b) continue;
+            if (too_far(bb, B + 8 * static_cast<std::size_t>(nb), w.list_trigger2_m2)) {
+              w.list_dirty = true;
+              break;
+            }
+          }
+        }
+      }
+    }
+  }
+}
+
+void add_bound(double* b, const Vec3& d) {
+  for (int j = 0; j < 3; ++j) {
+    b[j] = std::min(b[j], d[j]);
+    b[4 + j] = std::max(b[4 + j], d[j]);
+  }
 }
 
 }  // namespace
 
+void merge_displacements(Scratch& w) {
+  double* B = w.block_bounds.data();
+  for (std::vector<double>& tb : w.thread_bounds) {
+    for (std::size_t k = 0; k < 8 * static_cast<std::size_t>(w.block_count); k += 8) {
+      for (int j = 0; j < 4; ++j) {
+        B[k + j] = std::min(B[k + j], tb[k + j]);
+        B[k + 4 + j] = std::max(B[k + 4 + j], tb[k + 4 + j]);
+        tb[k + j] = Scratch::kInf;
+        tb[k + 4 + j] = -Scratch::kInf;
+      }
+    }
+  }
+  w.bounds_pending = true;
+}
+
+void note_displacement(Scratch& w, Index i, const Vec3& x) {
+  const Index b = w.mass_block[i];
+  if (b == Scratch::kNoMass) return;
+  add_bound(w.block_bounds.data() + 8 * static_cast<std::size_t>(b), x - w.list_position[i]);
+  w.bounds_pending = true;
+}
+
 void contact_list_refresh(StepContext& c) {
   Scratch& w = c.scratch;
+  if (w.bounds_pending && !w.list_dirty) check_trigger(w);
   if (!w.list_dirty) return;
   const Model& m = c.model;
   const State& st = c.state;
@@ -39,7 +172,15 @@ void contact_list_refresh(StepContext& c) {
   const double r_tool = has_tools ? m.tool_contact_distance_m + skin : 0.0;
   const double reach = std::max(r_mass, r_tool);
   w.list_dirty = false;
+  w.bounds_pending = false;
+  // Blocks anew (the thread bounds are all reset already).
+  std::fill(w.block_map_id.begin(), w.block_map_id.end(), Scratch::kNoMass);
+  std::fill(w.mass_block.begin(), w.mass_block.end(), Scratch::kNoMass);
+  w.block_count = 0;
   w.list_count = w.tool_list_count = 0;
+  w.late_count = 0;
+  std::fill(w.in_list.begin(), w.in_list.end(), 0);
+  std::fill(w.late_head.begin(), w.late_head.end(), Scratch::kNoMass);
   ++c.profile.contact_list_builds;
   std::copy(st.position_m.begin(), st.position_m.end(), w.list_position.begin());
   if (!m.contact_enabled || !(reach > 0.0)) {
@@ -47,98 +188,150 @@ void contact_list_refresh(StepContext& c) {
     return;
   }
   const double r_mass2 = r_mass * r_mass, r_tool2 = r_tool * r_tool;
-  const double inv_cell = 1.0 / (2.0 * reach);
-
-  // Candidates in mass order, with their cell's bucket.
+  const double inv_cell = 1.0 / reach;
+  w.list_r_mass = r_mass;
+  w.list_r_tool = r_tool;
+  w.list_inv_cell = inv_cell;
+  // Candidates in mass order, with their cell key and its bucket.
   Index nc = 0;
   for (Index i = 0; i < n; ++i) {
     const std::uint8_t k = w.mass_spring_count[i];
     if (k == 0 || k >= 12) continue;
+    const std::uint64_t key = cell_key(x[i].x(), x[i].y(), x[i].z(), inv_cell);
     w.cand_mass[nc] = i;
-    w.cand_pos[nc] = x[i];
-    w.cand_bucket[nc] = cell_hash(static_cast<std::int32_t>(std::floor(x[i].x() * inv_cell)),
-                                  static_cast<std::int32_t>(std::floor(x[i].y() * inv_cell)),
-                                  static_cast<std::int32_t>(std::floor(x[i].z() * inv_cell))) &
-                        w.bucket_mask;
+    w.in_list[i] = 1;
+    w.cand_key[nc] = key;
+    w.cand_bucket[nc] = bucket_of(key, w.bucket_bits);
+    const Index b = block_id(w, block_of_key(key), true);
+    w.mass_block[i] = b;
+    double* bb = w.block_bounds.data() + 8 * static_cast<std::size_t>(b);
+    for (int j = 0; j < 3; ++j) bb[j] = bb[4 + j] = 0.0;  // no displacement yet
     ++nc;
   }
   w.cand_count = nc;
   c.profile.contact_candidates = nc;
+  // Each block's existing half-shell neighbour blocks.
+  w.built_blocks = w.block_count;
+  {
+    Index q = 0;
+    for (Index b = 0; b < w.block_count; ++b) {
+      w.block_nbr_offset[b] = q;
+      for (const std::uint64_t d : kHalf) {
+        const Index nb = block_id(w, w.block_key[b] + d, false);
+        if (nb != Scratch::kNoMass) w.block_nbr[q++] = nb;
+      }
+    }
+    w.block_nbr_offset[w.block_count] = q;
+  }
 
-  // Counting sort of the candidates into buckets (ascending candidate order in each).
+  // Counting sort of the candidates into buckets (ascending candidate order in each), with their
+  // key, position and mass copied in that order so a bucket's entries are contiguous.
   const std::uint32_t nb = w.bucket_mask + 1;
   std::fill(w.bucket_start.begin(), w.bucket_start.end(), 0);
   for (Index k = 0; k < nc; ++k) ++w.bucket_start[w.cand_bucket[k] + 1];
   for (std::uint32_t k = 0; k < nb; ++k) w.bucket_start[k + 1] += w.bucket_start[k];
   std::copy(w.bucket_start.begin(), w.bucket_start.end() - 1, w.bucket_fill.begin());
-  for (Index k = 0; k < nc; ++k) w.bucket_entries[w.bucket_fill[w.cand_bucket[k]]++] = k;
+  for (Index k = 0; k < nc; ++k) {
+    const Index e = w.bucket_fill[w.cand_bucket[k]]++;
+    const Index i = w.cand_mass[k];
+    w.sorted_ord[e] = k;
+    w.sorted_mass[e] = i;
+    w.sorted_key[e] = w.cand_key[k];
+    w.sorted_pos[e] = x[i];
+  }
 
-  // Pairs, taken from their lower candidate; thread t's range of candidates writes to its own
-  // region of the lists (each as large as the whole list), joined in range order.
+  // Pairs, over the candidates in bucket order (so the candidates of one cell follow each other
+  // and share the lookup of its neighbour cells); thread t's range writes to its own region of the
+  // lists (each as large as the whole list), joined in range order.
   const std::size_t cap = w.list_capacity;
   for (Scratch::RangeCount& rc : w.range_count) rc = Scratch::RangeCount{};
-  c.parallel.ranges(nc, [&](Index b, Index e, int t) {
-    std::uint32_t* stamp = w.stamp[static_cast<std::size_t>(t)].data();
+  auto build = [&]<bool kTools>(Index b, Index e, int t) {
+    std::uint32_t* __restrict stamp = w.stamp[static_cast<std::size_t>(t)].data();
     std::uint32_t& epoch = w.stamp_epoch[static_cast<std::size_t>(t)];
-    IndexPair* out = w.list_pairs.data() + cap * static_cast<std::size_t>(t);
-    IndexPair* tool_out = has_tools ? w.tool_list_pairs.data() + cap * static_cast<std::size_t>(t) : nullptr;
+    Index* __restrict near = w.near_entries[static_cast<std::size_t>(t)].data();
+    IndexPair* __restrict out = w.list_pairs.data() + cap * static_cast<std::size_t>(t);
+    IndexPair* __restrict tool_out = kTools ? w.tool_list_pairs.data() + cap * static_cast<std::size_t>(t) : nullptr;
+    const Index* __restrict bstart = w.bucket_start.data();
+    const std::uint64_t* __restrict skey = w.sorted_key.data();
+    const Index* __restrict sord = w.sorted_ord.data();
+    const Index* __restrict smass = w.sorted_mass.data();
+    const Vec3* __restrict spos = w.sorted_pos.data();
+    const std::uint8_t* __restrict conn = st.spring_connected.data();
     std::size_t np = 0, nt = 0;
     Index overflow = 0;
-    for (Index ci = b; ci < e; ++ci) {
-      const Index i = w.cand_mass[ci];
-      const Vec3 pi = w.cand_pos[ci];
+    Index n_near = 0;
+    std::uint64_t near_key = 0;
+    bool near_valid = false;
+    for (Index se = b; se < e; ++se) {
+      const Index i = smass[se];
+      const Index ci = sord[se];
+      const Vec3 pi = spos[se];
+      const std::uint64_t key = skey[se];
+      // The entries of the 13 half-shell cells, gathered once per cell.
+      if (!near_valid || key != near_key) {
+        n_near = 0;
+        for (const std::uint64_t d : kHalf) {
+          const std::uint64_t nk = key + d;
+          const std::uint32_t h = bucket_of(nk, w.bucket_bits);
+          for (Index k = bstart[h], ke = bstart[h + 1]; k < ke; ++k) {
+            if (skey[k] == nk) near[n_near++] = k;
+          }
+        }
+        near_key = key;
+        near_valid = true;
+      }
       // Mark i's connected neighbours (a mark unique to this candidate, so no clearing).
       if (++epoch == 0) {
         std::fill(stamp, stamp + n, 0u);
         epoch = 1;
       }
-      for (Index q = m.adj_offset[i]; q < m.adj_offset[i + 1]; ++q) {
-        if (st.spring_connected[m.adj_spring[q]]) stamp[m.adj_mass[q]] = epoch;
+      for (Index q = m.adj_offset[i], qe = m.adj_offset[i + 1]; q < qe; ++q) {
+        if (conn[m.adj_spring[q]]) stamp[m.adj_mass[q]] = epoch;
       }
-      const bool tool_i = has_tools && m.is_tool_mass(i);
-      const auto x0 = static_cast<std::int32_t>(std::floor((pi.x() - reach) * inv_cell));
-      const auto y0 = static_cast<std::int32_t>(std::floor((pi.y() - reach) * inv_cell));
-      const auto z0 = static_cast<std::int32_t>(std::floor((pi.z() - reach) * inv_cell));
-      // The 8 cells' buckets, each once (two cells may share a bucket).
-      std::array<std::uint32_t, 8> bk;
-      int nbk = 0;
-      for (std::int32_t k = 0; k < 8; ++k) {
-        const std::uint32_t h = cell_hash(x0 + (k & 1), y0 + ((k >> 1) & 1), z0 + ((k >> 2) & 1)) & w.bucket_mask;
-        bool seen = false;
-        for (int q = 0; q < nbk; ++q) seen = seen || bk[static_cast<std::size_t>(q)] == h;
-        if (!seen) bk[static_cast<std::size_t>(nbk++)] = h;
-      }
-      for (int q = 0; q < nbk; ++q) {
-        const std::uint32_t h = bk[static_cast<std::size_t>(q)];
-        for (Index k = w.bucket_start[h]; k < w.bucket_start[h + 1]; ++k) {
-          const Index o = w.bucket_entries[k];
-          if (o <= ci) continue;
-          const Vec3& po = w.cand_pos[o];
-          const double dx = po.x() - pi.x(), dy = po.y() - pi.y(), dz = po.z() - pi.z();
-          const double d2 = (dx * dx + dy * dy) + dz * dz;
-          const Index j = w.cand_mass[o];
-          const bool tool = tool_i || (has_tools && m.is_tool_mass(j));
-          if (d2 > (tool ? r_tool2 : r_mass2)) continue;
-          if (stamp[j] == epoch) continue;  // joined by a connected spring
-          if (tool) {
-            if (nt < cap) {
-              tool_out[nt++] = {std::min(i, j), std::max(i, j)};
-            } else {
-              ++overflow;
-            }
-          } else if (np < cap) {
-            out[np++] = {i, j};
+      const bool tool_i = kTools && m.is_tool_mass(i);
+      auto consider = [&](Index k) {
+        const Vec3& po = spos[k];
+        const double dx = po.x() - pi.x(), dy = po.y() - pi.y(), dz = po.z() - pi.z();
+        const double d2 = (dx * dx + dy * dy) + dz * dz;
+        if (d2 > (kTools ? r_tool2 : r_mass2)) return;
+        const Index j = smass[k];
+        const bool tool = kTools && (tool_i || m.is_tool_mass(j));
+        if (!tool && d2 > r_mass2) return;
+        if (stamp[j] == epoch) return;  // joined by a connected spring
+        const IndexPair pr{std::min(i, j), std::max(i, j)};
+        if (tool) {
+          if (nt < cap) {
+            tool_out[nt++] = pr;
           } else {
             ++overflow;
           }
+        } else if (np < cap) {
+          out[np++] = pr;
+        } else {
+          ++overflow;
+        }
+      };
+      // Its own cell: the candidates after it.
+      {
+        const std::uint32_t h = w.cand_bucket[ci];
+        for (Index k = bstart[h], ke = bstart[h + 1]; k < ke; ++k) {
+          if (skey[k] == key && sord[k] > ci) consider(k);
         }
       }
+      for (Index q = 0; q < n_near; ++q) consider(near[q]);
     }
     Scratch::RangeCount& rc = w.range_count[static_cast<std::size_t>(t)];
     rc.begin = b;
     rc.pairs = static_cast<Index>(np);
     rc.breaks = static_cast<Index>(nt);  // (tool pairs)
     rc.overflow = overflow;
+  };
+  c.parallel.ranges(nc, [&](Index b, Index e, int t) {
+    if (has_tools) {
+      build.template operator()<true>(b, e, t);
+    } else {
+      build.template operator()<false>(b, e, t);
+    }
   });
   // Join the threads' regions in range order, keeping the first `cap` pairs.
   w.list_overflow = 0;
@@ -164,6 +357,117 @@ void contact_list_refresh(StepContext& c) {
               [](const IndexPair& p, const IndexPair& q) { return p.a != q.a ? p.a < q.a : p.b < q.b; });
   }
   c.profile.contact_overflow += w.list_overflow;
+}
+
+}  // namespace kudaku::core
+
+namespace kudaku::core {
+
+namespace {
+// A late candidate's pairs: the build's candidates in the 27 cells around its list position, and
+// the late candidates before it, within the pair radius at the list positions, not joined.
+// Returns false when the lists are full (then the list is marked dirty).
+bool add_late_candidate(StepContext& c, Index v) {
+  const Model& m = c.model;
+  Scratch& w = c.scratch;
+  const bool has_tools = !m.tools.empty();
+  const std::size_t cap = w.list_capacity;
+  std::uint32_t* stamp = w.stamp[0].data();
+  std::uint32_t& epoch = w.stamp_epoch[0];
+  if (++epoch == 0) {
+    std::fill(w.stamp[0].begin(), w.stamp[0].end(), 0u);
+    epoch = 1;
+  }
+  for (Index q = m.adj_offset[v]; q < m.adj_offset[v + 1]; ++q) {
+    if (c.state.spring_connected[m.adj_spring[q]]) stamp[m.adj_mass[q]] = epoch;
+  }
+  const Vec3 p0 = w.list_position[v];
+  const bool tool_v = has_tools && m.is_tool_mass(v);
+  const double r_mass2 = w.list_r_mass * w.list_r_mass, r_tool2 = w.list_r_tool * w.list_r_tool;
+  bool ok = true;
+  auto consider = [&](Index j, const Vec3& pj) {
+    if (!ok || j == v || stamp[j] == epoch) return;
+    const double dx = pj.x() - p0.x(), dy = pj.y() - p0.y(), dz = pj.z() - p0.z();
+    const double d2 = (dx * dx + dy * dy) + dz * dz;
+    const bool tool = tool_v || (has_tools && m.is_tool_mass(j));
+    if (d2 > (tool ? r_tool2 : r_mass2)) return;
+    std::vector<IndexPair>& list = tool ? w.tool_list_pairs : w.list_pairs;
+    std::size_t& count = tool ? w.tool_list_count : w.list_count;
+    if (count >= cap) {
+      ok = false;
+      return;
+    }
+    list[count++] = {std::min(v, j), std::max(v, j)};
+  };
+  const std::uint64_t key = cell_key(p0.x(), p0.y(), p0.z(), w.list_inv_cell);
+  for (std::int64_t dx = -1; dx <= 1; ++dx) {
+    for (std::int64_t dy = -1; dy <= 1; ++dy) {
+      for (std::int64_t dz = -1; dz <= 1; ++dz) {
+        const std::uint64_t nk = key + key_offset(dx, dy, dz);
+        const std::uint32_t h = bucket_of(nk, w.bucket_bits);
+        for (Index k = w.bucket_start[h]; k < w.bucket_start[h + 1]; ++k) {
+          if (w.sorted_key[k] == nk) consider(w.sorted_mass[k], w.sorted_pos[k]);
+        }
+      }
+    }
+  }
+  // The late candidates, from their own hash grid (chains per bucket).
+  for (std::int64_t dx = -1; dx <= 1; ++dx) {
+    for (std::int64_t dy = -1; dy <= 1; ++dy) {
+      for (std::int64_t dz = -1; dz <= 1; ++dz) {
+        const std::uint64_t nk = key + key_offset(dx, dy, dz);
+        for (Index u = w.late_head[bucket_of(nk, w.bucket_bits)]; u != Scratch::kNoMass; u = w.late_next[u]) {
+          if (w.late_key[u] == nk) consider(u, w.list_position[u]);
+        }
+      }
+    }
+  }
+  const Index blk = block_id(w, block_of_key(key), true);
+  w.mass_block[v] = blk;
+  add_bound(w.block_bounds.data() + 8 * static_cast<std::size_t>(blk), c.state.position_m[v] - p0);
+  w.bounds_pending = true;
+  const std::uint32_t h = bucket_of(key, w.bucket_bits);
+  w.late_key[v] = key;
+  w.late_next[v] = w.late_head[h];
+  w.late_head[h] = v;
+  ++w.late_count;
+  w.in_list[v] = 1;
+  return ok;
+}
+}  // namespace
+
+void contact_list_after_breaks(StepContext& c, const Index* springs, std::size_t count) {
+  const Model& m = c.model;
+  Scratch& w = c.scratch;
+  if (w.list_dirty || count == 0 || !m.contact_enabled || w.list_capacity == 0) return;
+  auto is_cand = [&](Index i) {
+    const std::uint8_t k = w.mass_spring_count[i];
+    return k != 0 && k < 12;
+  };
+  const bool has_tools = !m.tools.empty();
+  const std::size_t tool_count0 = w.tool_list_count;
+  for (std::size_t q = 0; q < count && !w.list_dirty; ++q) {
+    const Index a = m.spring_a[springs[q]], b = m.spring_b[springs[q]];
+    const bool new_a = is_cand(a) && !w.in_list[a];
+    const bool new_b = is_cand(b) && !w.in_list[b];
+    // A new candidate's search finds every pair it has, the one this break unjoined included.
+    if (new_a && !add_late_candidate(c, a)) w.list_dirty = true;
+    if (new_b && !w.list_dirty && !add_late_candidate(c, b)) w.list_dirty = true;
+    if (!new_a && !new_b && is_cand(a) && is_cand(b)) {
+      const bool tool = has_tools && (m.is_tool_mass(a) || m.is_tool_mass(b));
+      std::vector<IndexPair>& list = tool ? w.tool_list_pairs : w.list_pairs;
+      std::size_t& n = tool ? w.tool_list_count : w.list_count;
+      if (n >= w.list_capacity) {
+        w.list_dirty = true;
+      } else {
+        list[n++] = {a, b};
+      }
+    }
+  }
+  if (!w.list_dirty && w.tool_list_count > tool_count0) {
+    std::sort(w.tool_list_pairs.begin(), w.tool_list_pairs.begin() + static_cast<std::ptrdiff_t>(w.tool_list_count),
+              [](const IndexPair& p, const IndexPair& q) { return p.a != q.a ? p.a < q.a : p.b < q.b; });
+  }
 }
 
 }  // namespace kudaku::core

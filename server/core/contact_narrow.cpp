@@ -1,5 +1,6 @@
 // The narrow phase (docs/model.md, "Contact"): the listed mass-mass pairs closer than d_c at the
-// current positions, sorted by (distance, a, b). The sort orders the pairs completely, so the
+// current positions, both masses still on a surface (a listed mass may have become debris since),
+// sorted by (distance, a, b). The sort orders the pairs completely, so the
 // result does not depend on the list's order (or on when the list was built).
 #include <algorithm>
 
@@ -23,10 +24,13 @@ void contact_narrow(StepContext& c) {
   const double dc = m.contact_distance_m;
   const double dc2 = dc * dc * (1.0 + 1e-9);
   const Vec3* x = c.state.position_m.data();
+  const std::uint8_t* springs_at = w.mass_spring_count.data();
   auto filter = [&](Index b, Index e) {
     std::size_t k = b;
     for (Index q = b; q < e; ++q) {
       const IndexPair& p = w.list_pairs[q];
+      // Debris (no spring left) takes no contact.
+      if (springs_at[p.a] == 0 || springs_at[p.b] == 0) continue;
       const double dx = x[p.b].x() - x[p.a].x(), dy = x[p.b].y() - x[p.a].y(), dz = x[p.b].z() - x[p.a].z();
       const double d2 = (dx * dx + dy * dy) + dz * dz;
       if (d2 <= dc2) w.pairs[k++] = {d2, p.a, p.b};

@@ -16,7 +16,6 @@ void contact_resolve(StepContext& c) {
   const double dc = m.contact_distance_m;
   State& st = c.state;
   Index resolved = 0;
-  bool moved = false;
   for (std::size_t k = 0; k < w.pair_count; ++k) {
     const ContactPair& cp = w.pairs[k];
     if (w.in_contact[cp.a] || w.in_contact[cp.b]) continue;
@@ -47,13 +46,12 @@ void contact_resolve(StepContext& c) {
     if (push > 0.0) {
       xa -= (push * wa / (wa + wb)) * nrm;
       xb += (push * wb / (wa + wb)) * nrm;
-      moved = moved || (xa - w.list_position[cp.a]).squaredNorm() > w.list_trigger2_m2 ||
-              (xb - w.list_position[cp.b]).squaredNorm() > w.list_trigger2_m2;
+      note_displacement(w, cp.a, xa);
+      note_displacement(w, cp.b, xb);
     }
   }
   c.profile.contacts += resolved;
   for (std::size_t k = 0; k < w.pair_count; ++k) w.in_contact[w.pairs[k].a] = w.in_contact[w.pairs[k].b] = 0;
-  if (moved) w.list_dirty = true;
 }
 
 }  // namespace kudaku::core

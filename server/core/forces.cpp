@@ -20,9 +20,7 @@ void spring_forces(StepContext& c) {
                               st.spring_yield_ratio.data(),
                               st.spring_plastic_m.data(),
                               st.spring_connected.data(),
-                              w.spring_fx.data(),
-                              w.spring_fy.data(),
-                              w.spring_fz.data()};
+                              w.spring_force.data()};
   const bool avx2 = w.use_avx2;
   for (Scratch::RangeCount& rc : w.range_count) rc = Scratch::RangeCount{};
   c.parallel.ranges(m.spring_count(), [&](Index b, Index e, int t) {

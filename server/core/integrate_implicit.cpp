@@ -120,9 +120,10 @@ void spring_products(StepContext& c, const double* P) {
       const std::size_t ib = 3 * static_cast<std::size_t>(m.spring_b[s]);
       const double dx = P[ia] - P[ib], dy = P[ia + 1] - P[ib + 1], dz = P[ia + 2] - P[ib + 2];
       const double q = B.alpha * ((B.ux * dx + B.uy * dy) + B.uz * dz);
-      w.spring_fx[s] = q * B.ux + B.beta * dx;
-      w.spring_fy[s] = q * B.uy + B.beta * dy;
-      w.spring_fz[s] = q * B.uz + B.beta * dz;
+      double* t = w.spring_force.data() + 4 * static_cast<std::size_t>(s);
+      t[0] = q * B.ux + B.beta * dx;
+      t[1] = q * B.uy + B.beta * dy;
+      t[2] = q * B.uz + B.beta * dz;
     }
   });
   for (std::size_t k = 0; k < w.tool_spring_count; ++k) {
@@ -144,17 +145,18 @@ inline void product_row(const Model& m, Scratch& w, Index i, const double* P, do
   const std::size_t o = 3 * static_cast<std::size_t>(i);
   const double mi = w.diag_mass[i];
   double wx = mi * P[o], wy = mi * P[o + 1], wz = mi * P[o + 2];
+  const double* T = w.spring_force.data();
   for (Index k = m.adj_offset[i]; k < m.adj_a_end[i]; ++k) {
-    const Index s = m.adj_spring[k];
-    wx += w.spring_fx[s];
-    wy += w.spring_fy[s];
-    wz += w.spring_fz[s];
+    const double* t = T + 4 * static_cast<std::size_t>(m.adj_spring[k]);
+    wx += t[0];
+    wy += t[1];
+    wz += t[2];
   }
   for (Index k = m.adj_a_end[i]; k < m.adj_offset[i + 1]; ++k) {
-    const Index s = m.adj_spring[k];
-    wx -= w.spring_fx[s];
-    wy -= w.spring_fy[s];
-    wz -= w.spring_fz[s];
+    const double* t = T + 4 * static_cast<std::size_t>(m.adj_spring[k]);
+    wx -= t[0];
+    wy -= t[1];
+    wz -= t[2];
   }
   if (ext) {
     Vec3& e = w.ext_force[i];
@@ -187,8 +189,9 @@ void assemble_implicit(StepContext& c) {
       const std::size_t ib = 3 * static_cast<std::size_t>(m.spring_b[s]);
       const double dx = x[ib] - x[ia], dy = x[ib + 1] - x[ia + 1], dz = x[ib + 2] - x[ia + 2];
       const double l = st.spring_connected[s] ? std::sqrt((dx * dx + dy * dy) + dz * dz) : 0.0;
+      double* fs = w.spring_force.data() + 4 * static_cast<std::size_t>(s);
       if (!(l >= kMinSpringLength)) {  // broken, or no direction this step
-        w.spring_fx[s] = w.spring_fy[s] = w.spring_fz[s] = 0.0;
+        fs[0] = fs[1] = fs[2] = 0.0;
         w.spring_kx[s] = w.spring_ky[s] = w.spring_kz[s] = 0.0;
         B = Scratch::Block{0, 0, 0, 0, 0};
         continue;
@@ -207,9 +210,9 @@ void assemble_implicit(StepContext& c) {
       // while in tension (dropped in compression, where it would make A indefinite).
       const double g = ef.tension_n > 0.0 ? ef.tension_n * inv_l : 0.0;
       const Vec3 kv = (h * h) * (((kt - g) * rate) * u + g * dvel);  // h^2 (df_a/dx_b)(v_b - v_a)
-      w.spring_fx[s] = tension * u.x();
-      w.spring_fy[s] = tension * u.y();
-      w.spring_fz[s] = tension * u.z();
+      fs[0] = tension * u.x();
+      fs[1] = tension * u.y();
+      fs[2] = tension * u.z();
       w.spring_kx[s] = kv.x();
       w.spring_ky[s] = kv.y();
       w.spring_kz[s] = kv.z();
@@ -235,13 +238,15 @@ void assemble_implicit(StepContext& c) {
       };
       for (Index k = m.adj_offset[i]; k < m.adj_a_end[i]; ++k) {
         const Index s = m.adj_spring[k];
-        f += Vec3(w.spring_fx[s], w.spring_fy[s], w.spring_fz[s]);
+        const double* fs = w.spring_force.data() + 4 * static_cast<std::size_t>(s);
+        f += Vec3(fs[0], fs[1], fs[2]);
         r += Vec3(w.spring_kx[s], w.spring_ky[s], w.spring_kz[s]);
         add_block(w.spring_block[s]);
       }
       for (Index k = m.adj_a_end[i]; k < m.adj_offset[i + 1]; ++k) {
         const Index s = m.adj_spring[k];
-        f -= Vec3(w.spring_fx[s], w.spring_fy[s], w.spring_fz[s]);
+        const double* fs = w.spring_force.data() + 4 * static_cast<std::size_t>(s);
+        f -= Vec3(fs[0], fs[1], fs[2]);
         r -= Vec3(w.spring_kx[s], w.spring_ky[s], w.spring_kz[s]);
         add_block(w.spring_block[s]);
       }
@@ -398,11 +403,10 @@ void integrate_implicit(StepContext& c) {
   const double h = m.dt_s;
   const bool floor = m.floor.enabled;
   const double zf = m.floor.height_m;
-  const double trigger2 = w.list_trigger2_m2;
   for (Scratch::RangeCount& rc : w.range_count) rc = Scratch::RangeCount{};
   c.parallel.ranges(m.mass_count(), [&](Index b, Index e, int t) {
     Index hits = 0;
-    bool moved = false;
+    Scratch::RangeCount& rc = w.range_count[static_cast<std::size_t>(t)];
     for (Index i = b; i < e; ++i) {
       const Index body = m.body_of_mass[i];
       if (w.body_corrected[body]) w.dv[i] += w.body_correction[body];
@@ -416,16 +420,20 @@ void integrate_implicit(StepContext& c) {
         if (v.z() < 0.0) v.z() = -v.z();
         ++hits;
       }
-      if ((x - w.list_position[i]).squaredNorm() > trigger2) moved = true;
+      const Index blk = w.mass_block[i];
+      if (blk != Scratch::kNoMass) {
+        double* bb = w.thread_bounds[static_cast<std::size_t>(t)].data() + 8 * static_cast<std::size_t>(blk);
+        for (int j = 0; j < 3; ++j) {
+          const double d = x[j] - w.list_position[i][j];
+          bb[j] = std::min(bb[j], d);
+          bb[4 + j] = std::max(bb[4 + j], d);
+        }
+      }
     }
-    Scratch::RangeCount& rc = w.range_count[static_cast<std::size_t>(t)];
     rc.floor = hits;
-    rc.moved = moved;
   });
-  for (const Scratch::RangeCount& rc : w.range_count) {
-    c.profile.floor_contacts += rc.floor;
-    if (rc.moved) w.list_dirty = true;
-  }
+  for (const Scratch::RangeCount& rc : w.range_count) c.profile.floor_contacts += rc.floor;
+  merge_displacements(w);
 }
 
 }  // namespace kudaku::core

@@ -295,10 +295,10 @@ void allocate_scratch(const Model& model, int threads, Index chunk_masses, Scrat
     w.mass_spring_count[i] = static_cast<std::uint8_t>(model.adj_offset[i + 1] - model.adj_offset[i]);
   }
 
-  w.spring_fx.assign(ns, 0.0);
-  w.spring_fy = w.spring_fz = w.spring_fx;
+  w.spring_force.assign(4 * static_cast<std::size_t>(ns), 0.0);
   if (model.integrator == Integrator::kImplicit) {
-    w.spring_kx = w.spring_ky = w.spring_kz = w.spring_fx;
+    w.spring_kx.assign(ns, 0.0);
+    w.spring_ky = w.spring_kz = w.spring_kx;
     w.spring_block.assign(ns, Scratch::Block{});
   }
   w.broken_scratch.assign(ns, 0);
@@ -324,19 +324,47 @@ void allocate_scratch(const Model& model, int threads, Index chunk_masses, Scrat
   const std::size_t T = static_cast<std::size_t>(threads);
   w.list_position.assign(n, Vec3::Zero());
   w.cand_mass.assign(n, 0);
-  w.cand_pos.assign(n, Vec3::Zero());
+  w.cand_key.assign(n, 0);
+  w.late_next.assign(n, Scratch::kNoMass);
+  w.late_key.assign(n, 0);
+  w.in_list.assign(n, 0);
+  w.sorted_ord.assign(n, 0);
+  w.sorted_mass.assign(n, 0);
+  w.sorted_key.assign(n, 0);
+  w.sorted_pos.assign(n, Vec3::Zero());
   w.cand_bucket.assign(n, 0);
   const std::uint32_t buckets = next_pow2(std::max<std::uint32_t>(64, 2 * n));
   w.bucket_mask = buckets - 1;
+  w.bucket_bits = 0;
+  while ((1u << w.bucket_bits) < buckets) ++w.bucket_bits;
   w.bucket_start.assign(buckets + 1, 0);
+  w.late_head.assign(buckets, Scratch::kNoMass);
   w.bucket_fill.assign(buckets, 0);
   w.bucket_entries.assign(n, 0);
   w.stamp.assign(static_cast<std::size_t>(threads), std::vector<std::uint32_t>(n, 0));
   w.stamp_epoch.assign(static_cast<std::size_t>(threads), 0);
+  w.near_entries.assign(static_cast<std::size_t>(threads), std::vector<Index>(n, 0));
   w.list_pairs.assign(T * capacity, IndexPair{});
   w.tool_list_pairs.assign(model.tools.empty() ? 0 : T * capacity, IndexPair{});
   w.pairs.assign(capacity, ContactPair{});
   w.in_contact.assign(n, 0);
+  w.mass_block.assign(n, Scratch::kNoMass);
+  w.block_key.assign(n, 0);
+  w.block_bounds.assign(8 * static_cast<std::size_t>(n), 0.0);
+  w.thread_bounds.assign(T, std::vector<double>(8 * static_cast<std::size_t>(n), 0.0));
+  for (auto& tb : w.thread_bounds) {
+    for (std::size_t k = 0; k < tb.size(); k += 8) {
+      for (int j = 0; j < 4; ++j) {
+        tb[k + j] = Scratch::kInf;
+        tb[k + 4 + j] = -Scratch::kInf;
+      }
+    }
+  }
+  w.block_map_id.assign(buckets, Scratch::kNoMass);
+  w.block_map_key.assign(buckets, 0);
+  w.block_map_mask = buckets - 1;
+  w.block_nbr_offset.assign(n + 1, 0);
+  w.block_nbr.assign(13 * static_cast<std::size_t>(n), 0);
   const double trigger = 0.45 * model.contact_skin_m;  // under half the skin (docs/model.md)
   w.list_trigger2_m2 = trigger * trigger;
   w.list_dirty = true;
@@ -381,6 +409,11 @@ void allocate_scratch(const Model& model, int threads, Index chunk_masses, Scrat
   w.body_fragments.assign(bodies, 0);
   w.body_largest_fragment.assign(bodies, 0);
   w.body_debris.assign(bodies, 0);
+  w.frag_mark.assign(n, 0);
+  w.frag_epoch = 0;
+  w.frag_queue.assign(n, 0);
+  w.frag_queue2.assign(n, 0);
+  w.body_recount.assign(bodies, 0);
 }
 
 }  // namespace kudaku::core

@@ -70,6 +70,15 @@ void integrate_implicit(StepContext& c);
 // ---- contact_broad.cpp -----------------------------------------------------------------------
 /// Rebuilds the contact list when it is marked dirty.
 void contact_list_refresh(StepContext& c);
+/// Merges the thread ranges' displacement bounds (scratch.range_count) into the list's and marks
+/// the list dirty when half their diagonal passes the trigger.
+void merge_displacements(Scratch& w);
+/// The same for one mass moved outside a mass pass (a contact's push).
+void note_displacement(Scratch& w, Index i, const Vec3& x);
+/// After breaks (springs[0..count)): adds the pairs a break unjoined and the pairs of the masses a
+/// break made candidates, so the list stays complete without a rebuild (or marks it dirty when
+/// that would overflow it).
+void contact_list_after_breaks(StepContext& c, const Index* springs, std::size_t count);
 
 // ---- contact_narrow.cpp ----------------------------------------------------------------------
 /// The mass-mass pairs of the list closer than d_c now, sorted by (distance, a, b).
@@ -90,7 +99,11 @@ void gather_breaks(StepContext& c);
 
 // ---- fragments.cpp ---------------------------------------------------------------------------
 /// Connected components of the connected springs, per body counts (scratch.fragment_*,
-/// body_*).
+/// body_*), computed from scratch.
 void update_fragments(const Model& model, const State& state, Scratch& scratch);
+/// The same after the breaks of one step (scratch.broken_events): a break whose two masses are
+/// still connected nearby (a common neighbour, or a short search) changes no component; a body with
+/// any other break is recounted by a breadth-first pass.
+void update_fragments_after_breaks(const Model& model, const State& state, Scratch& scratch);
 
 }  // namespace kudaku::core

@@ -1,7 +1,6 @@
 // The return mapping at the step's final positions (docs/model.md, "Spring law", ambiguity 5), and
-// the bookkeeping of breaks: the step's events in ascending spring order, the springs per mass,
-// and the contact list marked for a rebuild (a break changes which masses are on a surface and
-// which pairs are joined).
+// the bookkeeping of breaks: the step's events, the springs per mass, and the contact list (a
+// break changes which masses are on a surface and which pairs are joined).
 #include <algorithm>
 #include <cmath>
 
@@ -51,6 +50,7 @@ void plasticity(StepContext& c, bool track_loading) {
 void gather_breaks(StepContext& c) {
   const Model& m = c.model;
   Scratch& w = c.scratch;
+  const std::size_t first = w.broken_event_count;
   for (const Scratch::RangeCount& rc : w.range_count) {
     c.profile.springs_yielded += rc.yields;
     for (Index k = 0; k < rc.breaks; ++k) {
@@ -59,8 +59,8 @@ void gather_breaks(StepContext& c) {
       --w.mass_spring_count[m.spring_b[s]];
       w.broken_events[w.broken_event_count++] = s;
     }
-    if (rc.breaks > 0) w.list_dirty = true;
   }
+  contact_list_after_breaks(c, w.broken_events.data() + first, w.broken_event_count - first);
 }
 
 }  // namespace kudaku::core

@@ -96,7 +96,7 @@ struct SolverDesc {
   int substeps = 0;
   /// Symplectic: the share of the stability limit a substep may use, s in h w <= 2 s (with the
   /// damping term, (h w)^2 + 2 h beta <= 4 s^2). Set by the accuracy study (docs/model.md).
-  double substep_safety = 0.5;
+  double substep_safety = 0.9;
   /// Symplectic: a scene whose bound needs more substeps than this is refused (bounds the cost).
   int max_substeps = 64;
   /// Symplectic, tests only (not a scene key): run a fixed `substeps` even below the bound.

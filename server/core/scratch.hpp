@@ -7,6 +7,7 @@
 #pragma once
 
 #include <array>
+#include <limits>
 #include <cstdint>
 #include <vector>
 
@@ -27,6 +28,7 @@ struct IndexPair {
 };
 
 struct Scratch {
+  static constexpr double kInf = std::numeric_limits<double>::infinity();
   // ---- Threads and chunks (World constructor) -----------------------------------------------
   int threads = 1;
   Index mass_chunks = 0;            // chunks of chunk_masses masses (the last may be shorter)
@@ -48,9 +50,9 @@ struct Scratch {
   std::vector<std::uint8_t> mass_spring_count;  // [n] connected springs at each mass
 
   // ---- Spring pass -> mass pass (forces.cpp -> integrate_*.cpp) ------------------------------
-  // Symplectic: the force of each spring on its end a [N] (end b gets the negative); broken: 0.
-  // Implicit: the same in assembly, then each CG product's spring term B_s (p_a - p_b).
-  std::vector<double> spring_fx, spring_fy, spring_fz;  // [ns]
+  // Per spring a record x, y, z, 0: symplectic, its force on end a [N] (end b gets the negative;
+  // broken: 0); implicit, the same in assembly, then each CG product's spring term B_s (p_a - p_b).
+  std::vector<double> spring_force;  // [4 ns]
   // Implicit assembly only: h^2 (df_a/dx_b)(v_b - v_a) of each spring [kg m/s], and its block
   // alpha u u^T + beta I of the system matrix (u: the unit vector from a to b).
   std::vector<double> spring_kx, spring_ky, spring_kz;  // [ns]
@@ -65,7 +67,6 @@ struct Scratch {
   // zero before each pass that uses it).
   struct alignas(64) RangeCount {
     Index begin = 0, breaks = 0, yields = 0, floor = 0, pairs = 0, overflow = 0;
-    bool moved = false;
   };
   std::vector<RangeCount> range_count;  // [T]
   bool use_avx2 = false;                // the CPU has AVX2: the spring kernel takes 4 at a time
@@ -93,17 +94,37 @@ struct Scratch {
   // Every pair of surface masses not joined by a spring within its contact distance plus the
   // skin, built at list_position; rebuilt when list_dirty (a mass moved more than
   // list_trigger_m from there, a spring broke, or the state was restored).
+  // The bounds of the candidates' displacements since the build, per block of 4 x 4 x 4 cells: a
+  // pair's distance changed by at most the diagonal of the bounds of the blocks of its two masses
+  // (a shift they share changes none), so the list is rebuilt when half the diagonal of the union of
+  // two neighbouring blocks' bounds (or one block's) passes the trigger (0.45 skin).
   bool list_dirty = true;
+  bool bounds_pending = false;                      // bounds grew since the last check
   double list_trigger2_m2 = 0.0;                    // squared trigger distance
+  std::vector<Index> mass_block;                    // [n] a candidate's block, or kNoMass
+  std::vector<std::uint64_t> block_key;             // [n] per block
+  std::vector<double> block_bounds;                 // [8 n] per block: min x, y, z, -, max x, y, z, -
+  std::vector<std::vector<double>> thread_bounds;   // [T][8 n] one mass pass's bounds, merged, reset
+  std::vector<Index> block_map_id;                  // [map] open addressing: block id or kNoMass
+  std::vector<std::uint64_t> block_map_key;         // [map]
+  std::uint32_t block_map_mask = 0;
+  Index block_count = 0, built_blocks = 0;          // blocks; those of the build (the rest: late)
+  std::vector<Index> block_nbr_offset, block_nbr;   // the build's blocks' half-shell neighbours (CSR)
   std::vector<Vec3> list_position;                  // [n] positions at the last build
   std::vector<Index> cand_mass;                     // [n] surface masses of the last build
-  std::vector<Vec3> cand_pos;                       // [n]
+  std::vector<std::uint64_t> cand_key;              // [n] their cells (edge r) as keys
   std::vector<std::uint32_t> cand_bucket;           // [n]
+  // The candidates in bucket order: their ordinal, mass, cell key and position.
+  std::vector<Index> sorted_ord, sorted_mass;       // [n]
+  std::vector<std::uint64_t> sorted_key;            // [n]
+  std::vector<Vec3> sorted_pos;                     // [n]
   std::vector<Index> bucket_start, bucket_fill, bucket_entries;
-  std::uint32_t bucket_mask = 0;
+  std::uint32_t bucket_mask = 0;                    // buckets - 1 (a power of two)
+  int bucket_bits = 0;                              // log2(buckets)
   Index cand_count = 0;
   std::vector<std::vector<std::uint32_t>> stamp;    // [T][n] neighbour marks of the build
   std::vector<std::uint32_t> stamp_epoch;           // [T] the last mark used
+  std::vector<std::vector<Index>> near_entries;     // [T][n] a cell's half-shell neighbours
   // The lists: thread t of a build writes from t * list_capacity on; the join appends the threads'
   // pairs in order to the first list_capacity entries (pairs past it are dropped: the same ones
   // whatever the thread count).
@@ -112,6 +133,16 @@ struct Scratch {
   std::size_t list_count = 0, tool_list_count = 0;
   std::size_t list_capacity = 0;
   Index list_overflow = 0;                          // pairs dropped in the last build
+  // Masses that became candidates since the build (a break took one of their 12 springs); they
+  // were added to the list by a search at their list positions, and are searched by later ones.
+  static constexpr Index kNoMass = ~Index{0};
+  std::vector<Index> late_head;                     // [buckets] first late candidate of a bucket
+  std::vector<Index> late_next;                     // [n] the next one in its bucket
+  std::vector<std::uint64_t> late_key;              // [n] its cell key (at its list position)
+  std::vector<std::uint8_t> in_list;                // [n] 1: a candidate of the build, or late
+  Index late_count = 0;
+  double list_r_mass = 0.0, list_r_tool = 0.0;      // pair radii of the last build (with skin)
+  double list_inv_cell = 0.0;
 
   // ---- Narrow phase -> resolution (contact_narrow.cpp -> contact_resolve.cpp) -----------------
   std::vector<ContactPair> pairs;                   // [list capacity] closer than d_c, sorted
@@ -142,6 +173,12 @@ struct Scratch {
   std::size_t broken_event_count = 0;
   std::vector<Index> fragment_root, fragment_size;  // [n]
   std::vector<Index> body_fragments, body_largest_fragment, body_debris;  // [bodies]
+  // The update after breaks: marks of its searches (epoch, epoch + 1 for the two sides) and their
+  // queues.
+  std::vector<std::uint32_t> frag_mark;             // [n]
+  std::uint32_t frag_epoch = 0;
+  std::vector<Index> frag_queue, frag_queue2;       // [n]
+  std::vector<std::uint8_t> body_recount;           // [bodies] a break may have split the body
 
   // ---- Output of the step (tool.cpp) -----------------------------------------------------------
   std::vector<ToolWrench> wrench;              // [tools]

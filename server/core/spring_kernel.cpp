@@ -16,10 +16,9 @@ constexpr double kMinLength = 1e-12;  // as kMinSpringLength (core/phases.hpp)
 // One spring; every operation written out in the order the AVX2 kernel performs it.
 static inline void spring_one(const SpringKernelArgs& k, Index s, SpringKernelCounts& n,
                               Index* breaks_out) {
+  double* F = k.force + 4 * static_cast<std::size_t>(s);
   if (!k.connected[s]) {
-    k.fx[s] = 0.0;
-    k.fy[s] = 0.0;
-    k.fz[s] = 0.0;
+    F[0] = F[1] = F[2] = F[3] = 0.0;
     return;
   }
   const std::size_t ia = 3 * static_cast<std::size_t>(k.spring_a[s]);
@@ -27,28 +26,23 @@ static inline void spring_one(const SpringKernelArgs& k, Index s, SpringKernelCo
   const double dx = k.x[ib] - k.x[ia], dy = k.x[ib + 1] - k.x[ia + 1], dz = k.x[ib + 2] - k.x[ia + 2];
   const double l = std::sqrt((dx * dx + dy * dy) + dz * dz);
   const SpringParams& p = k.params[s];
-  const double r = l / p.rest_m;
-  if (r >= p.break_ratio) {
+  if (l >= p.break_ratio * p.rest_m) {
     k.connected[s] = 0;
     breaks_out[n.breaks++] = s;
-    k.fx[s] = 0.0;
-    k.fy[s] = 0.0;
-    k.fz[s] = 0.0;
+    F[0] = F[1] = F[2] = F[3] = 0.0;
     return;
   }
   double y = k.yield_ratio[s], c = k.plastic_m[s];
-  if (r > y) {
+  if (l > y * p.rest_m) {
     const double fel = p.k1 * ((y - 1.0) * p.rest_m - c) + p.k2 * (l - y * p.rest_m);
     c = (l - p.rest_m) - fel / p.k1;
-    y = r;
+    y = hardened_yield_ratio(l, p.rest_m);
     k.yield_ratio[s] = y;
     k.plastic_m[s] = c;
     ++n.yields;
   }
   if (!(l >= kMinLength)) {
-    k.fx[s] = 0.0;
-    k.fy[s] = 0.0;
-    k.fz[s] = 0.0;
+    F[0] = F[1] = F[2] = F[3] = 0.0;
     return;
   }
   const double inv = 1.0 / l;
@@ -56,9 +50,10 @@ static inline void spring_one(const SpringKernelArgs& k, Index s, SpringKernelCo
   const double vx = k.v[ib] - k.v[ia], vy = k.v[ib + 1] - k.v[ia + 1], vz = k.v[ib + 2] - k.v[ia + 2];
   const double rate = (ux * vx + uy * vy) + uz * vz;
   const double f = p.k1 * ((l - p.rest_m) - c) + k.gamma[s] * rate;
-  k.fx[s] = f * ux;
-  k.fy[s] = f * uy;
-  k.fz[s] = f * uz;
+  F[0] = f * ux;
+  F[1] = f * uy;
+  F[2] = f * uz;
+  F[3] = 0.0;
 }
 
 SpringKernelCounts spring_kernel_scalar(const SpringKernelArgs& k, Index s0, Index s1,
@@ -108,28 +103,32 @@ __attribute__((target("avx2"))) SpringKernelCounts spring_kernel_avx2(const Spri
   const __m256d one = _mm256_set1_pd(1.0);
   const __m256d min_len = _mm256_set1_pd(kMinLength);
   const __m256d zero = _mm256_setzero_pd();
+  // Local copies: the stores below cannot then make the compiler reload the arguments.
+  const Index* __restrict sa = k.spring_a;
+  const Index* __restrict sb = k.spring_b;
+  const double* __restrict params = &k.params[0].rest_m;
+  const double* __restrict gamma = k.gamma;
+  const double* __restrict x = k.x;
+  const double* __restrict v = k.v;
+  double* __restrict yield_ratio = k.yield_ratio;
+  double* __restrict plastic = k.plastic_m;
+  std::uint8_t* __restrict connected = k.connected;
+  double* __restrict force = k.force;
   Index s = s0;
   for (; s + 4 <= s1; s += 4) {
     std::uint32_t cw;
-    std::memcpy(&cw, k.connected + s, sizeof cw);
+    std::memcpy(&cw, connected + s, sizeof cw);
+    double* out = force + 4 * static_cast<std::size_t>(s);
     if (cw == 0) {
-      _mm256_storeu_pd(k.fx + s, zero);
-      _mm256_storeu_pd(k.fy + s, zero);
-      _mm256_storeu_pd(k.fz + s, zero);
+      for (int j = 0; j < 4; ++j) _mm256_storeu_pd(out + 4 * j, zero);
       continue;
     }
     const __m256d conn = _mm256_castsi256_pd(_mm256_cmpgt_epi64(
         _mm256_cvtepu8_epi64(_mm_cvtsi32_si128(static_cast<int>(cw))), _mm256_setzero_si256()));
-    const double* x = k.x;
-    const double* v = k.v;
-    const std::size_t a0 = 3 * static_cast<std::size_t>(k.spring_a[s]),
-                      a1 = 3 * static_cast<std::size_t>(k.spring_a[s + 1]),
-                      a2 = 3 * static_cast<std::size_t>(k.spring_a[s + 2]),
-                      a3 = 3 * static_cast<std::size_t>(k.spring_a[s + 3]);
-    const std::size_t b0 = 3 * static_cast<std::size_t>(k.spring_b[s]),
-                      b1 = 3 * static_cast<std::size_t>(k.spring_b[s + 1]),
-                      b2 = 3 * static_cast<std::size_t>(k.spring_b[s + 2]),
-                      b3 = 3 * static_cast<std::size_t>(k.spring_b[s + 3]);
+    const std::size_t a0 = 3 * static_cast<std::size_t>(sa[s]), a1 = 3 * static_cast<std::size_t>(sa[s + 1]),
+                      a2 = 3 * static_cast<std::size_t>(sa[s + 2]), a3 = 3 * static_cast<std::size_t>(sa[s + 3]);
+    const std::size_t b0 = 3 * static_cast<std::size_t>(sb[s]), b1 = 3 * static_cast<std::size_t>(sb[s + 1]),
+                      b2 = 3 * static_cast<std::size_t>(sb[s + 2]), b3 = 3 * static_cast<std::size_t>(sb[s + 3]);
     __m256d DX, DY, DZ, VX, VY, VZ;
     transpose3(_mm256_sub_pd(_mm256_maskload_pd(x + b0, m3), _mm256_maskload_pd(x + a0, m3)),
                _mm256_sub_pd(_mm256_maskload_pd(x + b1, m3), _mm256_maskload_pd(x + a1, m3)),
@@ -142,20 +141,19 @@ __attribute__((target("avx2"))) SpringKernelCounts spring_kernel_avx2(const Spri
                _mm256_sub_pd(_mm256_maskload_pd(v + b3, m3), _mm256_maskload_pd(v + a3, m3)), VX,
                VY, VZ);
     __m256d REST, K1, K2, BP;
-    const double* pp = &k.params[s].rest_m;
+    const double* pp = params + 4 * static_cast<std::size_t>(s);
     transpose4(_mm256_loadu_pd(pp), _mm256_loadu_pd(pp + 4), _mm256_loadu_pd(pp + 8),
                _mm256_loadu_pd(pp + 12), REST, K1, K2, BP);
-    const __m256d G = _mm256_loadu_pd(k.gamma + s);
-    __m256d Y = _mm256_loadu_pd(k.yield_ratio + s);
-    __m256d C = _mm256_loadu_pd(k.plastic_m + s);
+    const __m256d G = _mm256_loadu_pd(gamma + s);
+    __m256d Y = _mm256_loadu_pd(yield_ratio + s);
+    __m256d C = _mm256_loadu_pd(plastic + s);
 
     const __m256d L =
         _mm256_sqrt_pd(_mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(DX, DX), _mm256_mul_pd(DY, DY)),
                                      _mm256_mul_pd(DZ, DZ)));
-    const __m256d R = _mm256_div_pd(L, REST);
-    const __m256d brk = _mm256_and_pd(conn, _mm256_cmp_pd(R, BP, _CMP_GE_OQ));
+    const __m256d brk = _mm256_and_pd(conn, _mm256_cmp_pd(L, _mm256_mul_pd(BP, REST), _CMP_GE_OQ));
     const __m256d live = _mm256_andnot_pd(brk, conn);
-    const __m256d pl = _mm256_and_pd(live, _mm256_cmp_pd(R, Y, _CMP_GT_OQ));
+    const __m256d pl = _mm256_and_pd(live, _mm256_cmp_pd(L, _mm256_mul_pd(Y, REST), _CMP_GT_OQ));
     const int plm = _mm256_movemask_pd(pl);
     if (plm != 0) {
       const __m256d fel = _mm256_add_pd(
@@ -163,9 +161,13 @@ __attribute__((target("avx2"))) SpringKernelCounts spring_kernel_avx2(const Spri
           _mm256_mul_pd(K2, _mm256_sub_pd(L, _mm256_mul_pd(Y, REST))));
       const __m256d cn = _mm256_sub_pd(_mm256_sub_pd(L, REST), _mm256_div_pd(fel, K1));
       C = _mm256_blendv_pd(C, cn, pl);
-      Y = _mm256_blendv_pd(Y, R, pl);
-      _mm256_storeu_pd(k.yield_ratio + s, Y);
-      _mm256_storeu_pd(k.plastic_m + s, C);
+      // hardened_yield_ratio: L / REST, one unit in the last place up where it times REST < L.
+      __m256d yn = _mm256_div_pd(L, REST);
+      const __m256d up = _mm256_cmp_pd(_mm256_mul_pd(yn, REST), L, _CMP_LT_OQ);
+      yn = _mm256_blendv_pd(yn, _mm256_castsi256_pd(_mm256_add_epi64(_mm256_castpd_si256(yn), _mm256_set1_epi64x(1))), up);
+      Y = _mm256_blendv_pd(Y, yn, pl);
+      _mm256_storeu_pd(yield_ratio + s, Y);
+      _mm256_storeu_pd(plastic + s, C);
       n.yields += static_cast<Index>(__builtin_popcount(static_cast<unsigned>(plm)));
     }
     const __m256d ok = _mm256_and_pd(live, _mm256_cmp_pd(L, min_len, _CMP_GE_OQ));
@@ -175,14 +177,19 @@ __attribute__((target("avx2"))) SpringKernelCounts spring_kernel_avx2(const Spri
                                        _mm256_mul_pd(UZ, VZ));
     const __m256d F = _mm256_add_pd(_mm256_mul_pd(K1, _mm256_sub_pd(_mm256_sub_pd(L, REST), C)),
                                     _mm256_mul_pd(G, rate));
-    _mm256_storeu_pd(k.fx + s, _mm256_and_pd(_mm256_mul_pd(F, UX), ok));
-    _mm256_storeu_pd(k.fy + s, _mm256_and_pd(_mm256_mul_pd(F, UY), ok));
-    _mm256_storeu_pd(k.fz + s, _mm256_and_pd(_mm256_mul_pd(F, UZ), ok));
+    // Back to one (x, y, z, 0) record per spring.
+    __m256d R0, R1, R2, R3;
+    transpose4(_mm256_and_pd(_mm256_mul_pd(F, UX), ok), _mm256_and_pd(_mm256_mul_pd(F, UY), ok),
+               _mm256_and_pd(_mm256_mul_pd(F, UZ), ok), zero, R0, R1, R2, R3);
+    _mm256_storeu_pd(out, R0);
+    _mm256_storeu_pd(out + 4, R1);
+    _mm256_storeu_pd(out + 8, R2);
+    _mm256_storeu_pd(out + 12, R3);
     const int bm = _mm256_movemask_pd(brk);
     if (bm != 0) {
       for (int j = 0; j < 4; ++j) {
         if (bm & (1 << j)) {
-          k.connected[s + static_cast<Index>(j)] = 0;
+          connected[s + static_cast<Index>(j)] = 0;
           breaks_out[n.breaks++] = s + static_cast<Index>(j);
         }
       }

@@ -26,9 +26,7 @@ struct SpringKernelArgs {
   double* yield_ratio;   // state, updated by the mapping
   double* plastic_m;
   std::uint8_t* connected;
-  double* fx;            // out: force on end a [N]
-  double* fy;
-  double* fz;
+  double* force;         // out: [4 ns] per spring x, y, z, 0 of its force on end a [N]
 };
 
 struct SpringKernelCounts {

@@ -163,7 +163,6 @@ void World::step() {
         contact_resolve(c);
       });
     }
-    timed(profile_.plasticity_us, [&] { plasticity(c, false); });
   } else {
     profile_.substeps = 1;
     timed(profile_.forces_us, [&] {
@@ -183,7 +182,7 @@ void World::step() {
   if (w.broken_event_count > 0) {
     timed(profile_.fragments_us, [&] {
       std::sort(w.broken_events.begin(), w.broken_events.begin() + static_cast<std::ptrdiff_t>(w.broken_event_count));
-      update_fragments(model_, state_, w);
+      update_fragments_after_breaks(model_, state_, w);
     });
   }
   profile_.springs_broken = static_cast<Index>(w.broken_event_count);

@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <cmath>
+#include <algorithm>
 #include <cstdlib>
 #include <new>
 
@@ -363,6 +364,78 @@ TEST_P(WorldTest, SpringCountsTrackBreaks) {
     }
     ASSERT_EQ(c, w.spring_count_at(i));
   }
+}
+
+// A box cracking on the floor, struck by a ball: floor and mass-mass contacts, breaks that expose
+// interior masses (late candidates of the contact list), fragments splitting off.
+SceneDesc cracking_scene() {
+  SceneDesc s = scene();
+  BodyDesc box;
+  box.name = "box";
+  box.material.yield_ratio = 1.02;
+  box.material.break_ratio = 1.05;
+  box.shape = Shape::box_by_masses(7, 6, 6);
+  box.position_m = Vec3(0.0, 0.0, 0.0235);
+  box.velocity_m_per_s = Vec3(0.0, 0.0, -1.0);
+  s.bodies.push_back(box);
+  BodyDesc striker = ball("striker", 1.02, 1.06, Vec3(0.013, 0.021, 0.09), Vec3(0, 0, -1.5));
+  striker.shape = Shape::sphere(0.02);
+  s.bodies.push_back(striker);
+  return s;
+}
+
+// The contact list is a cache: its skin changes when it is rebuilt, never a result (as long as the
+// list has room: overflow is the documented exception). A skin of 0 rebuilds it for every
+// substep; 1.2 L holds pairs almost two lattice spacings apart.
+TEST_P(WorldTest, ContactListSkinNeverChangesTheResult) {
+  SceneDesc s = cracking_scene();
+  s.contact.max_pairs_per_mass = 24;
+  World ref(s);
+  s.contact.skin_ratio = 0.0;
+  World tight(s);
+  s.contact.skin_ratio = 1.2;
+  World wide(s);
+  Index broken = 0, contacts = 0, builds_ref = 0, builds_tight = 0;
+  for (int k = 0; k < 150; ++k) {
+    ref.step();
+    tight.step();
+    wide.step();
+    ASSERT_TRUE(ref.state() == tight.state()) << "step " << k << ": " << first_difference(ref.state(), tight.state());
+    ASSERT_TRUE(ref.state() == wide.state()) << "step " << k << ": " << first_difference(ref.state(), wide.state());
+    broken += ref.profile().springs_broken;
+    contacts += ref.profile().contacts;
+    builds_ref += ref.profile().contact_list_builds;
+    builds_tight += tight.profile().contact_list_builds;
+    ASSERT_EQ(wide.profile().contact_overflow, 0u) << "step " << k;
+  }
+  EXPECT_GT(broken, 100u);
+  EXPECT_GT(contacts, 100u);
+  EXPECT_LT(builds_ref, builds_tight / 4) << "the skin should save rebuilds";
+}
+
+// Fragments are updated after each step's breaks without a full recount; the labels and counts are
+// the ones a full recount (set_state on a fresh world) gives.
+TEST_P(WorldTest, FragmentsAfterBreaksMatchAFullRecount) {
+  const SceneDesc s = cracking_scene();
+  World w(s);
+  Index checks = 0;
+  for (int k = 0; k < 200; ++k) {
+    w.step();
+    if (k % 20 != 19) continue;
+    World fresh(s);
+    fresh.set_state(w.state());
+    const auto a = w.fragment_of_mass(), b = fresh.fragment_of_mass();
+    ASSERT_TRUE(std::equal(a.begin(), a.end(), b.begin(), b.end())) << "step " << k;
+    for (Index body = 0; body < w.model().bodies.size(); ++body) {
+      const BodyStats x = w.body_stats(body), y = fresh.body_stats(body);
+      EXPECT_EQ(x.fragments, y.fragments);
+      EXPECT_EQ(x.largest_fragment, y.largest_fragment);
+      EXPECT_EQ(x.debris, y.debris);
+    }
+    ++checks;
+  }
+  EXPECT_GT(w.body_stats(0).fragments, 5u) << "the box should have split";
+  EXPECT_EQ(checks, 10u);
 }
 
 INSTANTIATE_TEST_SUITE_P(Integrators, WorldTest,
