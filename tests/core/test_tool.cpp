@@ -1,6 +1,9 @@
 // The virtual coupling of a haptic tool (core/world.hpp, ToolCouplingDesc).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include "core/world.hpp"
 
 namespace kudaku::core {
@@ -87,6 +90,37 @@ TEST(Tool, InContactTheForcePushesBackAndGrowsWithDepth) {
   EXPECT_GT(f2.z(), f1.z());
   EXPECT_GT(f2.z(), 2.0 * std::abs(f2.x()));
   EXPECT_GT(f2.z(), 2.0 * std::abs(f2.y()));
+}
+
+// The force the device renders stays smooth while the tool presses into the block at a steady
+// 0.05 m/s (the live demo's poke): no change between two ticks above 0.05 N, a twentieth of the
+// default device profile's rate limit (1000 N/s, 1 N a tick). Measured: 0.020 N with symplectic
+// Euler (6 substeps; the block vibrates on the elastic floor at about 90 Hz), 0.009 N with
+// implicit Euler (which damps that vibration numerically); the largest force about 0.24 N.
+TEST(Tool, TheForceStaysSmoothWhilePressing) {
+  for (const Integrator integrator : {Integrator::kSymplectic, Integrator::kImplicit}) {
+    SceneDesc s = tool_over_box(0.07);
+    s.solver.integrator = integrator;
+    s.bodies[0].material.yield_ratio = 1.2;  // the poke block's material
+    s.bodies[0].material.break_ratio = 1.4;
+    s.bodies[1].tool.stiffness_n_per_m = 300.0;
+    s.bodies[1].tool.damping_ns_per_m = 1.0;
+    World w(s);
+    const Vec3 start = w.state().tool_target_position_m[0];
+    Vec3 prev = Vec3::Zero();
+    double step_max = 0.0, force_max = 0.0;
+    for (int k = 0; k < 590; ++k) {
+      w.set_tool_target(0, start - Vec3(0, 0, 0.05e-3 * (k + 1)), Quat::Identity());
+      w.step();
+      const Vec3 f = w.tool_wrench(0).force_n;
+      step_max = std::max(step_max, (f - prev).norm());
+      force_max = std::max(force_max, f.norm());
+      prev = f;
+    }
+    EXPECT_GT(force_max, 0.1) << integrator_name(integrator) << ": the tool should have pressed the block";
+    EXPECT_LT(step_max, 0.05) << integrator_name(integrator);
+    EXPECT_TRUE(w.all_finite());
+  }
 }
 
 }  // namespace
