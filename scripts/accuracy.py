@@ -11,12 +11,14 @@ changing (N = 16, 32, 64, 128; the table shows the differences between successiv
 For every run it compares with the reference: the outcome class of each body, the broken and
 yielded fractions at the end, the centre-of-mass trajectory (largest distance from the
 reference's over the run, sampled every 10 ms) and the energy (kinetic + elastic; largest
-difference from the reference's over the run, as a share of the initial energy), and it reports
+difference from the reference's over the run, as a share of the reference's largest energy: the
+drives of patterns (c) and (d) add energy), and it reports
 the cost per tick (mean step time of the run; on a shared machine an indication only, the
 benchmarks in docs/performance.md give the timed figures).
 
   scripts/accuracy.py [--sim build/server/app/kudaku-sim] [--jobs 2] [--only drop|patterns]
                       [--counts 0,2,3,4,6,8] [--refs 16,32,64,128] [--json FILE]
+                      [--from-json FILE]   (the tables again from a --json FILE, nothing run)
 
 Prints Markdown tables (the ones in docs/model.md). Progress goes to stderr.
 """
@@ -84,7 +86,7 @@ def compare(run_, ref):
         out["class"].append(b["class"] == rb["class"])
         out["broken"].append(abs(b["broken_fraction"] - rb["broken_fraction"]))
         out["yielded"].append(abs(b["yielded_fraction"] - rb["yielded_fraction"]))
-    e0 = energy(ref["samples"][0]) or 1.0
+    e0 = max(energy(s) for s in ref["samples"]) or 1.0
     for s, rs in zip(run_["samples"], ref["samples"]):
         for b, rb in zip(s["bodies"], rs["bodies"]):
             d = math.dist(b["center_of_mass_m"], rb["center_of_mass_m"])
@@ -101,23 +103,29 @@ def main():
     ap.add_argument("--counts", default="0,2,3,4,6,8")
     ap.add_argument("--refs", default="16,32,64,128")
     ap.add_argument("--json", help="also write every run's summary to this file")
+    ap.add_argument("--from-json", help="print the tables from a file written by --json; run nothing")
     a = ap.parse_args()
     counts = [int(x) for x in a.counts.split(",") if x != ""]
     refs = [int(x) for x in a.refs.split(",") if x != ""]
     cs = cases(a.only)
     vs = variants(counts, refs)
-    jobs = {}
-    with concurrent.futures.ThreadPoolExecutor(max_workers=a.jobs) as ex:
-        for label, scene, over, dur in cs:
-            for vname, vover in vs:
-                jobs[(label, vname)] = ex.submit(run, a.sim, scene, over + vover, dur)
-        done = 0
-        for f in concurrent.futures.as_completed(jobs.values()):
-            done += 1
-            print(f"\r  {done}/{len(jobs)} runs", end="", file=sys.stderr, flush=True)
-    print(file=sys.stderr)
-    res = {k: f.result() for k, f in jobs.items()}
-    if a.json:
+    if a.from_json:
+        with open(a.from_json) as fh:
+            saved = json.load(fh)
+        res = {tuple(k.split(" | ", 1)): v for k, v in saved.items()}
+    else:
+        jobs = {}
+        with concurrent.futures.ThreadPoolExecutor(max_workers=a.jobs) as ex:
+            for label, scene, over, dur in cs:
+                for vname, vover in vs:
+                    jobs[(label, vname)] = ex.submit(run, a.sim, scene, over + vover, dur)
+            done = 0
+            for f in concurrent.futures.as_completed(jobs.values()):
+                done += 1
+                print(f"\r  {done}/{len(jobs)} runs", end="", file=sys.stderr, flush=True)
+        print(file=sys.stderr)
+        res = {k: f.result() for k, f in jobs.items()}
+    if a.json and not a.from_json:
         with open(a.json, "w") as fh:
             json.dump({f"{k[0]} | {k[1]}": v for k, v in res.items()}, fh)
     ref_name = f"ref x{refs[-1]}"
@@ -125,7 +133,7 @@ def main():
     # 1. Convergence of the reference: successive halvings.
     print("### Convergence of the reference (symplectic Euler, step halved)\n")
     print("Largest change over the cases between successive halvings (broken / yielded fraction of "
-          "any body, centre of mass [mm], energy [share of the initial]), and the classes that "
+          "any body, centre of mass [mm], energy [share of the largest energy]), and the classes that "
           "changed:\n")
     print("| from | to | broken | yielded | centre of mass [mm] | energy | classes changed |")
     print("|---|---|---|---|---|---|---|")
@@ -149,7 +157,7 @@ def main():
     print(f"\n### Against the reference ({ref_name})\n")
     print("Over all cases: bodies in the reference's class; mean and largest error of the broken and "
           "yielded fractions; mean of the largest centre-of-mass distance [mm] and of the largest "
-          "energy difference [share of the initial]; mean step time [us] and substeps.\n")
+          "energy difference [share of the reference's largest energy]; mean step time [us] and substeps.\n")
     print("| variant | class agreement | broken: mean / max | yielded: mean / max | centre of mass [mm] | "
           "energy | step [us] | substeps |")
     print("|---|---|---|---|---|---|---|---|")

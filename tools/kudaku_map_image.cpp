@@ -44,6 +44,7 @@ Colour colour_of(core::Outcome o) {
     case core::Outcome::kCrush: return {0.60, 0.40, 0.80};      // purple
     case core::Outcome::kDisunion: return {0.95, 0.55, 0.20};   // orange
     case core::Outcome::kSmash: return {0.85, 0.20, 0.20};      // red
+    case core::Outcome::kDent: return {0.62, 0.80, 0.62};       // pale green: not a paper class
   }
   return {0, 0, 0};
 }
@@ -57,6 +58,7 @@ int main(int argc, char** argv) {
   std::string gaps = "0.005,0.01,0.02,0.04,0.06,0.1,0.2,0.3,0.45,0.6";
   std::string marks = "1.2:1.3:stability,1.04:1.06:crack,1.002:1.6:crush,1.01:1.05:disunion,1.01:1.02:smash";
   double gamma = 0.01, duration = 1.0;
+  std::vector<std::string> overrides;
   unsigned threads = std::max(1u, std::thread::hardware_concurrency());
   app.add_option("--scene", scene, "drop-test scene file");
   app.add_option("--material", material, "material whose y_p, b_p, gamma are set");
@@ -66,6 +68,8 @@ int main(int argc, char** argv) {
   app.add_option("--gaps", gaps, "b_p - y_p values (columns, left to right)");
   app.add_option("--marks", marks, "points to mark, YP:BP:LABEL,...");
   app.add_option("--threads", threads, "worker threads");
+  app.add_option("--set", overrides,
+                 "override a scene value for every cell, e.g. --set solver.integrator=implicit (repeatable)");
   app.add_option("--out", out, "PNG file to write");
   CLI11_PARSE(app, argc, argv);
 
@@ -82,7 +86,9 @@ int main(int argc, char** argv) {
       std::snprintf(buf[1], sizeof buf[1], "materials.%s.break_ratio=%.6g", material.c_str(), bp);
       std::snprintf(buf[2], sizeof buf[2], "materials.%s.gamma=%.6g", material.c_str(), gamma);
       try {
-        const core::SceneDesc sd = config::load_scene_file(scene, {buf[0], buf[1], buf[2]});
+        std::vector<std::string> set = overrides;
+        set.insert(set.end(), {buf[0], buf[1], buf[2]});
+        const core::SceneDesc sd = config::load_scene_file(scene, set);
         core::World w(sd);
         const auto steps = static_cast<long>(std::llround(duration / sd.dt_s));
         for (long s = 0; s < steps; ++s) w.step();
@@ -165,8 +171,10 @@ int main(int argc, char** argv) {
   cairo_set_source_rgb(cr, 0, 0, 0);
   char title[160];
   std::snprintf(title, sizeof title, "drop test, gamma = %g N s/m, %g s: outcome class (broken %%, yielded %%)", gamma, duration);
+  std::string subtitle = "boxed: the five class scenes of Fig. 6 (nearest cell)";
+  for (const std::string& o : overrides) subtitle += "; " + o;
   text(left, 24, title, 14);
-  text(left, 42, "boxed: the five class scenes of Fig. 6 (nearest cell)", 11);
+  text(left, 42, subtitle, 11);
   for (std::size_t i = 0; i < ny; ++i) {
     char b[32];
     std::snprintf(b, sizeof b, "%g", ys[i]);
@@ -184,17 +192,20 @@ int main(int argc, char** argv) {
   cairo_set_font_size(cr, 13);
   cairo_show_text(cr, "y_p");
   cairo_restore(cr);
-  const core::Outcome all[] = {core::Outcome::kStability, core::Outcome::kCrack, core::Outcome::kCrush,
-                               core::Outcome::kDisunion, core::Outcome::kSmash};
-  for (int k = 0; k < 5; ++k) {
+  const core::Outcome all[] = {core::Outcome::kStability, core::Outcome::kDent, core::Outcome::kCrack,
+                               core::Outcome::kCrush, core::Outcome::kDisunion, core::Outcome::kSmash};
+  for (int k = 0; k < 6; ++k) {
     const double x = left + cw * double(ng) + 20, y = top + 10 + 28.0 * k;
     const Colour col = colour_of(all[k]);
     cairo_set_source_rgb(cr, col.r, col.g, col.b);
     cairo_rectangle(cr, x, y, 22, 18);
     cairo_fill(cr);
     cairo_set_source_rgb(cr, 0, 0, 0);
-    text(x + 30, y + 14, std::string(core::outcome_name(all[k])), 12);
+    text(x + 30, y + 14, std::string(core::outcome_name(all[k])) + (all[k] == core::Outcome::kDent ? " *" : ""), 12);
   }
+  cairo_set_source_rgb(cr, 0, 0, 0);
+  text(left + cw * double(ng) + 20, top + 10 + 28.0 * 6 + 14, "* not one of the", 10);
+  text(left + cw * double(ng) + 20, top + 10 + 28.0 * 6 + 27, "  paper's five", 10);
   cairo_destroy(cr);
   const cairo_status_t st = cairo_surface_write_to_png(surf, out.c_str());
   cairo_surface_destroy(surf);

@@ -5,3 +5,9 @@ target_compile_definitions(test_scenes PRIVATE
   KUDAKU_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   KUDAKU_SIM_BIN="$<TARGET_FILE:kudaku-sim>")
 add_dependencies(test_scenes kudaku-sim)
+
+# Pinned golden state hashes of the shipped scenes on 1, 2 and 3 threads; serial, so that its
+# threads have the cores.
+kudaku_add_serial_test(test_golden test_golden.cpp)
+target_link_libraries(test_golden PRIVATE kudaku_core kudaku_common kudaku_config)
+target_compile_definitions(test_golden PRIVATE KUDAKU_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

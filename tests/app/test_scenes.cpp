@@ -43,7 +43,7 @@ INSTANTIATE_TEST_SUITE_P(All, ShippedScene,
                                            "pattern_c.yaml", "pattern_d.yaml", "poke.yaml",
                                            "classes/stability.yaml", "classes/crack.yaml",
                                            "classes/crush.yaml", "classes/disunion.yaml",
-                                           "classes/smash.yaml"),
+                                           "classes/smash.yaml", "classes/dent.yaml"),
                          [](const auto& info) {
                            std::string n = info.param.substr(0, info.param.size() - 5);
                            for (char& c : n) {
@@ -58,7 +58,7 @@ TEST(ShippedScenes, EveryFileIsInTheList) {
   for (const auto& e : std::filesystem::recursive_directory_iterator(kScenes)) {
     if (e.path().extension() == ".yaml") ++count;
   }
-  EXPECT_EQ(count, 11);
+  EXPECT_EQ(count, 12);
 }
 
 class ClassScene : public ::testing::TestWithParam<std::string> {};
@@ -68,11 +68,12 @@ TEST_P(ClassScene, EndsInItsClass) {
   const core::BodyStats st = w.body_stats(0);
   EXPECT_EQ(core::outcome_name(st.outcome), GetParam())
       << "yielded " << st.yielded_fraction << " broken " << st.broken_fraction << " fragments "
-      << st.fragments << " largest share " << st.largest_fragment_share;
+      << st.fragments << " largest share " << st.largest_fragment_share << " shape change "
+      << st.shape_change;
 }
 
-INSTANTIATE_TEST_SUITE_P(Five, ClassScene,
-                         ::testing::Values("stability", "crack", "crush", "disunion", "smash"));
+INSTANTIATE_TEST_SUITE_P(Six, ClassScene,
+                         ::testing::Values("stability", "crack", "crush", "disunion", "smash", "dent"));
 
 std::string run_sim_json(const std::string& args, const std::string& json_path) {
   const std::string cmd = std::string(KUDAKU_SIM_BIN) + " " + args + " --quiet --json " + json_path;
