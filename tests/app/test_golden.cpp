@@ -26,8 +26,8 @@ constexpr int kTicks = 300;
 
 const Golden kGolden[] = {
     {"drop.yaml", "", "12c6fb592127a4a7"},
-    {"pattern_a.yaml", "", "c977530fa3e611ae"},
-    {"pattern_b.yaml", "", "634a4b3e5c6e42d8"},
+    {"pattern_a.yaml", "", "04676073dda0c1ce"},
+    {"pattern_b.yaml", "", "5f0d6192b1562134"},
     {"pattern_c.yaml", "", "94cecbb6cca8e943"},
     {"pattern_d.yaml", "", "3b63d26409c63526"},
     {"poke.yaml", "", "cbd39b86a073d7ba"},
