@@ -3,6 +3,7 @@
 #include <cinttypes>
 #include <cstdio>
 #include <map>
+#include <memory>
 #include <stdexcept>
 #include <vector>
 
@@ -113,8 +114,12 @@ VerifyReport verify_recording(const std::string& path, const VerifyOptions& opti
   // tool needs no input, so any recorded generation will do.
   auto starts_at_zero = [](const Generation& g) {
     if (!g.scene || g.hashes.empty()) return false;
-    const core::SceneDesc d = config::load_scene_string(g.scene->yaml, g.scene->path,
-                                                        g.scene->overrides);
+    core::SceneDesc d;
+    try {
+      d = config::load_scene_string(g.scene->yaml, g.scene->path, g.scene->overrides);
+    } catch (const std::exception&) {
+      return true;  // verify it, to report that it no longer loads
+    }
     std::size_t tools = 0;
     for (const core::BodyDesc& b : d.bodies) tools += b.tool.enabled ? 1 : 0;
     if (tools == 0) return true;
@@ -161,16 +166,30 @@ VerifyResult verify_generation(std::uint32_t generation, const Generation& g,
   r.generation = generation;
   r.scene_path = g.scene->path;
 
-  const core::SceneDesc desc = config::load_scene_string(g.scene->yaml, g.scene->path,
-                                                         g.scene->overrides);
+  // A recording made by another build may hold a scene this build no longer loads or steps (a key
+  // removed, a value refused): then it no longer verifies, and the message says which build made it.
+  const std::string build_note =
+      g.scene->server_version != KUDAKU_VERSION
+          ? "; the recording's server is kudaku " + g.scene->server_version + ", this is " + KUDAKU_VERSION
+          : std::string();
+  core::SceneDesc desc;
+  std::unique_ptr<core::World> world_ptr;
+  try {
+    desc = config::load_scene_string(g.scene->yaml, g.scene->path, g.scene->overrides);
+    core::WorldOptions wo;
+    wo.threads = options.threads;
+    world_ptr = std::make_unique<core::World>(desc, wo);
+  } catch (const std::exception& e) {
+    r.outcome = VerifyOutcome::kMismatch;
+    r.message = std::string("the recorded scene does not run in this build: ") + e.what() + build_note;
+    return r;
+  }
   if (desc.dt_s != g.scene->dt) {
     r.message = "the recorded scene loads with dt " + std::to_string(desc.dt_s) +
                 " s, but the server ran it with dt " + std::to_string(g.scene->dt) + " s";
     return r;
   }
-  core::WorldOptions wo;
-  wo.threads = options.threads;
-  core::World world(desc, wo);
+  core::World& world = *world_ptr;
   const core::Model& model = world.model();
   // ToolInput.tool_id is the tool's body index.
   std::vector<std::pair<std::uint32_t, core::Index>> tools;  // (tool_id, tool index)
@@ -212,10 +231,7 @@ VerifyResult verify_generation(std::uint32_t generation, const Generation& g,
                 ": recorded state hash " + hex(r.recorded_hash) + ", re-simulated " +
                 hex(r.simulated_hash) + " (ticks before it match: " +
                 std::to_string(r.ticks_compared - 1) + " compared)";
-    if (g.scene->server_version != KUDAKU_VERSION)
-      r.message += "; the recording's server is kudaku " + g.scene->server_version +
-                   ", this is " + KUDAKU_VERSION +
-                   ": builds of different sources may compute different bits";
+    if (!build_note.empty()) r.message += build_note + ": builds of different sources may compute different bits";
   };
   if (!compare(0)) {
     mismatch_message();
