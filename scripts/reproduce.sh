@@ -26,21 +26,24 @@ done
 mkdir -p "$OUT"
 # Only this script's own images: docs/images also holds the latency and trace figures of
 # docs/latency.md and docs/performance.md, made by other scripts.
-rm -f "$OUT"/{stability,crack,crush,disunion,smash}_t*.png "$OUT"/drop_map_*.png \
+rm -f "$OUT"/{stability,dent,crack,crush,disunion,smash}_t*.png "$OUT"/drop_map_*.png \
   "$OUT"/pattern_[abcd]_t*.png
 cd "$ROOT"
 
-# (a) Fig. 6 analog: the five class scenes before (t = 0) and after (t = 1 s).
-for c in stability crack crush disunion smash; do
+# (a) Fig. 6 analog: the five class scenes (and the dent scene) before (t = 0) and after (t = 1 s).
+for c in stability dent crack crush disunion smash; do
   "$SIM" "config/scenes/classes/$c.yaml" --quiet --snapshot "$OUT" --snapshot-at 0,1.0 \
     --snapshot-size "$SIZE" --snapshot-view 35,20
 done
 
-# (b) drop-test outcome maps, shipped damping and the paper's literal value.
+# (b) drop-test outcome maps, shipped damping and the paper's literal value (which only the
+# implicit integrator can step: symplectic Euler would need thousands of substeps).
+MARKS="1.2:1.3:stability,1.05:1.35:dent,1.04:1.08:crack,1.002:1.6:crush,1.01:1.05:disunion,1.01:1.02:smash"
 echo "== map, gamma = 0.01 N s/m"
-"$MAP" --scene config/scenes/drop.yaml --gamma 0.01 --out "$OUT/drop_map_gamma0.01.png"
-echo "== map, gamma = 10 N s/m"
-"$MAP" --scene config/scenes/drop.yaml --gamma 10 --out "$OUT/drop_map_gamma10.png"
+"$MAP" --scene config/scenes/drop.yaml --gamma 0.01 --marks "$MARKS" --out "$OUT/drop_map_gamma0.01.png"
+echo "== map, gamma = 10 N s/m (implicit integrator)"
+"$MAP" --scene config/scenes/drop.yaml --gamma 10 --marks "$MARKS" --set solver.integrator=implicit \
+  --out "$OUT/drop_map_gamma10.png"
 
 # (c) patterns (a)-(d) as time strips (side views).
 "$SIM" config/scenes/pattern_a.yaml --quiet --duration 0.6 --snapshot "$OUT" \
@@ -54,5 +57,5 @@ echo "== map, gamma = 10 N s/m"
 
 # The measured table of docs/reproduction.md, "Patterns (a)-(d)".
 "$PATTERNS" config/scenes
-mine=("$OUT"/{stability,crack,crush,disunion,smash}_t*.png "$OUT"/drop_map_*.png "$OUT"/pattern_[abcd]_t*.png)
+mine=("$OUT"/{stability,dent,crack,crush,disunion,smash}_t*.png "$OUT"/drop_map_*.png "$OUT"/pattern_[abcd]_t*.png)
 echo "images written to $OUT: ${#mine[@]}, $(du -ch "${mine[@]}" | tail -1 | cut -f1)"

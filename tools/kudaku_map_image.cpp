@@ -56,7 +56,8 @@ int main(int argc, char** argv) {
   std::string scene = "config/scenes/drop.yaml", out = "map.png", material = "ball";
   std::string yps = "1.002,1.005,1.01,1.015,1.02,1.03,1.04,1.05,1.06,1.08,1.12,1.2";
   std::string gaps = "0.005,0.01,0.02,0.04,0.06,0.1,0.2,0.3,0.45,0.6";
-  std::string marks = "1.2:1.3:stability,1.04:1.06:crack,1.002:1.6:crush,1.01:1.05:disunion,1.01:1.02:smash";
+  std::string marks =
+      "1.2:1.3:stability,1.05:1.35:dent,1.04:1.08:crack,1.002:1.6:crush,1.01:1.05:disunion,1.01:1.02:smash";
   double gamma = 0.01, duration = 1.0;
   std::vector<std::string> overrides;
   unsigned threads = std::max(1u, std::thread::hardware_concurrency());
@@ -171,7 +172,7 @@ int main(int argc, char** argv) {
   cairo_set_source_rgb(cr, 0, 0, 0);
   char title[160];
   std::snprintf(title, sizeof title, "drop test, gamma = %g N s/m, %g s: outcome class (broken %%, yielded %%)", gamma, duration);
-  std::string subtitle = "boxed: the five class scenes of Fig. 6 (nearest cell)";
+  std::string subtitle = "boxed: the class scenes of Fig. 6 and the dent scene (nearest cell)";
   for (const std::string& o : overrides) subtitle += "; " + o;
   text(left, 24, title, 14);
   text(left, 42, subtitle, 11);
