@@ -152,7 +152,6 @@ void update_fragments_after_breaks(const Model& m, const State& st, Scratch& w) 
   // usually are, through one of their common neighbours or a few masses more. Past this many masses
   // a side, the body is recounted instead.
   constexpr Index kBudget = 48;
-  std::fill(w.body_recount.begin(), w.body_recount.end(), 0);
   for (std::size_t k = 0; k < w.broken_event_count; ++k) {
     const Index s = w.broken_events[k];
     const Index a = m.spring_a[s], b = m.spring_b[s];
@@ -162,8 +161,13 @@ void update_fragments_after_breaks(const Model& m, const State& st, Scratch& w) 
     if (connected_nearby(m, st, w, a, b, kBudget)) continue;
     w.body_recount[body] = 1;
   }
+}
+
+void recount_fragments(const Model& m, const State& st, Scratch& w) {
   for (Index body = 0; body < m.bodies.size(); ++body) {
-    if (w.body_recount[body]) recount_body(m, st, w, body);
+    if (!w.body_recount[body]) continue;
+    recount_body(m, st, w, body);
+    w.body_recount[body] = 0;
   }
 }
 

@@ -101,9 +101,12 @@ void gather_breaks(StepContext& c);
 /// Connected components of the connected springs, per body counts (scratch.fragment_*,
 /// body_*), computed from scratch.
 void update_fragments(const Model& model, const State& state, Scratch& scratch);
-/// The same after the breaks of one step (scratch.broken_events): a break whose two masses are
-/// still connected nearby (a common neighbour, or a short search) changes no component; a body with
-/// any other break is recounted by a breadth-first pass.
+/// After the breaks of one step (scratch.broken_events): a break whose two masses are still
+/// connected nearby (a common neighbour, or a short search) changes no component; a body with any
+/// other break is marked for a recount (scratch.body_recount).
 void update_fragments_after_breaks(const Model& model, const State& state, Scratch& scratch);
+/// Recounts the marked bodies, breadth first in index order. The fragments never influence a step,
+/// so World runs this when they are asked for (body_stats, fragment_of_mass).
+void recount_fragments(const Model& model, const State& state, Scratch& scratch);
 
 }  // namespace kudaku::core

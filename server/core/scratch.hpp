@@ -178,7 +178,7 @@ struct Scratch {
   std::vector<std::uint32_t> frag_mark;             // [n]
   std::uint32_t frag_epoch = 0;
   std::vector<Index> frag_queue, frag_queue2;       // [n]
-  std::vector<std::uint8_t> body_recount;           // [bodies] a break may have split the body
+  std::vector<std::uint8_t> body_recount;           // [bodies] a break may have split it: stale
 
   // ---- Output of the step (tool.cpp) -----------------------------------------------------------
   std::vector<ToolWrench> wrench;              // [tools]

@@ -123,6 +123,7 @@ void World::set_state(const State& s) {
   }
   w.list_dirty = true;
   w.broken_event_count = 0;
+  std::fill(w.body_recount.begin(), w.body_recount.end(), 0);
   update_fragments(model_, state_, w);
 }
 
@@ -187,6 +188,7 @@ void World::step() {
   }
   profile_.springs_broken = static_cast<Index>(w.broken_event_count);
   profile_.contact_list_pairs = static_cast<Index>(w.list_count + w.tool_list_count);
+  profile_.contact_candidates = w.cand_count + w.late_count;
   tool_end_step(c);
   for (std::size_t k = 0; k < model_.tools.size(); ++k) {
     state_.tool_previous_position_m[k] = state_.tool_target_position_m[k];
@@ -206,13 +208,17 @@ std::span<const Index> World::broken_last_step() const {
   return {scratch_->broken_events.data(), scratch_->broken_event_count};
 }
 
-std::span<const Index> World::fragment_of_mass() const { return scratch_->fragment_root; }
+std::span<const Index> World::fragment_of_mass() const {
+  recount_fragments(model_, state_, *scratch_);
+  return scratch_->fragment_root;
+}
 
 std::uint8_t World::spring_count_at(Index i) const { return scratch_->mass_spring_count[i]; }
 
 bool World::held_by_drive(Index i) const { return scratch_->free_dof[i] == 0.0; }
 
 BodyStats World::body_stats(Index b) const {
+  recount_fragments(model_, state_, *scratch_);
   const Scratch& w = *scratch_;
   const BodyInfo& body = model_.bodies[b];
   BodyStats st;

@@ -70,14 +70,15 @@ struct ToolWrench {
 ///   integrate_us   velocities and positions with the floor
 ///   contact_us     contact list (when rebuilt), narrow phase and resolution
 ///   plasticity_us  the return mapping at the step's final positions
-///   fragments_us   connected components after breaks
+///   fragments_us   whether the breaks split a body (the recount itself runs when the fragments
+///                  are asked for: World::fragment_of_mass, body_stats)
 struct StepProfile {
   double forces_us = 0, solve_us = 0, integrate_us = 0, contact_us = 0, plasticity_us = 0,
          fragments_us = 0, total_us = 0;
   int substeps = 0;               ///< substeps of this step (1 for implicit)
   int cg_iterations = 0;          ///< implicit: CG iterations (symplectic: 0)
   double cg_relative_residual = 0;
-  Index contact_candidates = 0;   ///< surface masses in the contact list's last build
+  Index contact_candidates = 0;   ///< surface masses in the contact list (at its build, and since)
   Index contact_list_pairs = 0;   ///< pairs in the contact list (contact distance + skin)
   Index contact_list_builds = 0;  ///< times the contact list was rebuilt in this step
   Index contact_pairs = 0;        ///< pairs closer than d_c, not joined by a spring
@@ -147,9 +148,12 @@ class World {
 
   /// Springs broken in the last step, in ascending index order.
   std::span<const Index> broken_last_step() const;
-  /// Fragment label of each mass: the smallest mass index of its connected component.
+  /// Fragment label of each mass: the smallest mass index of its connected component. Fragments
+  /// never influence a step: after breaks that may have split a body it is recounted here (or in
+  /// body_stats), when asked for, not in step(). Never allocates.
   std::span<const Index> fragment_of_mass() const;
 
+  /// Never allocates (it may recount the fragments, see fragment_of_mass).
   BodyStats body_stats(Index body) const;
   double kinetic_energy_j() const;
   double elastic_energy_j() const;
