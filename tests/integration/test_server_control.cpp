@@ -769,7 +769,7 @@ TEST(ServerControl, SimProfileWindowsHavePlausiblePhaseTimes) {
     r.loop->stop_worker();
     ASSERT_EQ(got.size(), window);
   }
-  std::uint32_t cg_max = 0;
+  std::uint32_t cg_max = 0, pairs_max = 0;
   for (std::size_t i = 0; i < got.size(); ++i) {
     const kudaku_SimProfile& p = got[i];
     SCOPED_TRACE("window " + std::to_string(i + 1));
@@ -803,8 +803,12 @@ TEST(ServerControl, SimProfileWindowsHavePlausiblePhaseTimes) {
     EXPECT_LE(p.cg_iterations.p99, p.cg_iterations.max);
     EXPECT_LE(p.contact_pairs.p50, p.contact_pairs.max);
     cg_max = std::max(cg_max, p.cg_iterations.max);
+    pairs_max = std::max(pairs_max, p.contact_pairs.max);
   }
-  EXPECT_GT(cg_max, 0u);  // the solve iterates once the ball is in contact
+  // The default integrator, symplectic Euler (docs/model.md, "One step"), solves nothing: no CG
+  // iterations; the ball is in contact by the last window.
+  EXPECT_EQ(cg_max, 0u);
+  EXPECT_GT(pairs_max, 0u);
   std::printf("window 4: step p50 %lld ns, solve p50 %lld ns, cg p50 %u, contact pairs p50 %u\n",
               static_cast<long long>(got[3].step.p50_ns), static_cast<long long>(got[3].solve.p50_ns),
               got[3].cg_iterations.p50, got[3].contact_pairs.p50);
