@@ -1,7 +1,7 @@
 # kudaku_client_common: what every client program needs and nothing more: the monotonic clock and
 # absolute-deadline sleeping, small vector/quaternion math, statistics for summaries, stop-signal
-# handling, the --domain / --dds-config options that open the DDS participant, and the control
-# request/reply client (kudaku-record --reset). The MCAP
+# handling, the --domain / --dds-config options that open the DDS participant, the control
+# request/reply client (kudaku-record --reset) and the device's side of tool ownership. The MCAP
 # reader is kudaku_mcap (server/mcap), linked through this library.
 # Headers are included as "kudaku_client/<name>.hpp" (distinct from server/'s "common/...").
 add_library(kudaku_client_common STATIC
@@ -9,6 +9,7 @@ add_library(kudaku_client_common STATIC
   control.cpp
   dds_options.cpp
   output.cpp
+  ownership.cpp
   signals.cpp
   stats.cpp)
 target_include_directories(kudaku_client_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

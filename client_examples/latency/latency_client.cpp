@@ -1,6 +1,7 @@
 #include "latency/latency_client.hpp"
 
 #include "kudaku_client/clock.hpp"
+#include "kudaku_client/ownership.hpp"
 #include "kudaku_client/signals.hpp"
 
 #include <pthread.h>
@@ -179,19 +180,18 @@ LatencyResult run_latency(const kd::Participant& participant, const LatencyOptio
   if (!status_reader.wait_for_writers(1, wait_ns))
     throw NoServerError("no writer of kudaku/SimStatus" + where);
 
-  // The server rejects a seq not above the last one it applied for the tool, whoever sent it:
-  // start above the applied_seq its feedback shows (a previous client's last command).
-  uint64_t seq_base = 0;
+  // The tool must exist: wait for its feedback. Our seq starts at 1 (it orders our own commands
+  // only: the server owns tools per writer, docs/safety.md), and only feedback that names our
+  // writer as the tool's owner is ours.
+  const uint64_t seq_base = 0;
+  const client::Guid my_guid = client::guid_of(writer.handle());
   {
     const int64_t end = monotonic_ns() + static_cast<int64_t>(opt.wait_server_s * 1e9);
     bool seen = false;
     while (!seen && monotonic_ns() < end) {
       if (fb_reader.wait(DDS_MSECS(100)) <= 0 || fb_reader.take_latest_per_key() <= 0) continue;
       for (const kudaku_ToolFeedback& fb : fb_reader.latest())
-        if (fb.tool_id == opt.tool_id) {
-          seq_base = std::max(seq_base, fb.applied_seq);
-          seen = true;
-        }
+        if (fb.tool_id == opt.tool_id) seen = true;
     }
     if (!seen)
       throw NoServerError("no ToolFeedback for tool " + std::to_string(opt.tool_id) + where +
@@ -219,7 +219,7 @@ LatencyResult run_latency(const kd::Participant& participant, const LatencyOptio
   reserve_all(cap, lat_us, wait_us, service_us, one_way_us, ia_us, jitter_us,
               res.traces.latency_t, res.traces.latency_us);
   FeedbackCounters fb_counts;
-  uint64_t late = 0, negative = 0, missed_tick = 0, fb_deadline_missed = 0;
+  uint64_t late = 0, negative = 0, missed_tick = 0, fb_deadline_missed = 0, not_ours = 0;
   std::string fb_prio_note;
   uint64_t first_tick = 0, last_tick = 0;
   const auto late_ns = static_cast<int64_t>(opt.late_us * 1e3);
@@ -231,8 +231,11 @@ LatencyResult run_latency(const kd::Participant& participant, const LatencyOptio
     int64_t prev_recv = 0;
     while (!sh.stop.load(std::memory_order_relaxed)) {
       if (fb_reader.wait(DDS_MSECS(50)) < 0) break;
-      const int64_t now = monotonic_ns();
       const dds_return_t n = fb_reader.take_latest_per_key();
+      // After the take, not before it: a sample that arrives between a clock read and the take
+      // would otherwise be "received" before the server wrote it (a negative one-way delay,
+      // by as much as this thread was descheduled in between).
+      const int64_t now = monotonic_ns();
       dds_requested_deadline_missed_status_t dm{};
       fb_reader.requested_deadline_missed(dm);
       const bool measuring = sh.measuring.load(std::memory_order_acquire);
@@ -245,6 +248,10 @@ LatencyResult run_latency(const kd::Participant& participant, const LatencyOptio
       if (n <= 0 || sh.measuring_done.load(std::memory_order_acquire)) continue;
       for (const kudaku_ToolFeedback& fb : fb_reader.latest()) {
         if (fb.tool_id != opt.tool_id) continue;
+        if (!client::owns(fb, my_guid)) {  // another writer's, or no owner yet: not ours
+          if (measuring) ++not_ours;
+          continue;
+        }
         sh.fb_times.put(fb.tick, fb.server_time_ns);
         const FeedbackEvent ev = tracker.add(fb.tick, fb.applied_seq);
         if (!ev.counted) continue;
@@ -490,6 +497,7 @@ LatencyResult run_latency(const kd::Participant& participant, const LatencyOptio
   res.last_tick = last_tick;
   res.late = late;
   res.negative_latency = negative;
+  res.feedback_not_ours = not_ours;
   res.latency = Distribution::of(lat_us);
   res.wait = Distribution::of(wait_us);
   res.service = Distribution::of(service_us);

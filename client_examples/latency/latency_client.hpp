@@ -70,13 +70,14 @@ struct LatencyResult {
   std::string priority_note;
 
   // Commands
-  uint64_t first_seq = 1;  // above the seq the server had applied for the tool before this run
+  uint64_t first_seq = 1;
   uint64_t sent = 0, write_errors = 0, skipped_cycles = 0;
   uint64_t missed_tick = 0;  // locked: applied at a later tick than the one targeted
   FeedbackCounters feedback;
   uint64_t first_tick = 0, last_tick = 0;  // of the feedback received in the measurement
   uint64_t late = 0;
   double late_us = 0;
+  uint64_t feedback_not_ours = 0;  // feedback of the tool whose owner was not our writer
 
   Distribution latency;       // pose-to-force: feedback receive - applied_client_time_ns
   Distribution wait;          // applying tick's deadline - client_time_ns

@@ -45,6 +45,7 @@ nlohmann::json result_json(const LatencyResult& r) {
                    {"duplicates", r.feedback.duplicates},
                    {"restarts", r.feedback.restarts},
                    {"late", r.late},
+                   {"not_ours", r.feedback_not_ours},
                    {"late_threshold_us", r.late_us}};
   j["latency_us"] = dist_json(r.latency);
   j["negative_latency"] = r.negative_latency;

@@ -28,7 +28,7 @@ double magnitude(const double v[3]) { return std::sqrt(v[0] * v[0] + v[1] * v[1]
 }  // namespace
 
 void FeedbackStats::add(const kudaku_ToolFeedback& fb, int64_t receive_ns,
-                        uint64_t last_sent_seq) noexcept {
+                        uint64_t last_sent_seq, bool ours) noexcept {
   if (received_ == 0) {
     first_receive_ns_ = receive_ns;
     first_tick_ = fb.tick;
@@ -41,15 +41,17 @@ void FeedbackStats::add(const kudaku_ToolFeedback& fb, int64_t receive_ns,
   last_receive_ns_ = receive_ns;
   ++received_;
 
-  force_.add(magnitude(fb.force));
-  torque_.add(magnitude(fb.torque));
+  force_.add(ours ? magnitude(fb.force) : 0.0);
+  torque_.add(ours ? magnitude(fb.torque) : 0.0);
   if (fb.contact_count > 0) ++contact_ticks_;
   if (fb.contact_count > max_contacts_) max_contacts_ = fb.contact_count;
   for (std::size_t i = 0; i < kFlagNames.size(); ++i)
     if (fb.flags & kFlagNames[i].first) ++flag_counts_[i];
   flags_seen_ |= fb.flags;
 
-  if (fb.applied_seq == 0) {
+  if (!ours) {
+    ++not_ours_;
+  } else if (fb.applied_seq == 0) {
     ++no_command_yet_;
   } else if (fb.applied_seq > last_sent_seq || fb.applied_seq < last_applied_seq_) {
     ++seq_echo_errors_;
@@ -105,6 +107,7 @@ nlohmann::json summary_json(const RunSummary& s) {
                    {"tick_restarts", f.tick_restarts()},
                    {"deadline_missed", s.feedback_deadline_missed},
                    {"no_command_yet", f.no_command_yet()},
+                   {"not_ours", f.not_ours()},
                    {"last_applied_seq", f.last_applied_seq()},
                    {"seq_echo_errors", f.seq_echo_errors()}};
   j["force_N"] = {{"min", f.force().min()}, {"max", f.force().max()}, {"mean", f.force().mean()}};
@@ -140,11 +143,12 @@ void print_summary(std::FILE* out, const RunSummary& s) {
                static_cast<unsigned long long>(s.commands.skipped_deadlines));
   std::fprintf(out,
                "  feedback: %llu received at %.1f Hz, %llu ticks lost, %llu deadline misses, "
-               "seq echo errors %llu\n",
+               "seq echo errors %llu, %llu not ours (rendered as zero)\n",
                static_cast<unsigned long long>(f.received()), f.rate_hz(),
                static_cast<unsigned long long>(f.ticks_lost()),
                static_cast<unsigned long long>(s.feedback_deadline_missed),
-               static_cast<unsigned long long>(f.seq_echo_errors()));
+               static_cast<unsigned long long>(f.seq_echo_errors()),
+               static_cast<unsigned long long>(f.not_ours()));
   std::fprintf(out, "  |force|: min %.3f N, max %.3f N, mean %.3f N; contact in %llu ticks (max %u masses)\n",
                f.force().min(), f.force().max(), f.force().mean(),
                static_cast<unsigned long long>(f.contact_ticks()), f.max_contacts());

@@ -17,12 +17,16 @@
 namespace kudaku::tool {
 
 /// The ToolFeedback flag bits, in bit order, with their protocol names.
-inline constexpr std::array<std::pair<uint32_t, const char*>, 5> kFlagNames = {{
+inline constexpr std::array<std::pair<uint32_t, const char*>, 9> kFlagNames = {{
     {kudaku_TOOL_FLAG_CLAMPED, "CLAMPED"},
     {kudaku_TOOL_FLAG_WATCHDOG, "WATCHDOG"},
     {kudaku_TOOL_FLAG_REJECTED_INPUT, "REJECTED_INPUT"},
     {kudaku_TOOL_FLAG_DISENGAGED, "DISENGAGED"},
     {kudaku_TOOL_FLAG_RATE_LIMITED, "RATE_LIMITED"},
+    {kudaku_TOOL_FLAG_ENGAGING, "ENGAGING"},
+    {kudaku_TOOL_FLAG_HOLD, "HOLD"},
+    {kudaku_TOOL_FLAG_UNOWNED, "UNOWNED"},
+    {kudaku_TOOL_FLAG_FOREIGN_INPUT, "FOREIGN_INPUT"},
 }};
 
 /// "CLAMPED|WATCHDOG", "" for 0; unknown bits as "0x..".
@@ -43,8 +47,11 @@ struct CommandCounters {
 class FeedbackStats {
  public:
   /// `fb` arrived at `receive_ns` (CLOCK_MONOTONIC); `last_sent_seq` is the newest seq the client
-  /// had written by then (an applied_seq above it is an echo error).
-  void add(const kudaku_ToolFeedback& fb, int64_t receive_ns, uint64_t last_sent_seq) noexcept;
+  /// had written by then (an applied_seq above it is an echo error); `ours`: its owner is the
+  /// client's writer (kudaku_client/ownership.hpp). Feedback that is not ours is rendered as
+  /// zero force and its seq echo is not checked (it echoes another writer's seq).
+  void add(const kudaku_ToolFeedback& fb, int64_t receive_ns, uint64_t last_sent_seq,
+           bool ours = true) noexcept;
 
   uint64_t received() const noexcept { return received_; }
   /// Feedback samples per second between the first and the last one; 0 with fewer than 2.
@@ -56,7 +63,9 @@ class FeedbackStats {
   uint64_t first_tick() const noexcept { return first_tick_; }
   uint64_t last_tick() const noexcept { return last_tick_; }
 
-  /// |force| [N] over all samples; |torque| [N m].
+  /// Samples whose owner was not the client's writer (another device, or no owner yet).
+  uint64_t not_ours() const noexcept { return not_ours_; }
+  /// |force| the device renders [N] over all samples (zero for those not ours); |torque| [N m].
   const client::RunningStats& force() const noexcept { return force_; }
   const client::RunningStats& torque() const noexcept { return torque_; }
   /// Samples with contact_count > 0, and the largest contact_count.
@@ -93,7 +102,7 @@ class FeedbackStats {
   int64_t last_latency_ns_ = 0;
   std::array<uint64_t, kFlagNames.size()> flag_counts_{};
   uint32_t flags_seen_ = 0;
-  uint64_t last_applied_seq_ = 0, seq_echo_errors_ = 0, no_command_yet_ = 0;
+  uint64_t last_applied_seq_ = 0, seq_echo_errors_ = 0, no_command_yet_ = 0, not_ours_ = 0;
   kudaku_ToolFeedback last_{};
 };
 

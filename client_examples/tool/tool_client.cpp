@@ -1,6 +1,7 @@
 #include "tool/tool_client.hpp"
 
 #include "kudaku_client/clock.hpp"
+#include "kudaku_client/ownership.hpp"
 #include "kudaku_client/signals.hpp"
 
 #include <atomic>
@@ -26,6 +27,7 @@ struct Live {
   uint64_t deadline_missed = 0;
   Vec3 commanded{};
   bool engaged = false;
+  bool ours = false;  // the newest feedback names this writer as the tool's owner
   const char* phase = "";
   double t = 0;
 };
@@ -49,13 +51,15 @@ void draw_status(std::FILE* out, Live& live, uint64_t& last_count, int64_t& last
       std::snprintf(line + n, sizeof line - static_cast<std::size_t>(n), "  | waiting for feedback");
     } else {
       const kudaku_ToolFeedback& fb = f.last();
-      const double mag = std::sqrt(fb.force[0] * fb.force[0] + fb.force[1] * fb.force[1] +
-                                   fb.force[2] * fb.force[2]);
+      // What the device renders: the force only when it owns the tool.
+      const double k = live.ours ? 1.0 : 0.0;
+      const double fx = k * fb.force[0], fy = k * fb.force[1], fz = k * fb.force[2];
+      const double mag = std::sqrt(fx * fx + fy * fy + fz * fz);
       std::snprintf(line + n, sizeof line - static_cast<std::size_t>(n),
-                    "  | F (%+.2f %+.2f %+.2f) |F| %5.2f N  contacts %3u  fb %4.0f Hz  lat %5.0f us%s%s",
-                    fb.force[0], fb.force[1], fb.force[2], mag, fb.contact_count, rate,
-                    static_cast<double>(f.last_latency_ns()) * 1e-3, fb.flags ? "  " : "",
-                    flag_string(fb.flags).c_str());
+                    "  | F (%+.2f %+.2f %+.2f) |F| %5.2f N  contacts %3u  fb %4.0f Hz  lat %5.0f us%s%s%s",
+                    fx, fy, fz, mag, fb.contact_count, rate,
+                    static_cast<double>(f.last_latency_ns()) * 1e-3, live.ours ? "" : "  [not owner]",
+                    fb.flags ? "  " : "", flag_string(fb.flags).c_str());
     }
   }
   std::fprintf(out, "\r%s\033[K", line);
@@ -78,6 +82,8 @@ RunSummary run_tool(const kd::Participant& participant, const ToolOptions& opt,
   kudaku_ToolCommand key{};
   key.tool_id = opt.tool_id;
   writer.register_instance(key);
+  // The server names the owner of the tool in every feedback: ours is this writer.
+  const client::Guid my_guid = client::guid_of(writer.handle());
 
   if (opt.wait_server_s > 0 &&
       !writer.wait_for_readers(1, static_cast<dds_duration_t>(opt.wait_server_s * 1e9))) {
@@ -94,14 +100,18 @@ RunSummary run_tool(const kd::Participant& participant, const ToolOptions& opt,
   std::thread receiver([&] {
     while (!stop_threads.load()) {
       if (reader.wait(DDS_MSECS(50)) < 0) break;
-      const int64_t now = monotonic_ns();
       if (reader.take_latest_per_key() <= 0) continue;
+      const int64_t now = monotonic_ns();  // after the take: never before the sample arrived
       dds_requested_deadline_missed_status_t dm{};
       reader.requested_deadline_missed(dm);
       std::lock_guard lock(live.mutex);
       live.deadline_missed += dm.total_count_change;
-      for (const kudaku_ToolFeedback& fb : reader.latest())
-        if (fb.tool_id == opt.tool_id) live.feedback.add(fb, now, last_sent_seq.load());
+      for (const kudaku_ToolFeedback& fb : reader.latest()) {
+        if (fb.tool_id != opt.tool_id) continue;
+        const bool ours = client::owns(fb, my_guid);
+        live.feedback.add(fb, now, last_sent_seq.load(), ours);
+        live.ours = ours;
+      }
     }
   });
 

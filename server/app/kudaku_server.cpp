@@ -2,12 +2,14 @@
 //
 // Init phase: configuration (config/server.yaml + command line), the scene, the World, every DDS
 // entity, topology, memory locking and scheduling. Run phase: ServerLoop::run ticks at
-// t0 + k * period until SIGINT/SIGTERM, then a clean shutdown with the loop's statistics.
+// t0 + k * period until SIGINT/SIGTERM, then a zero-force ToolFeedback for every tool, a
+// STOPPING status and the loop's statistics (docs/server.md, "Stopping"; docs/safety.md).
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
 #include <atomic>
 #include <csignal>
+#include <cstring>
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
@@ -16,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "app/control_plane.hpp"
 #include "app/server_loop.hpp"
 #include "config/scene_loader.hpp"
 #include "config/server_config.hpp"
@@ -26,11 +29,44 @@ namespace {
 std::atomic<bool> g_stop{false};
 static_assert(std::atomic<bool>::is_always_lock_free);  // safe to set from a signal handler
 
-void on_signal(int) { g_stop.store(true); }
+extern "C" void on_signal(int) { g_stop.store(true); }
+
+void install_stop_handlers() {
+  struct sigaction sa {};
+  sigemptyset(&sa.sa_mask);
+  sa.sa_handler = on_signal;
+  sa.sa_flags = 0;  // no SA_RESTART: a blocking call returns early
+  ::sigaction(SIGINT, &sa, nullptr);
+  ::sigaction(SIGTERM, &sa, nullptr);
+}
+
+// Exit codes (also in --help and docs/server.md).
+constexpr int kExitOk = 0, kExitConfig = 2, kExitDds = 3, kExitCommandLog = 4, kExitInternal = 5;
+
+}  // namespace
+
+namespace {
+
+int run_server(int argc, char** argv);
 
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Stop requests count from the very start (a signal during the init phase ends it cleanly).
+  install_stop_handlers();
+  try {
+    return run_server(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "kudaku-server: internal error: " << e.what() << '\n';
+  } catch (...) {
+    std::cerr << "kudaku-server: internal error (unknown exception)\n";
+  }
+  return kExitInternal;
+}
+
+namespace {
+
+int run_server(int argc, char** argv) {
   using namespace kudaku;
   std::string config_path = "config/server.yaml";
   std::vector<std::string> sets, scene_sets;
@@ -43,8 +79,10 @@ int main(int argc, char** argv) {
   CLI::App app{
       "kudaku-server: the real-time server. Steps the scene at 1 kHz with the poses of the haptic\n"
       "tools (kudaku/ToolCommand) and publishes their reaction forces (kudaku/ToolFeedback), the\n"
-      "bodies and the loop's status over DDS. Ctrl-C stops it and prints the loop statistics.\n"
-      "Exit codes: 0 done, 1 usage, 2 configuration error, 3 DDS error."};
+      "bodies and the loop's status over DDS. Ctrl-C (or SIGTERM) stops it: zero force to every\n"
+      "tool, then the loop statistics.\n"
+      "Exit codes: 0 done, 1 usage, 2 configuration error, 3 DDS error, 4 the command log could\n"
+      "not be written completely, 5 internal error."};
   app.add_option("--config,-c", config_path, "server configuration (YAML)")
       ->capture_default_str();
   app.add_option("--set", sets,
@@ -100,7 +138,7 @@ int main(int argc, char** argv) {
     loaded = server::load_scene_for_device(cfg.scene, scene_sets, profile);
   } catch (const config::ConfigError& e) {
     std::cerr << "kudaku-server: " << e.what() << '\n';
-    return 2;
+    return kExitConfig;
   }
   spdlog::set_level(spdlog::level::from_str(cfg.log_level));
   spdlog::set_pattern("[%H:%M:%S.%e] [%^%l%$] %v");
@@ -117,8 +155,9 @@ int main(int argc, char** argv) {
   if (log_commands) {
     command_log = std::fopen(log_commands->c_str(), "w");
     if (command_log == nullptr) {
-      std::cerr << "kudaku-server: cannot write " << *log_commands << '\n';
-      return 2;
+      std::cerr << "kudaku-server: cannot write " << *log_commands << ": " << std::strerror(errno)
+                << '\n';
+      return kExitConfig;
     }
   }
 
@@ -146,12 +185,21 @@ int main(int argc, char** argv) {
     loop = std::make_unique<server::ServerLoop>(cfg, profile, std::move(loaded), *participant);
   } catch (const dds::DdsError& e) {
     std::cerr << "kudaku-server: DDS: " << e.what() << '\n';
-    return 3;
+    return kExitDds;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "kudaku-server: " << e.what() << '\n';
+    return kExitConfig;
   }
   if (command_log != nullptr) loop->open_command_log(command_log);
-  // The worker (and Cyclone's threads) exist before the tick thread raises its priority, so they
-  // stay SCHED_OTHER.
+  spdlog::info("LOAD_SCENE: scenes from {} (at most {} masses; the step budget is {:.0f} us at "
+               "{:.3f} us a mass, {})",
+               cfg.scenes.dir, cfg.scenes.max_masses, cfg.scenes.step_budget * cfg.period_s * 1e6,
+               loop->control().step_ns_per_mass() * 1e-3,
+               cfg.scenes.step_cost_per_mass_us > 0 ? "configured" : "measured at start");
+  // The publisher, the control plane (and Cyclone's threads) exist before the tick thread raises
+  // its priority, so they stay SCHED_OTHER.
   loop->start_worker();
+  loop->start_control();
 
   rt::set_thread_name("kudaku-tick");
   if (const std::string w = rt::set_cpu_affinity(cfg.rt.cpu); !w.empty()) spdlog::warn("{}", w);
@@ -161,16 +209,26 @@ int main(int argc, char** argv) {
     spdlog::info("tick thread at SCHED_FIFO priority {}", cfg.rt.priority);
   rt::prefault_stack();
 
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
   spdlog::info("running: domain {}, period {} ms, {} tools; Ctrl-C stops", cfg.dds.domain_id,
                cfg.period_s * 1e3, loop->world().model().tools.size());
   loop->run(g_stop, max_ticks);
 
-  loop->announce_stopping();
+  // Zero force first, from the tick's own thread, before anything that could take time.
+  loop->stop_outputs();
+  loop->stop_control();
   loop->stop_worker();
-  if (command_log != nullptr) std::fclose(command_log);
+  int rc = kExitOk;
+  if (command_log != nullptr) {
+    const bool closed = std::fclose(command_log) == 0;  // the last buffered lines go out here
+    if (!closed || loop->command_log_write_errors() != 0) {
+      spdlog::error("command log {}: {} writes failed{}; it cannot replay this run", *log_commands,
+                    loop->command_log_write_errors(), closed ? "" : ", and closing it failed");
+      rc = kExitCommandLog;
+    }
+  }
   std::fprintf(stdout, "kudaku-server: %s\n", loop->summary().c_str());
   std::fflush(stdout);
-  return 0;
+  return rc;
 }
+
+}  // namespace

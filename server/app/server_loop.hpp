@@ -1,49 +1,33 @@
-// The live server's loop object: one World, its DDS endpoints, the safety layer of each tool,
-// and a non-real-time worker thread. Built in the init phase (everything allocated there); then
-// tick() is the run phase's unit of work, callable tick by tick from a test without any clock,
-// and run() drives it from the absolute-deadline clock (docs/server.md, docs/architecture.md).
+// The live server's loop object: the running scene (World, tool channels, buffers), its DDS
+// endpoints, a publisher thread and the control plane. Built in the init phase (everything
+// allocated there); then tick() is the run phase's unit of work, callable tick by tick from a
+// test without any clock, and run() drives it from the absolute-deadline clock
+// (docs/server.md, docs/architecture.md, docs/safety.md).
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <cstdio>
-#include <map>
 #include <memory>
 #include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "app/command_intake.hpp"
+#include "app/scene_loading.hpp"
 #include "config/server_config.hpp"
 #include "core/world.hpp"
 #include "dds/kudaku_dds.hpp"
-#include "haptics/command_validator.hpp"
 #include "haptics/device_profile.hpp"
-#include "haptics/output_shaper.hpp"
 #include "rt/histogram.hpp"
 #include "rt/log_queue.hpp"
 #include "rt/spsc_queue.hpp"
 
 namespace kudaku::server {
 
-/// A scene as the server loads it: the file, the overrides applied to it (the device profile's
-/// coupling first, then the user's), and the result.
-struct LoadedScene {
-  std::string path;
-  std::string yaml;  ///< the file's text as read (published in SceneInfo)
-  std::vector<std::string> overrides;
-  core::SceneDesc desc;
-};
-
-/// Loads `path` with `user_overrides`, giving every tool body the profile's coupling stiffness
-/// and damping (as "bodies.<name>.tool.stiffness=..." overrides, so the offline runner can
-/// rebuild exactly the same scene). Throws config::ConfigError.
-LoadedScene load_scene_for_device(const std::string& path,
-                                  const std::vector<std::string>& user_overrides,
-                                  const haptics::DeviceProfile& profile);
-
-/// The profile named in `device`, with its explicit overrides applied.
-haptics::DeviceProfile make_profile(const config::DeviceConfig& device);
+class ControlPlane;
 
 /// One line of the command log: the pose the world was commanded with before stepping `tick`.
 struct CommandLogRecord {
@@ -54,8 +38,25 @@ struct CommandLogRecord {
   double orientation[4];
 };
 
+/// What the control plane asks the tick to do (carried out between two ticks' work, at most
+/// kActionsPerTick a tick), and the tick's answer.
+struct ControlAction {
+  enum class Kind : std::uint8_t { kPause, kResume, kSwap };
+  Kind kind = Kind::kPause;
+  std::uint64_t id = 0;
+  PreparedScene* scene = nullptr;  ///< kSwap: the scene to swap in (owned by the queue's reader)
+};
+struct ControlAck {
+  std::uint64_t id = 0;
+  std::uint64_t effective_tick = 0;
+  std::uint32_t generation = 0;
+  PreparedScene* retired = nullptr;  ///< kSwap: the scene swapped out, for the control plane to free
+};
+
 class ServerLoop {
  public:
+  static constexpr int kActionsPerTick = 4;
+
   ServerLoop(const config::ServerConfig& config, const haptics::DeviceProfile& profile,
              LoadedScene scene, const dds::Participant& participant);
   ~ServerLoop();
@@ -64,66 +65,58 @@ class ServerLoop {
 
   /// Writes a per-tick command log to `file` (kept open by the caller), with its header. From the
   /// next tick on; stops at a reset or scene load (the log then describes generation 0 only).
+  /// Write failures are counted (command_log_write_errors) and reported.
   void open_command_log(std::FILE* file);
 
-  /// Starts / stops the worker thread (logging, command log, BodyState and SimProfile writes).
+  /// Starts / stops the publisher thread (logging, command log, BodyState, SimProfile,
+  /// LoopStats, owner GUIDs).
   void start_worker();
   void stop_worker();
+  /// Starts / stops the control plane's thread (SimControlRequest, scene loading).
+  void start_control();
+  void stop_control();
 
-  /// The run-phase tick: take commands, validate, step, shape, write feedback and status, hand
-  /// state and profile to the worker. Never allocates, blocks or throws.
+  /// The run-phase tick, the steps of docs/architecture.md, "One tick". Never allocates, blocks
+  /// or throws.
   void tick(std::int64_t wake_lateness_ns) noexcept;
 
-  /// Between ticks: takes control requests and carries them out (may allocate and block).
+  /// One pass of the control plane in the calling thread (what its thread does every period):
+  /// answers the tick's acknowledgements, starts and finishes scene loads, takes a bounded number
+  /// of requests. For tests that drive tick() themselves; never blocks.
   void service_control();
 
   /// The clock loop: tick at t0 + k * period until `stop` or `max_ticks` loop ticks (0: no
   /// limit). Overruns are counted and skipped, never burst.
   void run(const std::atomic<bool>& stop, std::uint64_t max_ticks = 0);
 
-  /// Writes the topology of every body (reliable, transient-local). Not on the tick.
-  void publish_topology();
-
-  /// Writes one SimStatus with RUN_STATE_STOPPING.
-  void announce_stopping();
+  /// At shutdown, from the tick's thread after run(): a zero-force ToolFeedback for every tool
+  /// (flag HOLD) and a SimStatus with RUN_STATE_STOPPING.
+  void stop_outputs() noexcept;
 
   /// What the loop has measured, for the shutdown summary.
   std::string summary() const;
 
-  const core::World& world() const { return *world_; }
+  const core::World& world() const { return *current_->world; }
+  const LoadedScene& scene() const { return current_->scene; }
   std::uint64_t loop_ticks() const { return loop_ticks_; }
   std::uint64_t rejected_commands() const;
   std::uint64_t watchdog_events() const;
   std::uint64_t write_failures() const { return write_failures_; }
+  std::uint64_t command_log_write_errors() const { return command_log_write_errors_.load(); }
   std::uint32_t generation() const { return generation_; }
   bool paused() const { return paused_; }
+  bool faulted() const { return faulted_; }
+  /// The tool channel of body `tool_id` (nullptr: not a tool), for tests and the summary.
+  const ToolChannel* tool(std::uint32_t tool_id) const;
   const rt::Histogram& lateness() const { return lateness_; }
   const rt::Histogram& compute() const { return compute_; }
   const rt::Histogram& step_time() const { return step_; }
   rt::LogQueue& log() { return log_; }
+  ControlPlane& control() { return *control_; }
 
  private:
-  struct ToolChannel {
-    core::Index tool = 0;          // index into model().tools
-    std::uint32_t tool_id = 0;     // body index = ToolCommand.tool_id
-    haptics::CommandValidator validator;
-    haptics::OutputShaper shaper;
-    bool has_command = false;
-    bool engaged = false;
-    bool rejected_last = false;
-    std::uint64_t applied_seq = 0;
-    std::int64_t applied_client_time_ns = 0;
-    std::uint64_t last_valid_loop_tick = 0;
-  };
-  struct Snapshot {
-    std::uint64_t tick = 0;
-    std::uint32_t generation = 0;
-    std::vector<core::Vec3> positions;
-    std::vector<std::uint8_t> spring_state;
-    std::vector<std::uint32_t> fragments;  // per body
-    std::vector<std::uint8_t> outcome;     // per body
-    bool ready = false;
-  };
+  friend class ControlPlane;
+
   struct ProfileWindow {
     std::uint64_t end_tick = 0;
     std::uint32_t count = 0;
@@ -133,47 +126,65 @@ class ServerLoop {
     bool ready = false;
     void resize(std::size_t n);
   };
+  /// Times of one tick's phases [ns, CLOCK_MONOTONIC].
+  struct TickTimes {
+    std::int64_t start = 0, taken = 0, stepped = 0, written = 0;
+  };
+  /// Per tool, what the publisher reads for LoopStats (the tick stores, relaxed).
+  struct SharedToolStats {
+    std::atomic<std::uint32_t> tool_id{0};
+    std::atomic<std::uint64_t> owner{0}, claims{0}, foreign{0}, rejected{0}, jumps{0},
+        watchdog_trips{0}, releases{0};
+  };
+  /// The GUID of a tool's owner, resolved by the publisher, read by the tick (a seqlock).
+  struct GuidSlot {
+    std::atomic<std::uint32_t> seq{0};
+    std::atomic<std::uint64_t> handle{0}, hi{0}, lo{0};
+    void write(std::uint64_t h, const std::uint8_t (&guid)[16]) noexcept;
+    bool read(std::uint64_t h, std::uint8_t (&out)[16]) const noexcept;
+  };
 
-  void build(LoadedScene scene);  // World, tool channels, buffers (init phase or between ticks)
+  // The steps of one tick, in order (docs/architecture.md, "One tick").
+  void apply_control_actions() noexcept;
   void take_commands() noexcept;
-  void worker_main();
+  void drive_tools() noexcept;
+  void step_world() noexcept;
+  void publish_inputs() noexcept;
+  void write_feedback() noexcept;
+  void write_status(std::int64_t wake_lateness_ns) noexcept;
+  void hand_off_snapshot() noexcept;
+  void record_profile(const TickTimes& t, std::int64_t wake_lateness_ns) noexcept;
+
+  bool holding() const noexcept;  // paused, faulted, or a scene swap pending
+  bool try_swap() noexcept;       // the pending scene in, when every tool's output is at zero
+  void ack(const ControlAction& a, PreparedScene* retired = nullptr) noexcept;
+
+  // The publisher thread (server_publisher.cpp).
+  void worker_main() noexcept;
   void publish_snapshot(const Snapshot& s);
-  void publish_profile(const ProfileWindow& w);
-  void publish_scene_info();  // SceneInfo of the current scene and generation (not on the tick)
-  void publish_loop_stats();  // LoopStats from the histograms (worker, 1 Hz)
+  void publish_profile(ProfileWindow& w);
+  void publish_loop_stats();
+  void resolve_owner_guids();
   void drain_logs();
-  void handle_request(const kudaku_SimControlRequest& req);  // one request of service_control()
-  void write_reply(const kudaku_SimControlRequest& req, bool ok, const std::string& message,
-                   bool remember = true);
+  /// Registers the feedback and tool-input instances of `ids` (any thread; before they are used).
+  void register_tool_instances(const std::vector<std::uint32_t>& ids);
 
   config::ServerConfig config_;
   haptics::DeviceProfile profile_;
-  LoadedScene scene_;
-  std::unique_ptr<core::World> world_;
-  std::vector<ToolChannel> tools_;
-  std::vector<std::int32_t> channel_of_body_;  // body -> index into tools_, or -1
+  std::unique_ptr<PreparedScene> current_;
 
   // DDS, in creation order (destroyed in reverse).
-  dds::Topic<kudaku_ToolCommand> cmd_topic_;
+  CommandIntake intake_;
   dds::Topic<kudaku_ToolFeedback> fb_topic_;
   dds::Topic<kudaku_SimStatus> status_topic_;
-  dds::Topic<kudaku_BodyTopology> topo_topic_;
   dds::Topic<kudaku_BodyState> state_topic_;
   dds::Topic<kudaku_SimProfile> profile_topic_;
-  dds::Topic<kudaku_SimControlRequest> req_topic_;
-  dds::Topic<kudaku_SimControlReply> reply_topic_;
-  dds::Topic<kudaku_SceneInfo> scene_topic_;
   dds::Topic<kudaku_ToolInput> input_topic_;
   dds::Topic<kudaku_LoopStats> loop_stats_topic_;
-  dds::Reader<kudaku_ToolCommand> cmd_reader_;
   dds::Writer<kudaku_ToolFeedback> fb_writer_;
   dds::Writer<kudaku_SimStatus> status_writer_;
-  dds::Writer<kudaku_BodyTopology> topo_writer_;
   dds::Writer<kudaku_BodyState> state_writer_;
   dds::Writer<kudaku_SimProfile> profile_writer_;
-  dds::Reader<kudaku_SimControlRequest> req_reader_;
-  dds::Writer<kudaku_SimControlReply> reply_writer_;
-  dds::Writer<kudaku_SceneInfo> scene_writer_;
   dds::Writer<kudaku_ToolInput> input_writer_;
   dds::Writer<kudaku_LoopStats> loop_stats_writer_;
 
@@ -181,32 +192,41 @@ class ServerLoop {
   kudaku_SimStatus status_{};
   kudaku_ToolInput input_{};
   std::uint32_t generation_ = 0;
-  std::uint32_t published_bodies_ = 0;
   bool paused_ = false;
+  bool faulted_ = false;         // the world's step threw: held until a reset or load
+  bool stepped_ = false;         // this tick stepped the world
+  bool swapped_ = false;         // this tick swapped a new scene in (and does not step it)
+  ControlAction pending_swap_{};
+  bool swap_pending_ = false;
+  std::uint64_t swap_wait_ticks_ = 0;
   std::uint64_t loop_ticks_ = 0;
-  std::uint64_t unknown_tool_commands_ = 0;
   std::uint64_t write_failures_ = 0;
   std::uint64_t take_failures_ = 0;
   std::uint64_t overruns_ = 0;
   std::uint64_t skipped_slots_ = 0;
   std::uint64_t snapshot_busy_ = 0;
-  std::uint64_t watchdog_logged_ = 0;
+  std::uint64_t step_exceptions_ = 0;
   std::int64_t last_step_ns_ = 0;
+  std::atomic<int> state_every_ticks_;
   rt::Histogram lateness_;
   rt::Histogram compute_;  // whole tick work [ns]
   rt::Histogram step_;     // world.step() only [ns]
-  // What the worker reads of the tick's counters for LoopStats (relaxed; written by the tick).
+  // What the publisher reads of the tick's counters for LoopStats (relaxed; written by the tick).
   std::atomic<std::uint64_t> shared_loop_ticks_{0};
   std::atomic<std::uint64_t> shared_world_tick_{0};
   std::atomic<std::uint64_t> shared_overruns_{0};
   std::atomic<std::uint64_t> shared_skipped_slots_{0};
+  std::atomic<std::uint64_t> shared_write_failures_{0};
+  std::atomic<std::uint64_t> shared_snapshot_busy_{0};
   std::atomic<std::uint32_t> shared_generation_{0};
-  dds::Sample<kudaku_LoopStats> loop_stats_;  // worker only
+  std::atomic<std::uint32_t> shared_tool_count_{0};
+  std::unique_ptr<std::array<SharedToolStats, CommandIntake::kMaxTools>> tool_stats_;
+  std::unique_ptr<std::array<GuidSlot, CommandIntake::kMaxTools>> owner_guids_;
+  dds::Sample<kudaku_LoopStats> loop_stats_;  // publisher only
 
-  // Hand-off to the worker: try_lock from the tick (never waits), lock from the worker.
+  // Hand-off to the publisher: try_lock from the tick (never waits), lock from the publisher.
+  // It also guards current_ against a swap while the publisher reads the scene.
   std::mutex snapshot_mutex_;
-  Snapshot snapshot_;       // written by the tick
-  Snapshot worker_snapshot_;  // the worker's copy
   std::mutex profile_mutex_;
   ProfileWindow window_;        // filled by the tick
   ProfileWindow handoff_window_;
@@ -216,21 +236,17 @@ class ServerLoop {
   std::unique_ptr<rt::SpscQueue<CommandLogRecord, 16384>> command_log_queue_;
   std::atomic<std::FILE*> command_log_{nullptr};
   std::atomic<bool> command_log_active_{false};
+  std::atomic<std::uint64_t> command_log_write_errors_{0};
+  std::uint64_t command_log_reported_drops_ = 0;  // publisher only
+
+  // Control plane <-> tick.
+  std::unique_ptr<rt::SpscQueue<ControlAction, 64>> actions_;
+  std::unique_ptr<rt::SpscQueue<ControlAck, 64>> acks_;
+  std::atomic<bool> loading_{false};
 
   std::thread worker_;
   std::atomic<bool> worker_stop_{false};
-  // BodyState samples, one per body (worker only).
-  std::vector<dds::Sample<kudaku_BodyState>> state_samples_;
-
-  // Control: the last request and reply of each client (duplicates are answered again).
-  struct ClientRecord {
-    std::uint64_t request_id = 0;
-    bool ok = false;
-    std::uint64_t effective_tick = 0;
-    std::uint32_t generation = 0;
-    std::string message;
-  };
-  std::map<std::string, ClientRecord> clients_;
+  std::unique_ptr<ControlPlane> control_;
 };
 
 }  // namespace kudaku::server

@@ -22,6 +22,16 @@ constexpr Range kDeadline = Range::closed(0.001, 10.0);
 constexpr IntRange kPriority{0, 99};
 constexpr IntRange kCpu{-1, 1023};
 constexpr IntRange kStepThreads{1, 8};
+constexpr Range kEngageRamp = Range::closed(0.0, 10.0);           // s
+constexpr Range kAnchorSpeed = Range::open_closed(0.0, 10.0);     // m/s
+constexpr Range kAnchorAngularSpeed = Range::open_closed(0.0, 100.0);  // rad/s
+constexpr Range kAnchorSettle = Range::closed(0.0, 10.0);         // s
+constexpr Range kFileBytes = Range::closed(1.0, 1e9);
+constexpr Range kMaxMasses = Range::closed(1.0, 1e8);
+constexpr Range kStepBudget = Range::open_closed(0.0, 100.0);
+constexpr Range kStepCost = Range::closed(0.0, 1e6);              // us
+constexpr IntRange kMaxClients{1, 4096};
+constexpr IntRange kRequestsPerTick{1, 1024};
 
 void read_choice(const MapFields& m, std::string_view key, std::string& out,
                  std::initializer_list<std::string_view> allowed) {
@@ -45,7 +55,7 @@ ServerConfig read(const Field& root) {
   if (root.is_null() || !root.present()) return c;  // an empty file: all defaults
   if (!root.is_map()) root.fail_type("a map of server keys (scene, period, device, ...)");
   const MapFields m = root.map({"scene", "period", "state_every", "profile_every", "log_level",
-                                "device", "safety", "dds", "rt"});
+                                "device", "safety", "dds", "rt", "scenes", "control"});
   m.read("scene", c.scene);
   m.read("period", c.period_s, kPeriod, "s");
   m.read("state_every", c.state_every_ticks, kEvery, "ticks");
@@ -54,7 +64,7 @@ ServerConfig read(const Field& root) {
 
   if (const Field f = m.get("device"); f.present()) {
     const MapFields d = f.map({"profile", "max_force", "max_torque", "stiffness", "damping",
-                               "max_force_rate", "max_tool_speed"});
+                               "max_force_rate", "max_tool_speed", "max_tool_angular_speed"});
     read_choice(d, "profile", c.device.profile, {"touch", "omni", "falcon", "omega", "none"});
     d.read("max_force", c.device.max_force_n, kNonNegative, "N");
     d.read("max_torque", c.device.max_torque_nm, kNonNegative, "N m");
@@ -62,14 +72,21 @@ ServerConfig read(const Field& root) {
     d.read("damping", c.device.coupling_damping_ns_per_m, kNonNegative, "N s/m");
     d.read("max_force_rate", c.device.max_force_rate_n_per_s, kNonNegative, "N/s");
     d.read("max_tool_speed", c.device.max_tool_speed_m_per_s, kPositive, "m/s");
+    d.read("max_tool_angular_speed", c.device.max_tool_angular_speed_rad_per_s, kPositive, "rad/s");
   }
   if (const Field f = m.get("safety"); f.present()) {
     const MapFields s = f.map({"watchdog_timeout", "watchdog_ramp", "quaternion_tolerance",
-                               "speed_policy", "workspace"});
+                               "speed_policy", "workspace", "engage_ramp", "anchor_speed",
+                               "anchor_angular_speed", "anchor_settle"});
     s.read("watchdog_timeout", c.safety.watchdog_timeout_s, kWatchdog, "s");
     s.read("watchdog_ramp", c.safety.watchdog_ramp_s, kRamp, "s");
     s.read("quaternion_tolerance", c.safety.quaternion_tolerance, kQuatTol);
-    read_choice(s, "speed_policy", c.safety.speed_policy, {"limit", "reject"});
+    read_choice(s, "speed_policy", c.safety.speed_policy, {"reanchor", "reject"});
+    s.read("engage_ramp", c.safety.engage_ramp_s, kEngageRamp, "s");
+    s.read("anchor_speed", c.safety.anchor_speed_m_per_s, kAnchorSpeed, "m/s");
+    s.read("anchor_angular_speed", c.safety.anchor_angular_speed_rad_per_s, kAnchorAngularSpeed,
+           "rad/s");
+    s.read("anchor_settle", c.safety.anchor_settle_s, kAnchorSettle, "s");
     if (const Field w = s.get("workspace"); w.present()) {
       const MapFields ws = w.map({"min", "max"});
       if (const Field v = ws.get("min"); v.present()) c.safety.workspace_min_m = v.vec3(kWorkspace, "m");
@@ -92,6 +109,24 @@ ServerConfig read(const Field& root) {
     d.read("max_tools", c.dds.max_tools, kMaxTools);
     d.read("command_deadline", c.dds.command_deadline_s, kDeadline, "s");
     d.read("feedback_deadline", c.dds.feedback_deadline_s, kDeadline, "s");
+  }
+  if (const Field f = m.get("scenes"); f.present()) {
+    const MapFields sc = f.map({"dir", "max_file_bytes", "max_masses", "step_budget",
+                                "step_cost_per_mass"});
+    sc.read("dir", c.scenes.dir);
+    double bytes = static_cast<double>(c.scenes.max_file_bytes);
+    sc.read("max_file_bytes", bytes, kFileBytes, "bytes");
+    c.scenes.max_file_bytes = static_cast<std::uint64_t>(bytes);
+    double masses = static_cast<double>(c.scenes.max_masses);
+    sc.read("max_masses", masses, kMaxMasses);
+    c.scenes.max_masses = static_cast<std::uint64_t>(masses);
+    sc.read("step_budget", c.scenes.step_budget, kStepBudget, "of the period");
+    sc.read("step_cost_per_mass", c.scenes.step_cost_per_mass_us, kStepCost, "us");
+  }
+  if (const Field f = m.get("control"); f.present()) {
+    const MapFields ct = f.map({"max_clients", "max_requests_per_tick"});
+    ct.read("max_clients", c.control.max_clients, kMaxClients);
+    ct.read("max_requests_per_tick", c.control.max_requests_per_tick, kRequestsPerTick);
   }
   if (const Field f = m.get("rt"); f.present()) {
     const MapFields r = f.map({"priority", "cpu", "mlock", "step_threads"});
@@ -122,6 +157,9 @@ ServerConfig load_server_config_file(const std::string& path,
   namespace fs = std::filesystem;
   if (!overridden(overrides, "scene=") && fs::path(c.scene).is_relative()) {
     c.scene = (fs::path(path).parent_path() / c.scene).lexically_normal().string();
+  }
+  if (!overridden(overrides, "scenes.dir=") && fs::path(c.scenes.dir).is_relative()) {
+    c.scenes.dir = (fs::path(path).parent_path() / c.scenes.dir).lexically_normal().string();
   }
   if (!overridden(overrides, "dds.config=") && !c.dds.config_file.empty() &&
       fs::path(c.dds.config_file).is_relative()) {

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -20,15 +21,38 @@ struct DeviceConfig {
   double coupling_damping_ns_per_m = -1;
   double max_force_rate_n_per_s = -1;
   double max_tool_speed_m_per_s = -1;
+  double max_tool_angular_speed_rad_per_s = -1;
 };
 
+/// docs/safety.md: ownership, transitions, the engage ramp.
 struct SafetyConfig {
   double watchdog_timeout_s = 0.010;
-  double watchdog_ramp_s = 0.010;
+  double watchdog_ramp_s = 0.010;       ///< also the ramp to zero of a pause or a scene swap
   double quaternion_tolerance = 1e-3;
-  std::string speed_policy = "limit";  ///< "limit" or "reject"
+  std::string speed_policy = "reanchor";  ///< a jump: "reanchor" or "reject"
   std::array<double, 3> workspace_min_m{-0.5, -0.5, -0.1};
   std::array<double, 3> workspace_max_m{0.5, 0.5, 0.8};
+  /// After a transition (new owner, jump, switch pressed again, resume, new scene): the force
+  /// ramps from 0 to full over this, once the tool has reached the device's pose [s].
+  double engage_ramp_s = 0.25;
+  double anchor_speed_m_per_s = 0.1;           ///< the re-anchored tool approaches the device
+  double anchor_angular_speed_rad_per_s = 1.0;  ///< ... and turns toward it at most this fast
+  double anchor_settle_s = 0.05;  ///< time constant of the approach's last part [s]
+};
+
+/// What LOAD_SCENE may load (docs/safety.md, "The control plane").
+struct ScenesConfig {
+  std::string dir = "scenes";                ///< relative paths: to the server.yaml's directory
+  std::uint64_t max_file_bytes = 1 << 20;
+  std::uint64_t max_masses = 200000;
+  double step_budget = 0.8;                  ///< of the period, for the estimated step time
+  double step_cost_per_mass_us = 0;          ///< [us]; 0: measured at start
+};
+
+/// The control plane's bounds.
+struct ControlConfig {
+  int max_clients = 64;            ///< client records kept for duplicate detection (LRU)
+  int max_requests_per_tick = 4;   ///< requests handled per period; the rest wait
 };
 
 struct DdsConfig {
@@ -64,6 +88,8 @@ struct ServerConfig {
   SafetyConfig safety;
   DdsConfig dds;
   RtConfig rt;
+  ScenesConfig scenes;
+  ControlConfig control;
 };
 
 /// Loads a server.yaml. `overrides` are "PATH=VALUE" (the server's --set), applied before

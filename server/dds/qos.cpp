@@ -83,6 +83,12 @@ Qos& Qos::deadline(dds_duration_t period) {
   return *this;
 }
 
+Qos& Qos::resource_limits(int32_t max_samples, int32_t max_instances,
+                          int32_t max_samples_per_instance) {
+  dds_qset_resource_limits(qos_, max_samples, max_instances, max_samples_per_instance);
+  return *this;
+}
+
 Qos preset_qos(QosPreset preset) {
   Qos q;
   switch (preset) {

@@ -66,6 +66,11 @@ class Qos {
   Qos& transient_local();
   /// Offered (writer) or requested (reader) maximum period between samples of one instance.
   Qos& deadline(dds_duration_t period);
+  /// Bounds of a reader's history: samples in all, instances, samples per instance. A sample
+  /// beyond them is refused (sample-rejected status) instead of growing memory. Every reader of
+  /// the server sets them (docs/safety.md, "Floods").
+  Qos& resource_limits(int32_t max_samples, int32_t max_instances,
+                       int32_t max_samples_per_instance);
 
   const dds_qos_t* get() const noexcept { return qos_; }
   dds_qos_t* get() noexcept { return qos_; }

@@ -25,6 +25,21 @@ class Topic {
                                              Traits::name, qos.get(), nullptr),
                             "dds_create_topic", Traits::name)) {}
 
+  /// A content filter evaluated where a sample is received, before it enters the history of a
+  /// reader made from this topic entity (so a refused sample never creates an instance there).
+  /// `filter(sample, info, arg)` gets the sample and its info (publication_handle names the
+  /// writer); it runs on Cyclone's receive thread (or the writer's, for a local writer) with the
+  /// reader's history locked: keep it short and never call DDS from it. Set it before creating
+  /// the reader (Cyclone does not synchronise a change with deliveries). Throws DdsError.
+  void set_filter(dds_topic_filter_sample_sampleinfo_arg_fn filter, void* arg) {
+    dds_topic_filter f{};
+    f.mode = DDS_TOPIC_FILTER_SAMPLE_SAMPLEINFO_ARG;
+    f.f.sample_sampleinfo_arg = filter;
+    f.arg = arg;
+    check(dds_set_topic_filter_extended(topic_.get(), &f), "dds_set_topic_filter_extended",
+          Traits::name);
+  }
+
   static constexpr const char* name() noexcept { return Traits::name; }
   dds_entity_t handle() const noexcept { return topic_.get(); }
   dds_entity_t participant() const noexcept { return participant_; }

@@ -8,7 +8,7 @@ const char* verdict_name(Verdict v) {
   switch (v) {
     case Verdict::kAccepted: return "accepted";
     case Verdict::kNormalized: return "normalized";
-    case Verdict::kLimited: return "speed-limited";
+    case Verdict::kJump: return "jump (re-anchored)";
     case Verdict::kRejectedStale: return "stale seq";
     case Verdict::kRejectedNonFinite: return "non-finite";
     case Verdict::kRejectedQuaternion: return "bad quaternion";
@@ -17,9 +17,6 @@ const char* verdict_name(Verdict v) {
   }
   return "?";
 }
-
-CommandValidator::CommandValidator(const ValidatorConfig& config, const Pose& initial) noexcept
-    : config_(config), last_(initial) {}
 
 std::uint64_t CommandValidator::rejected() const noexcept {
   std::uint64_t n = 0;
@@ -32,7 +29,6 @@ Verdict CommandValidator::check(std::uint64_t seq, const Vec3& p, const Quat4& q
                                 std::uint64_t tick, Pose& out) noexcept {
   auto verdict = [&](Verdict v) {
     ++counts_[static_cast<int>(v)];
-    if (!accepted(v)) out = last_;
     return v;
   };
   if (seq <= last_seq_) return verdict(Verdict::kRejectedStale);
@@ -41,11 +37,12 @@ Verdict CommandValidator::check(std::uint64_t seq, const Vec3& p, const Quat4& q
   for (double x : q)
     if (!std::isfinite(x)) return verdict(Verdict::kRejectedNonFinite);
 
+  // Not finite when a component is ~1e155 or more (its square overflows): rejected too.
   const double qn = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
   if (!(std::abs(qn - 1.0) <= config_.quaternion_tolerance))
     return verdict(Verdict::kRejectedQuaternion);
   for (int i = 0; i < 3; ++i) {
-    if (p[i] < config_.workspace_min_m[i] || p[i] > config_.workspace_max_m[i])
+    if (!(p[i] >= config_.workspace_min_m[i] && p[i] <= config_.workspace_max_m[i]))
       return verdict(Verdict::kRejectedWorkspace);
   }
 
@@ -59,22 +56,25 @@ Verdict CommandValidator::check(std::uint64_t seq, const Vec3& p, const Quat4& q
     next.orientation = q;
   }
 
-  // Speed over the ticks since the last accepted command (at least one tick).
-  const std::uint64_t ticks = has_tick_ && tick > last_tick_ ? tick - last_tick_ : 1;
-  const double max_step = config_.max_speed_m_per_s * config_.tick_s * static_cast<double>(ticks);
-  const Vec3 d{p[0] - last_.position_m[0], p[1] - last_.position_m[1], p[2] - last_.position_m[2]};
-  const double dist = norm(d);
-  if (dist > max_step) {
-    if (config_.speed_policy == SpeedPolicy::kReject) return verdict(Verdict::kRejectedSpeed);
-    const double s = max_step / dist;
-    for (int i = 0; i < 3; ++i) next.position_m[i] = last_.position_m[i] + s * d[i];
-    v = Verdict::kLimited;
+  // Speed over the ticks since the last accepted command (at least one tick), for position and
+  // orientation alike.
+  if (has_reference_) {
+    const std::uint64_t ticks = tick > last_tick_ ? tick - last_tick_ : 1;
+    const double dt = config_.tick_s * static_cast<double>(ticks);
+    const bool too_fast =
+        norm(sub(next.position_m, reference_.position_m)) > config_.max_speed_m_per_s * dt ||
+        angle_between(reference_.orientation, next.orientation) >
+            config_.max_angular_speed_rad_per_s * dt;
+    if (too_fast) {
+      if (config_.speed_policy == SpeedPolicy::kReject) return verdict(Verdict::kRejectedSpeed);
+      v = Verdict::kJump;
+    }
   }
 
-  last_ = next;
+  reference_ = next;
+  has_reference_ = true;
   last_seq_ = seq;
   last_tick_ = tick;
-  has_tick_ = true;
   out = next;
   return verdict(v);
 }

@@ -16,7 +16,8 @@ struct DeviceProfile {
   double coupling_damping_ns_per_m = 1.0;   ///< total linear damping of the coupling [N s/m]
   double max_force_rate_n_per_s = 1000;     ///< largest change of the force magnitude per second [N/s]
   double max_torque_rate_nm_per_s = 10;     ///< the same for torque [N m/s]
-  double max_tool_speed_m_per_s = 2.0;      ///< faster commanded motion is a jump (limited or rejected)
+  double max_tool_speed_m_per_s = 2.0;      ///< faster commanded motion is a jump (re-anchored or rejected)
+  double max_tool_angular_speed_rad_per_s = 20.0;  ///< the same for turning [rad/s]
 };
 
 /// The built-in profiles: "touch" and "omni" (3D Systems Touch / Phantom Omni, 3.3 N), "falcon"

@@ -33,11 +33,11 @@ void OutputShaper::reset() noexcept {
   watchdog_active_ = false;
 }
 
-ShapedOutput OutputShaper::shape(const Vec3& force_n, const Vec3& torque_nm, bool engaged,
-                                 std::uint64_t ticks_since_command) noexcept {
+ShapedOutput OutputShaper::shape(const Vec3& force_n, const Vec3& torque_nm,
+                                 const ShapeInput& in) noexcept {
   ShapedOutput out;
-  if (!engaged) {
-    out.flags |= kFlagDisengaged;
+  if (!in.output_on) {
+    if (in.disengaged) out.flags |= kFlagDisengaged;
     watchdog_active_ = false;
     last_ = out;
     return out;
@@ -62,20 +62,21 @@ ShapedOutput OutputShaper::shape(const Vec3& force_n, const Vec3& torque_nm, boo
     out.flags |= kFlagClamped;
   }
 
-  const double age_s = static_cast<double>(ticks_since_command) * config_.tick_s;
+  double scale = std::clamp(std::isfinite(in.gain) ? in.gain : 0.0, 0.0, 1.0);
+  const double age_s = static_cast<double>(in.ticks_since_command) * config_.tick_s;
   if (age_s > config_.watchdog_timeout_s) {
     if (!watchdog_active_) ++watchdog_trips_;
     watchdog_active_ = true;
     const double into = age_s - config_.watchdog_timeout_s;
-    const double scale =
-        config_.watchdog_ramp_s > 0.0 ? std::max(0.0, 1.0 - into / config_.watchdog_ramp_s) : 0.0;
-    for (int i = 0; i < 3; ++i) {
-      f[i] *= scale;
-      t[i] *= scale;
-    }
+    scale *= config_.watchdog_ramp_s > 0.0 ? std::max(0.0, 1.0 - into / config_.watchdog_ramp_s)
+                                           : 0.0;
     out.flags |= kFlagWatchdog;
   } else {
     watchdog_active_ = false;
+  }
+  for (int i = 0; i < 3; ++i) {
+    f[i] *= scale;
+    t[i] *= scale;
   }
 
   const bool rl_f =

@@ -1,16 +1,19 @@
 // What the device is told to render, from the coupling's raw wrench: the safety contract of
-// ARCHITECTURE.md, "Safety contract with the device", for one tool.
+// docs/safety.md for one tool.
 //
 // Per tick, in this order:
-//  1. disengaged (dead-man switch released): zero at once, no ramp (DISENGAGED);
+//  1. off (no owner, dead-man switch released, the server stopping): zero at once, no ramp
+//     (DISENGAGED when it is the switch);
 //  2. clamp: a force (torque) longer than the profile's maximum is scaled down along its own
-//     direction (CLAMPED);
+//     direction (CLAMPED); a non-finite wrench becomes zero (CLAMPED);
 //  3. watchdog: when no valid command arrived for longer than the timeout, the output is scaled
 //     by a factor that falls linearly from 1 to 0 over the ramp time and stays 0 until a valid
 //     command arrives (WATCHDOG); each trip is counted once;
-//  4. rate limit: the change from the previous tick's output is at most rate * dt (RATE_LIMITED).
-// Because the clamp ball is convex and the previous output was inside it, the rate-limited
-// output stays inside the clamp too. Plain arithmetic: no allocation, no exceptions.
+//  4. gain: the session's engage gain in [0, 1] (ToolSession: 0 after a transition, ramping in);
+//  5. rate limit: the change from the previous tick's output is at most rate * dt (RATE_LIMITED).
+// Because the clamp ball is convex, the gains are in [0, 1] and the previous output was inside
+// it, the rate-limited output stays inside the clamp too. Plain arithmetic: no allocation, no
+// exceptions.
 #pragma once
 
 #include <cstdint>
@@ -32,16 +35,22 @@ struct ShapedOutput {
   std::uint32_t flags = 0;  ///< ToolFlag bits
 };
 
+/// The tool's situation this tick, from its session.
+struct ShapeInput {
+  bool output_on = false;   ///< owned and engaged
+  bool disengaged = false;  ///< off because the owner's dead-man switch is released
+  std::uint64_t ticks_since_command = 0;  ///< 0: a valid command was taken this tick
+  double gain = 1.0;        ///< engage gain in [0, 1]
+};
+
 class OutputShaper {
  public:
   OutputShaper(const DeviceProfile& profile, const ShaperConfig& config) noexcept;
 
-  /// One tick. `ticks_since_command`: ticks since the last valid command was taken (0: this
-  /// tick's). `engaged`: the last valid command's dead-man switch.
-  ShapedOutput shape(const Vec3& force_n, const Vec3& torque_nm, bool engaged,
-                     std::uint64_t ticks_since_command) noexcept;
+  /// One tick.
+  ShapedOutput shape(const Vec3& force_n, const Vec3& torque_nm, const ShapeInput& in) noexcept;
 
-  /// Back to zero output and no watchdog (scene reload).
+  /// Back to zero output and no watchdog.
   void reset() noexcept;
 
   std::uint64_t watchdog_trips() const noexcept { return watchdog_trips_; }

@@ -38,10 +38,21 @@ void FakeServer::loop() {
     const uint64_t tick = tick_.fetch_add(1);
     if (reader_.take_latest_per_key() > 0) {
       std::lock_guard lock(mutex_);
+      const auto infos = reader_.latest_info();
+      std::size_t i = 0;
       for (const kudaku_ToolCommand& c : reader_.latest()) {
         commands_.push_back(c);
         auto it = current_.find(c.tool_id);
-        if (it == current_.end() || c.seq > it->second.seq) current_[c.tool_id] = c;
+        if (it == current_.end() || c.seq > it->second.seq) {
+          current_[c.tool_id] = c;
+          // Like the server: the feedback names the writer whose commands it applies.
+          if (dds_builtintopic_endpoint_t* ep =
+                  dds_get_matched_publication_data(reader_.handle(), infos[i].publication_handle)) {
+            std::copy(std::begin(ep->key.v), std::end(ep->key.v), owner_[c.tool_id].begin());
+            dds_builtintopic_free_endpoint(ep);
+          }
+        }
+        ++i;
       }
     }
     std::lock_guard lock(mutex_);
@@ -55,6 +66,8 @@ void FakeServer::loop() {
       fb.force[2] = wall_force(opt_, c);
       fb.contact_count = fb.force[2] > 0 ? 1u : 0u;
       fb.flags = c.engaged ? 0u : kudaku_TOOL_FLAG_DISENGAGED;
+      const auto& owner = owner_[id];
+      std::copy(owner.begin(), owner.end(), std::begin(fb.owner));
       if (writer_.write(fb) == DDS_RETCODE_OK) written_.fetch_add(1);
     }
   }

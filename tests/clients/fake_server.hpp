@@ -5,6 +5,7 @@
 
 #include "dds/kudaku_dds.hpp"
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <map>
@@ -50,6 +51,7 @@ class FakeServer {
   mutable std::mutex mutex_;
   std::vector<kudaku_ToolCommand> commands_;
   std::map<uint32_t, kudaku_ToolCommand> current_;
+  std::map<uint32_t, std::array<uint8_t, 16>> owner_;  // GUID of the writer of current_
   std::atomic<uint64_t> written_{0};
   std::atomic<uint64_t> tick_{0};
   std::atomic<bool> stop_{false};

@@ -135,7 +135,8 @@ TEST(Summary, FlagString) {
   EXPECT_EQ(flag_string(0), "");
   EXPECT_EQ(flag_string(kudaku_TOOL_FLAG_WATCHDOG | kudaku_TOOL_FLAG_DISENGAGED),
             "WATCHDOG|DISENGAGED");
-  EXPECT_EQ(flag_string(0x100), "0x100");
+  EXPECT_EQ(flag_string(0x10000), "0x10000");
+  EXPECT_EQ(flag_string(kudaku_TOOL_FLAG_ENGAGING | kudaku_TOOL_FLAG_UNOWNED), "ENGAGING|UNOWNED");
 }
 
 TEST(Summary, JsonHasTheFigures) {

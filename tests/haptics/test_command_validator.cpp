@@ -19,7 +19,7 @@ ValidatorConfig config() {
 }
 
 TEST(CommandValidator, AcceptsAValidCommandAndRemembersIt) {
-  CommandValidator v(config(), Pose{{0, 0, 0.1}, kIdentity});
+  CommandValidator v(config());
   Pose out;
   EXPECT_EQ(v.check(1, {0, 0, 0.1005}, kIdentity, 0, out), Verdict::kAccepted);
   EXPECT_DOUBLE_EQ(out.position_m[2], 0.1005);
@@ -29,12 +29,13 @@ TEST(CommandValidator, AcceptsAValidCommandAndRemembersIt) {
 }
 
 TEST(CommandValidator, RejectsNonFiniteAndKeepsThePreviousPose) {
-  CommandValidator v(config(), Pose{{0, 0, 0.1}, kIdentity});
+  CommandValidator v(config());
   Pose out;
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double inf = std::numeric_limits<double>::infinity();
+  out.position_m = {0, 0, 0.1};
   EXPECT_EQ(v.check(1, {nan, 0, 0.1}, kIdentity, 0, out), Verdict::kRejectedNonFinite);
-  EXPECT_DOUBLE_EQ(out.position_m[2], 0.1);
+  EXPECT_DOUBLE_EQ(out.position_m[2], 0.1);  // untouched
   EXPECT_EQ(v.check(2, {0, 0, 0.1}, {inf, 0, 0, 0}, 1, out), Verdict::kRejectedNonFinite);
   EXPECT_EQ(v.count(Verdict::kRejectedNonFinite), 2u);
   EXPECT_EQ(v.rejected(), 2u);
@@ -43,7 +44,7 @@ TEST(CommandValidator, RejectsNonFiniteAndKeepsThePreviousPose) {
 }
 
 TEST(CommandValidator, NormalizesNearlyUnitQuaternionsAndRejectsOthers) {
-  CommandValidator v(config(), Pose{{0, 0, 0.1}, kIdentity});
+  CommandValidator v(config());
   Pose out;
   EXPECT_EQ(v.check(1, {0, 0, 0.1}, {1.0005, 0, 0, 0}, 0, out), Verdict::kNormalized);
   EXPECT_DOUBLE_EQ(out.orientation[0], 1.0);
@@ -53,36 +54,54 @@ TEST(CommandValidator, NormalizesNearlyUnitQuaternionsAndRejectsOthers) {
 }
 
 TEST(CommandValidator, RejectsStaleSeqAndPositionsOutsideTheWorkspace) {
-  CommandValidator v(config(), Pose{{0, 0, 0.1}, kIdentity});
+  CommandValidator v(config());
   Pose out;
   ASSERT_EQ(v.check(5, {0, 0, 0.1}, kIdentity, 0, out), Verdict::kAccepted);
   EXPECT_EQ(v.check(5, {0, 0, 0.1}, kIdentity, 1, out), Verdict::kRejectedStale);
   EXPECT_EQ(v.check(4, {0, 0, 0.1}, kIdentity, 1, out), Verdict::kRejectedStale);
   EXPECT_EQ(v.check(6, {0.2, 0, 0.1}, kIdentity, 1, out), Verdict::kRejectedWorkspace);
   EXPECT_EQ(v.check(7, {0, 0, -0.001}, kIdentity, 1, out), Verdict::kRejectedWorkspace);
-  v.reset_seq();
-  EXPECT_EQ(v.check(1, {0, 0, 0.1}, kIdentity, 2, out), Verdict::kAccepted);
+  // Any seq, even the largest, only orders one session: a new session starts from scratch.
+  EXPECT_EQ(v.check(UINT64_MAX, {0, 0, 0.1}, kIdentity, 2, out), Verdict::kAccepted);
+  EXPECT_EQ(v.check(8, {0, 0, 0.1}, kIdentity, 3, out), Verdict::kRejectedStale);
+  v.begin_session();
+  EXPECT_EQ(v.check(1, {0, 0, 0.1}, kIdentity, 4, out), Verdict::kAccepted);
 }
 
-TEST(CommandValidator, LimitsAJumpToTheMaximumSpeedAlongIt) {
-  CommandValidator v(config(), Pose{{0, 0, 0.1}, kIdentity});
+TEST(CommandValidator, ReportsAJumpInPositionOrOrientationAndPassesThePoseOn) {
+  ValidatorConfig c = config();
+  c.max_angular_speed_rad_per_s = 10.0;  // 0.01 rad per tick
+  CommandValidator v(c);
   Pose out;
-  ASSERT_EQ(v.check(1, {0, 0, 0.1}, kIdentity, 0, out), Verdict::kAccepted);
-  // 5 cm in one tick at 1 m/s max: moved 1 mm toward it.
-  EXPECT_EQ(v.check(2, {0.05, 0, 0.1}, kIdentity, 1, out), Verdict::kLimited);
-  EXPECT_NEAR(out.position_m[0], 0.001, 1e-12);
+  // The first command of a session is not speed-checked: the tool is re-anchored to it.
+  ASSERT_EQ(v.check(1, {0.09, 0, 0.1}, kIdentity, 0, out), Verdict::kAccepted);
+  ASSERT_EQ(v.check(2, {0, 0, 0.1}, kIdentity, 1, out), Verdict::kJump);
+  EXPECT_DOUBLE_EQ(out.position_m[0], 0.0);  // the device pose, as it is
+  // 5 cm in one tick at 1 m/s max: a jump; the new pose is the reference from now on.
+  EXPECT_EQ(v.check(3, {0.05, 0, 0.1}, kIdentity, 2, out), Verdict::kJump);
+  EXPECT_DOUBLE_EQ(out.position_m[0], 0.05);
   // Two ticks later, 2 mm more is allowed (time since the last accepted command).
-  EXPECT_EQ(v.check(3, {0.003, 0, 0.1}, kIdentity, 3, out), Verdict::kAccepted);
-  EXPECT_DOUBLE_EQ(out.position_m[0], 0.003);
+  EXPECT_EQ(v.check(4, {0.052, 0, 0.1}, kIdentity, 4, out), Verdict::kAccepted);
+  // Orientation: 0.005 rad in a tick is fine, 0.2 rad is a jump.
+  const double h1 = 0.0025, h2 = 0.1025;  // half angles about z
+  EXPECT_EQ(v.check(5, {0.052, 0, 0.1}, {std::cos(h1), 0, 0, std::sin(h1)}, 5, out),
+            Verdict::kAccepted);
+  EXPECT_EQ(v.check(6, {0.052, 0, 0.1}, {std::cos(h2), 0, 0, std::sin(h2)}, 6, out),
+            Verdict::kJump);
+  EXPECT_EQ(v.count(Verdict::kJump), 3u);
+  EXPECT_EQ(v.rejected(), 0u);
 }
 
 TEST(CommandValidator, RejectsAJumpWhenThePolicySaysSo) {
   ValidatorConfig c = config();
   c.speed_policy = SpeedPolicy::kReject;
-  CommandValidator v(c, Pose{{0, 0, 0.1}, kIdentity});
+  CommandValidator v(c);
   Pose out;
-  EXPECT_EQ(v.check(1, {0.05, 0, 0.1}, kIdentity, 0, out), Verdict::kRejectedSpeed);
+  ASSERT_EQ(v.check(1, {0.0, 0, 0.1}, kIdentity, 0, out), Verdict::kAccepted);
+  EXPECT_EQ(v.check(2, {0.05, 0, 0.1}, kIdentity, 1, out), Verdict::kRejectedSpeed);
   EXPECT_DOUBLE_EQ(out.position_m[0], 0.0);
+  // The reference stays the last accepted pose: a small step from there is fine.
+  EXPECT_EQ(v.check(3, {0.0005, 0, 0.1}, kIdentity, 2, out), Verdict::kAccepted);
 }
 
 }  // namespace

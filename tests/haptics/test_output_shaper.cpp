@@ -7,6 +7,11 @@
 namespace kudaku::haptics {
 namespace {
 
+ShapeInput on(std::uint64_t ticks_since_command, double gain = 1.0) {
+  return ShapeInput{true, false, ticks_since_command, gain};
+}
+ShapeInput disengaged() { return ShapeInput{false, true, 0, 0.0}; }
+
 DeviceProfile profile() {
   DeviceProfile p = *builtin_profile("touch");  // 3.3 N, 1000 N/s
   p.max_torque_nm = 0.1;
@@ -16,8 +21,8 @@ DeviceProfile profile() {
 
 TEST(OutputShaper, DisengagedIsZeroAtOnce) {
   OutputShaper s(profile(), ShaperConfig{});
-  for (int i = 0; i < 10; ++i) s.shape({1, 0, 0}, {0, 0, 0}, true, 0);
-  const ShapedOutput o = s.shape({1, 0, 0}, {0.01, 0, 0}, false, 0);
+  for (int i = 0; i < 10; ++i) s.shape({1, 0, 0}, {0, 0, 0}, on(0));
+  const ShapedOutput o = s.shape({1, 0, 0}, {0.01, 0, 0}, disengaged());
   EXPECT_EQ(o.force_n, (Vec3{0, 0, 0}));
   EXPECT_EQ(o.torque_nm, (Vec3{0, 0, 0}));
   EXPECT_TRUE(o.flags & kFlagDisengaged);
@@ -27,7 +32,7 @@ TEST(OutputShaper, NeverAboveTheClampAndAlongTheSameDirection) {
   OutputShaper s(profile(), ShaperConfig{});
   ShapedOutput o;
   for (int i = 0; i < 100; ++i) {
-    o = s.shape({30, 40, 0}, {1, 0, 0}, true, 0);
+    o = s.shape({30, 40, 0}, {1, 0, 0}, on(0));
     EXPECT_LE(norm(o.force_n), 3.3 + 1e-12);
     EXPECT_LE(norm(o.torque_nm), 0.1 + 1e-12);
     EXPECT_TRUE(o.flags & kFlagClamped);
@@ -39,24 +44,24 @@ TEST(OutputShaper, NeverAboveTheClampAndAlongTheSameDirection) {
 TEST(OutputShaper, LimitsTheForceRate) {
   OutputShaper s(profile(), ShaperConfig{});
   // 1000 N/s at 1 ms: at most 1 N per tick.
-  ShapedOutput o = s.shape({0, 0, 3}, {0, 0, 0}, true, 0);
+  ShapedOutput o = s.shape({0, 0, 3}, {0, 0, 0}, on(0));
   EXPECT_NEAR(o.force_n[2], 1.0, 1e-12);
   EXPECT_TRUE(o.flags & kFlagRateLimited);
-  o = s.shape({0, 0, 3}, {0, 0, 0}, true, 0);
+  o = s.shape({0, 0, 3}, {0, 0, 0}, on(0));
   EXPECT_NEAR(o.force_n[2], 2.0, 1e-12);
-  o = s.shape({0, 0, 3}, {0, 0, 0}, true, 0);
+  o = s.shape({0, 0, 3}, {0, 0, 0}, on(0));
   EXPECT_NEAR(o.force_n[2], 3.0, 1e-12);
-  o = s.shape({0, 0, 3}, {0, 0, 0}, true, 0);
+  o = s.shape({0, 0, 3}, {0, 0, 0}, on(0));
   EXPECT_FALSE(o.flags & kFlagRateLimited);
 }
 
 TEST(OutputShaper, WatchdogRampsToZeroAndCountsOneTrip) {
   ShaperConfig c;  // 10 ms timeout, 10 ms ramp
   OutputShaper s(profile(), c);
-  for (int i = 0; i < 5; ++i) s.shape({0, 0, 2}, {0, 0, 0}, true, 0);
+  for (int i = 0; i < 5; ++i) s.shape({0, 0, 2}, {0, 0, 0}, on(0));
   double prev = 2.0;
   for (std::uint64_t age = 1; age <= 30; ++age) {
-    const ShapedOutput o = s.shape({0, 0, 2}, {0, 0, 0}, true, age);
+    const ShapedOutput o = s.shape({0, 0, 2}, {0, 0, 0}, on(age));
     if (age <= 10) {
       EXPECT_DOUBLE_EQ(o.force_n[2], 2.0) << age;
       EXPECT_FALSE(o.flags & kFlagWatchdog);
@@ -71,8 +76,8 @@ TEST(OutputShaper, WatchdogRampsToZeroAndCountsOneTrip) {
   }
   EXPECT_EQ(s.watchdog_trips(), 1u);
   // A fresh command ends it; the next silence is a second trip.
-  EXPECT_FALSE(s.shape({0, 0, 2}, {0, 0, 0}, true, 0).flags & kFlagWatchdog);
-  s.shape({0, 0, 2}, {0, 0, 0}, true, 11);
+  EXPECT_FALSE(s.shape({0, 0, 2}, {0, 0, 0}, on(0)).flags & kFlagWatchdog);
+  s.shape({0, 0, 2}, {0, 0, 0}, on(11));
   EXPECT_EQ(s.watchdog_trips(), 2u);
 }
 
@@ -81,20 +86,36 @@ TEST(OutputShaper, ADeviceWithoutTorqueDropsItWithoutFlaggingAClamp) {
   ASSERT_EQ(touch.max_torque_nm, 0.0);
   OutputShaper s(touch, ShaperConfig{});
   ShapedOutput o;
-  for (int i = 0; i < 10; ++i) o = s.shape({0.5, 0, 0}, {1e-3, 2e-3, 0}, true, 0);
+  for (int i = 0; i < 10; ++i) o = s.shape({0.5, 0, 0}, {1e-3, 2e-3, 0}, on(0));
   EXPECT_EQ(o.torque_nm, (Vec3{0, 0, 0}));
   EXPECT_FALSE(o.flags & kFlagClamped);
   EXPECT_NEAR(o.force_n[0], 0.5, 1e-12);
   // A force beyond the device's limit is still a clamp.
-  for (int i = 0; i < 10000; ++i) o = s.shape({30, 0, 0}, {0, 0, 0}, true, 0);
+  for (int i = 0; i < 10000; ++i) o = s.shape({30, 0, 0}, {0, 0, 0}, on(0));
   EXPECT_TRUE(o.flags & kFlagClamped);
 }
 
 TEST(OutputShaper, NonFiniteWrenchGivesZero) {
   OutputShaper s(profile(), ShaperConfig{});
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  const ShapedOutput o = s.shape({nan, 0, 0}, {0, 0, 0}, true, 0);
+  const ShapedOutput o = s.shape({nan, 0, 0}, {0, 0, 0}, on(0));
   EXPECT_EQ(o.force_n, (Vec3{0, 0, 0}));
+}
+
+TEST(OutputShaper, TheGainScalesTheOutputAndOffIsZeroWithoutTheDisengagedFlag) {
+  OutputShaper s(profile(), ShaperConfig{});
+  ShapedOutput o;
+  for (int i = 0; i < 10; ++i) o = s.shape({0, 0, 0.8}, {0, 0, 0}, on(0, 0.25));
+  EXPECT_NEAR(o.force_n[2], 0.2, 1e-12);
+  EXPECT_FALSE(o.flags & kFlagRateLimited);
+  // A gain outside [0, 1] or not finite is taken as its nearest bound (0 when NaN).
+  o = s.shape({0, 0, 0.8}, {0, 0, 0}, on(0, 7.0));
+  EXPECT_NEAR(o.force_n[2], 0.8, 1e-12);
+  o = s.shape({0, 0, 0.8}, {0, 0, 0}, on(0, std::numeric_limits<double>::quiet_NaN()));
+  EXPECT_NEAR(o.force_n[2], 0.0, 1e-12);
+  o = s.shape({0, 0, 0.8}, {0, 0, 0}, ShapeInput{});  // no owner: zero, no DISENGAGED
+  EXPECT_EQ(o.force_n, (Vec3{0, 0, 0}));
+  EXPECT_FALSE(o.flags & kFlagDisengaged);
 }
 
 }  // namespace

@@ -147,10 +147,11 @@ struct ControlRig {
                                       [&](const kudaku_SimControlReply& r) { received.push_back(r); });
   }
 
-  // Lets the server handle requests (between ticks, as run() does) until `count` replies to
-  // (client, request_id) have arrived in total; returns the last of them.
+  // Lets the control plane handle requests until `count` replies to (client, request_id) have
+  // arrived in total; returns the last of them. With `ticking`, the loop ticks between passes
+  // (what PAUSE, RESUME, RESET and LOAD_SCENE need: the tick carries them out).
   kudaku_SimControlReply await_reply(std::uint64_t request_id, const std::string& client = "",
-                                     std::size_t count = 1) {
+                                     std::size_t count = 1, bool ticking = false) {
     const std::string who = client.empty() ? client_id : client;
     auto matching = [&] {
       std::vector<kudaku_SimControlReply> m;
@@ -168,14 +169,19 @@ struct ControlRig {
         ADD_FAILURE() << "no reply to request " << request_id << " of " << who;
         return kudaku_SimControlReply{};
       }
-      replies->wait(DDS_MSECS(20));
+      if (ticking) {
+        tick();
+      } else {
+        replies->wait(DDS_MSECS(20));
+      }
     }
   }
 
   kudaku_SimControlReply request(kudaku_ControlCommand command, const std::string& argument = "",
                                  const std::string& value = "") {
-    return await_reply(send(command, argument, value));
+    return await_reply(send(command, argument, value), "", 1, needs_tick(command));
   }
+  static bool needs_tick(kudaku_ControlCommand c) { return c != kudaku_CONTROL_SET_PARAMETER; }
 
   // One tick; returns its SimStatus (waits for the delivery).
   kudaku_SimStatus tick() {
@@ -326,16 +332,18 @@ TEST(ServerControl, PauseStopsTheWorldAndResumeRestartsIt) {
   EXPECT_TRUE(resumed.ok) << resumed.message;
   EXPECT_EQ(resumed.effective_tick, 5u);
   EXPECT_FALSE(r.loop->paused());
+  const std::uint64_t resumed_at = r.loop->world().state().tick;  // the resuming tick stepped
+  EXPECT_EQ(resumed_at, 6u);
   for (int k = 0; k < 10; ++k) {
     s = r.tick();
-    EXPECT_EQ(s.tick, 6u + static_cast<std::uint64_t>(k));
+    EXPECT_EQ(s.tick, resumed_at + 1 + static_cast<std::uint64_t>(k));
     EXPECT_EQ(s.run_state, kudaku_RUN_STATE_RUNNING);
   }
   EXPECT_NE(s.state_hash, frozen_hash);
 
-  // Pausing did not change the simulation: 15 stepped ticks equal 15 ticks of a fresh world.
+  // Pausing did not change the simulation: the stepped ticks equal as many of a fresh world.
   core::World fresh(r.scene.desc);
-  for (int k = 0; k < 15; ++k) fresh.step();
+  for (std::uint64_t k = 0; k < s.tick; ++k) fresh.step();
   EXPECT_EQ(s.state_hash, hash_of(fresh));
 }
 
@@ -356,6 +364,8 @@ TEST(ServerControl, ResetRebuildsTheSceneAndRepublishesTheTopology) {
     ASSERT_EQ(r.commands->write(c), DDS_RETCODE_OK);
     r.tick();
   }
+  // The device leaves: its tool is free again after the watchdog time (nothing drives it).
+  for (int k = 0; k < 30; ++k) r.tick();
   core::World fresh(r.scene.desc);
   ASSERT_NE(hash_of(r.loop->world()), hash_of(fresh));
   ASSERT_EQ(r.late_topology(0, 2).size(), 2u);
@@ -389,7 +399,7 @@ TEST(ServerControl, LoadSceneReplacesTheWorld) {
   ASSERT_NO_FATAL_FAILURE(r.connect());
   for (int k = 0; k < 10; ++k) r.tick();
   const std::string path = source_path("config/scenes/drop.yaml");
-  const kudaku_SimControlReply reply = r.request(kudaku_CONTROL_LOAD_SCENE, path);
+  const kudaku_SimControlReply reply = r.request(kudaku_CONTROL_LOAD_SCENE, "drop");
   ASSERT_TRUE(reply.ok) << reply.message;
   EXPECT_EQ(reply.generation, 1u);
   EXPECT_EQ(reply.effective_tick, 0u);
@@ -423,7 +433,23 @@ TEST(ServerControl, LoadSceneReplacesTheWorld) {
 }
 
 TEST(ServerControl, ABadSceneIsRefusedWithTheLoadersMessageAndTheOldWorldRuns) {
-  ControlRig r(kLoadErrors);
+  // A scenes directory of its own, with one scene that has an out-of-range value: drop.yaml with
+  // k1 = -3.
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("kudaku_ctl_" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  std::string bad_text;
+  {
+    std::ifstream in(source_path("config/scenes/drop.yaml"));
+    std::string line;
+    while (std::getline(in, line)) {
+      const std::size_t at = line.find("k1: 45");
+      if (at != std::string::npos) line.replace(at, 6, "k1: -3");
+      bad_text += line + "\n";
+    }
+    std::ofstream((dir / "bad.yaml").string()) << bad_text;
+  }
+  ControlRig r(kLoadErrors, {"scenes.dir=" + dir.string()});
   ASSERT_NO_FATAL_FAILURE(r.connect());
   core::World fresh(r.scene.desc);
   std::uint64_t ticks = 0;
@@ -437,59 +463,61 @@ TEST(ServerControl, ABadSceneIsRefusedWithTheLoadersMessageAndTheOldWorldRuns) {
       EXPECT_EQ(s.state_hash, hash_of(fresh));
     }
   };
-  auto loader_message = [&](const std::string& path) {
-    try {
-      (void)load_scene_for_device(path, {}, r.profile);
-    } catch (const config::ConfigError& e) {
-      return std::string(e.what());
+  // Refusals that need no ticks: the request is answered by the control plane (the load
+  // thread refuses it), and the world stepped by ticks in between stays the old one.
+  auto refused = [&](const std::string& name) {
+    const std::uint64_t id = r.send(kudaku_CONTROL_LOAD_SCENE, name);
+    const dds_time_t deadline = dds_time() + kTimeout;
+    for (;;) {
+      r.loop->service_control();
+      r.collect_replies();
+      for (const kudaku_SimControlReply& x : r.received)
+        if (x.request_id == id) return x;
+      if (dds_time() > deadline) {
+        ADD_FAILURE() << "no reply for " << name;
+        return kudaku_SimControlReply{};
+      }
+      run_on(1);
     }
-    ADD_FAILURE() << path << " loaded";
-    return std::string();
   };
   run_on(5);
 
-  // A missing file.
-  const std::string missing = "/nonexistent/kudaku/none.yaml";
-  kudaku_SimControlReply reply = r.request(kudaku_CONTROL_LOAD_SCENE, missing);
+  // A missing scene.
+  kudaku_SimControlReply reply = refused("none");
   EXPECT_FALSE(reply.ok);
   EXPECT_EQ(reply.effective_tick, 0u);
   EXPECT_EQ(reply.generation, 0u);
-  EXPECT_EQ(std::string(reply.message), loader_message(missing));
-  EXPECT_NE(std::string(reply.message).find(missing), std::string::npos) << reply.message;
-  EXPECT_NE(std::string(reply.message).find("cannot open"), std::string::npos) << reply.message;
+  EXPECT_NE(std::string(reply.message).find("'none'"), std::string::npos) << reply.message;
+  EXPECT_NE(std::string(reply.message).find("no such scene"), std::string::npos) << reply.message;
+  EXPECT_EQ(std::string(reply.message).find(dir.string()), std::string::npos)
+      << "a reply never names the server's directories: " << reply.message;
   run_on(5);
 
-  // A scene with an out-of-range value: drop.yaml with k1 = -3.
-  const std::filesystem::path dir =
-      std::filesystem::temp_directory_path() / ("kudaku_ctl_" + std::to_string(getpid()));
-  std::filesystem::create_directories(dir);
-  const std::string bad = (dir / "bad.yaml").string();
-  {
-    std::ifstream in(source_path("config/scenes/drop.yaml"));
-    std::ofstream out(bad);
-    std::string line;
-    while (std::getline(in, line)) {
-      const std::size_t at = line.find("k1: 45");
-      if (at != std::string::npos) line.replace(at, 6, "k1: -3");
-      out << line << "\n";
-    }
-  }
-  reply = r.request(kudaku_CONTROL_LOAD_SCENE, bad);
+  // The out-of-range value: the loader's message, naming the scene, line, key, value and range.
+  reply = refused("bad");
   const std::string msg(reply.message);
+  std::string expected;
+  try {
+    (void)load_scene_text_for_device(bad_text, "bad.yaml", {}, r.profile);
+  } catch (const config::ConfigError& e) {
+    expected = e.what();
+  }
   EXPECT_FALSE(reply.ok);
   EXPECT_EQ(reply.generation, 0u);
-  EXPECT_EQ(msg, loader_message(bad));
-  EXPECT_EQ(msg.rfind(bad + ":", 0), 0u) << msg;           // file:line:col first
+  EXPECT_EQ(msg, expected.substr(0, 255));
+  EXPECT_EQ(msg.rfind("bad.yaml:", 0), 0u) << msg;           // scene:line:col first
   EXPECT_NE(msg.find("k1"), std::string::npos) << msg;      // the key
   EXPECT_NE(msg.find("-3"), std::string::npos) << msg;      // the value
   EXPECT_NE(msg.find("allowed"), std::string::npos) << msg; // the range
   std::printf("refusal: %s\n", msg.c_str());
   run_on(5);
 
-  // No argument at all.
-  reply = r.request(kudaku_CONTROL_LOAD_SCENE, "");
-  EXPECT_FALSE(reply.ok);
-  EXPECT_NE(std::string(reply.message).find("path"), std::string::npos) << reply.message;
+  // No argument at all, an absolute path, a way out of the directory.
+  for (const char* name : {"", "/etc/passwd", "../server.yaml", "a/../../x"}) {
+    reply = refused(name);
+    EXPECT_FALSE(reply.ok) << name;
+    EXPECT_NE(std::string(reply.message).find("LOAD_SCENE"), std::string::npos) << reply.message;
+  }
   run_on(5);
 
   EXPECT_EQ(r.loop->generation(), 0u);
@@ -587,7 +615,7 @@ TEST(ServerControl, UnknownCommandsAreRefusedAndRepeatedRequestsRunOnce) {
 
   // A reset, then the very same request again: answered with the first reply, not run again.
   const std::uint64_t id = r.send(kudaku_CONTROL_RESET);
-  const kudaku_SimControlReply first = r.await_reply(id);
+  const kudaku_SimControlReply first = r.await_reply(id, "", 1, /*ticking=*/true);
   ASSERT_TRUE(first.ok) << first.message;
   EXPECT_EQ(first.generation, 1u);
   for (int k = 0; k < 7; ++k) r.tick();  // the world moves on
@@ -617,11 +645,11 @@ TEST(ServerControl, UnknownCommandsAreRefusedAndRepeatedRequestsRunOnce) {
 
   // Request ids are per client: another client's id 1 is new.
   const kudaku_SimControlReply other =
-      r.await_reply(r.send(kudaku_CONTROL_RESET, "", "", 1, "other"), "other");
+      r.await_reply(r.send(kudaku_CONTROL_RESET, "", "", 1, "other"), "other", 1, true);
   EXPECT_TRUE(other.ok) << other.message;
   EXPECT_EQ(other.generation, 2u);
   // And the next new request of the first client runs.
-  reply = r.await_reply(r.send(kudaku_CONTROL_RESET, "", "", id + 1));
+  reply = r.await_reply(r.send(kudaku_CONTROL_RESET, "", "", id + 1), "", 1, true);
   EXPECT_TRUE(reply.ok) << reply.message;
   EXPECT_EQ(reply.generation, 3u);
 }
@@ -637,10 +665,10 @@ TEST(ServerControl, RequestsQueuedInOneTickAreAllAnsweredInOrder) {
   const std::uint64_t reset = r.send(kudaku_CONTROL_RESET);
   r.send(kudaku_CONTROL_RESET, "", "", reset);  // a retry, queued behind the original
   r.send(kudaku_CONTROL_PAUSE, "", "", 1, "other");
-  r.loop->service_control();  // one pass must see all of them
 
-  const kudaku_SimControlReply last = r.await_reply(reset, "", 2);
-  r.await_reply(1, "other");
+  // Passes of at most control.max_requests_per_tick requests, with ticks between them.
+  const kudaku_SimControlReply last = r.await_reply(reset, "", 2, true);
+  r.await_reply(1, "other", 1, true);
   std::vector<std::uint64_t> order;
   std::vector<bool> ok;
   for (const kudaku_SimControlReply& x : r.received) {
@@ -718,7 +746,7 @@ TEST(ServerControl, BodyStateCarriesEveryMassAndTheSpringStates) {
   }
 
   // The smash drop: the ball hits the floor after about 8 ms and breaks up.
-  ASSERT_TRUE(r.request(kudaku_CONTROL_LOAD_SCENE, source_path("config/scenes/classes/smash.yaml")).ok);
+  ASSERT_TRUE(r.request(kudaku_CONTROL_LOAD_SCENE, "classes/smash").ok);
   std::size_t max_broken = 0, max_yielded = 0;
   std::uint32_t max_fragments = 0;
   for (std::uint64_t t = 1; t <= 200; ++t) {
@@ -749,7 +777,7 @@ TEST(ServerControl, SimProfileWindowsHavePlausiblePhaseTimes) {
   ControlRig r(kProfile, {"profile_every=20"});
   ASSERT_NO_FATAL_FAILURE(r.connect());
   // A falling ball: the implicit solve iterates and the floor contacts from about tick 8.
-  ASSERT_TRUE(r.request(kudaku_CONTROL_LOAD_SCENE, source_path("config/scenes/drop.yaml")).ok);
+  ASSERT_TRUE(r.request(kudaku_CONTROL_LOAD_SCENE, "drop.yaml").ok);
   std::vector<kudaku_SimProfile> got;
   for (std::uint64_t window = 1; window <= 4; ++window) {
     for (int k = 0; k < 20; ++k) r.tick();

@@ -42,7 +42,11 @@ struct Rig {
     fb_topic = std::make_unique<kd::Topic<kudaku_ToolFeedback>>(participant);
     status_topic = std::make_unique<kd::Topic<kudaku_SimStatus>>(participant);
     cmd = std::make_unique<kd::Writer<kudaku_ToolCommand>>(*cmd_topic);
-    fb = std::make_unique<kd::Reader<kudaku_ToolFeedback>>(*fb_topic);
+    // No requested deadline: a local reader's first missed deadline makes Cyclone allocate its
+    // registration table inside the writer's dds_write, i.e. in the tick (the server's real
+    // readers are in other processes, where that happens in Cyclone's receive thread).
+    fb = std::make_unique<kd::Reader<kudaku_ToolFeedback>>(
+        *fb_topic, kd::Qos(kd::preset_qos(kd::QosPreset::kFeedback)).deadline(DDS_INFINITY));
     status = std::make_unique<kd::Reader<kudaku_SimStatus>>(*status_topic);
     start = loop->world().state().tool_target_position_m[0];
   }
@@ -118,13 +122,17 @@ kudaku_ToolFeedback press_to(Rig& r, double z, int hold_ticks) {
 TEST(ServerLoop, FreeSpaceGivesZeroForceAndEchoesTheSeq) {
   Rig r(kFreeSpace);
   kudaku_ToolFeedback fb{};
-  for (int k = 0; k < 200; ++k) {
+  for (int k = 0; k < 400; ++k) {
     r.send(r.start.x(), r.start.y(), r.start.z());
     fb = r.tick();
     EXPECT_EQ(fb.applied_seq, r.next_seq);  // the command received before the tick
     EXPECT_EQ(fb.tick, static_cast<std::uint64_t>(k + 1));
     EXPECT_LT(norm3(fb.force), 1e-9);
     EXPECT_EQ(fb.contact_count, 0u);
+    // The first command claims the tool; the force ramps in over safety.engage_ramp (0.25 s).
+    if (k < 240) {
+      EXPECT_TRUE(fb.flags & kudaku_TOOL_FLAG_ENGAGING) << k;
+    }
   }
   EXPECT_EQ(fb.flags, 0u);
   EXPECT_EQ(fb.applied_client_time_ns, static_cast<std::int64_t>(r.next_seq));
@@ -176,13 +184,19 @@ TEST(ServerLoop, WatchdogRampsToZeroWhenCommandsStop) {
   kudaku_ToolFeedback fb = press_to(r, kTouchZ - 0.005, 100);
   const double pressed = fb.force[2];
   ASSERT_GT(pressed, 0.05);
-  // No more commands: 10 ms of full output, then a 10 ms ramp to zero.
+  // No more commands: 10 ms of full output, then a 10 ms ramp to zero; then the tool is free.
   double prev = pressed;
   for (int k = 1; k <= 40; ++k) {
     fb = r.tick();
-    if (k > 11) {
+    if (k > 11 && k <= 20) {
       EXPECT_TRUE(fb.flags & kudaku_TOOL_FLAG_WATCHDOG) << k;
+    }
+    if (k > 11) {
       EXPECT_LE(norm3(fb.force), prev + 1e-12) << k;
+    }
+    if (k > 21) {
+      EXPECT_TRUE(fb.flags & kudaku_TOOL_FLAG_UNOWNED) << k;
+      EXPECT_EQ(norm3(fb.force), 0.0) << k;
     }
     prev = norm3(fb.force);
   }
