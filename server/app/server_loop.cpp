@@ -87,6 +87,7 @@ ServerLoop::ServerLoop(const config::ServerConfig& config, const haptics::Device
       state_every_ticks_(config.state_every_ticks),
       tool_stats_(std::make_unique<std::array<SharedToolStats, CommandIntake::kMaxTools>>()),
       owner_guids_(std::make_unique<std::array<GuidSlot, CommandIntake::kMaxTools>>()),
+      owner_gone_(std::make_unique<std::array<std::atomic<std::uint64_t>, CommandIntake::kMaxTools>>()),
       command_log_queue_(std::make_unique<rt::SpscQueue<CommandLogRecord, 16384>>()),
       actions_(std::make_unique<rt::SpscQueue<ControlAction, 64>>()),
       acks_(std::make_unique<rt::SpscQueue<ControlAck, 64>>()) {
@@ -262,12 +263,26 @@ bool ServerLoop::try_swap() noexcept {
 // ---- 2. Take commands: intake, ownership, validation -----------------------------------------
 
 void ServerLoop::take_commands() noexcept {
-  for (ToolChannel& t : current_->tools) t.rejected_last = false;
+  for (std::size_t i = 0; i < current_->tools.size(); ++i) {
+    ToolChannel& t = current_->tools[i];
+    t.rejected_last = false;
+    // The publisher saw the owner's writer unmatched: it left.
+    const std::uint64_t gone = (*owner_gone_)[i].exchange(0, std::memory_order_relaxed);
+    if (gone != 0 && gone == t.session.owner()) {
+      t.session.writer_gone(gone);
+      log_.push(rt::monotonic_ns(), rt::LogLevel::kInfo,
+                "tool %" PRIu32 ": released (its owner's writer left)", t.tool_id);
+    }
+  }
   for (const CommandIntake::Entry& e : intake_.take()) {
     if (e.slot >= current_->tools.size()) continue;
     ToolChannel& t = current_->tools[e.slot];
     if (e.command == nullptr) {  // the writer left: if it owned the tool, the tool is free
-      t.session.writer_gone(e.writer);
+      if (e.writer != 0 && e.writer == t.session.owner()) {
+        t.session.writer_gone(e.writer);
+        log_.push(rt::monotonic_ns(), rt::LogLevel::kInfo,
+                  "tool %" PRIu32 ": released (its owner's writer left)", t.tool_id);
+      }
       continue;
     }
     const kudaku_ToolCommand& c = *e.command;
@@ -317,15 +332,15 @@ void ServerLoop::drive_tools() noexcept {
   const bool hold = holding();
   for (std::size_t i = 0; i < current_->tools.size(); ++i) {
     ToolChannel& t = current_->tools[i];
-    const std::uint64_t owner_before = t.session.owner();
-    t.out = t.session.advance(loop_ticks_, hold);
-    if (t.session.owner() != owner_before) {
-      intake_.set_owner(static_cast<std::uint32_t>(i), t.session.owner());
-      if (t.session.owner() == 0)
-        log_.push(rt::monotonic_ns(), rt::LogLevel::kWarn,
-                  "tool %" PRIu32 ": released (its writer left or sent nothing valid for %.0f ms)",
-                  t.tool_id, (config_.safety.watchdog_timeout_s + config_.safety.watchdog_ramp_s) * 1e3);
-    }
+    const std::uint64_t releases = t.session.releases();
+    const double raw = current_->world->tool_wrench(t.tool).force_n.norm();
+    t.out = t.session.advance(loop_ticks_, hold, raw);
+    // The reception filter lets the owner through, or anyone while the tool is free.
+    intake_.set_owner(static_cast<std::uint32_t>(i), t.session.owner());
+    if (t.session.releases() != releases)
+      log_.push(rt::monotonic_ns(), rt::LogLevel::kWarn,
+                "tool %" PRIu32 ": released (its owner sent nothing valid for %.0f ms)", t.tool_id,
+                (config_.safety.watchdog_timeout_s + config_.safety.watchdog_ramp_s) * 1e3);
     if (t.out.drive)
       current_->world->set_tool_target(t.tool, to_core(t.out.target.position_m),
                                        to_core(t.out.target.orientation));

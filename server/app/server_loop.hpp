@@ -222,6 +222,8 @@ class ServerLoop {
   std::atomic<std::uint32_t> shared_tool_count_{0};
   std::unique_ptr<std::array<SharedToolStats, CommandIntake::kMaxTools>> tool_stats_;
   std::unique_ptr<std::array<GuidSlot, CommandIntake::kMaxTools>> owner_guids_;
+  // Per tool: an owner the publisher found no longer matched (its writer left).
+  std::unique_ptr<std::array<std::atomic<std::uint64_t>, CommandIntake::kMaxTools>> owner_gone_;
   dds::Sample<kudaku_LoopStats> loop_stats_;  // publisher only
 
   // Hand-off to the publisher: try_lock from the tick (never waits), lock from the publisher.

@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <cinttypes>
 #include <cstring>
@@ -189,10 +190,21 @@ void ServerLoop::publish_profile(ProfileWindow& w) {  // sorted in place: the pu
 
 void ServerLoop::resolve_owner_guids() {
   const std::uint32_t n = shared_tool_count_.load(std::memory_order_relaxed);
+  if (n == 0) return;
+  // Which writers are matched now: an owner that is not has left (its participant went away
+  // while another writer kept the instance alive, so no unregister notice reached the tick).
+  std::array<dds_instance_handle_t, 1024> matched{};
+  const dds_return_t m = dds_get_matched_publications(intake_.reader(), matched.data(), matched.size());
   for (std::uint32_t i = 0; i < n && i < CommandIntake::kMaxTools; ++i) {
     const std::uint64_t owner = (*tool_stats_)[i].owner.load(std::memory_order_relaxed);
+    if (owner == 0) continue;
+    if (m >= 0 && static_cast<std::size_t>(m) <= matched.size() &&
+        std::find(matched.begin(), matched.begin() + m, owner) == matched.begin() + m) {
+      (*owner_gone_)[i].store(owner, std::memory_order_relaxed);
+      continue;
+    }
     GuidSlot& slot = (*owner_guids_)[i];
-    if (owner == 0 || slot.handle.load(std::memory_order_relaxed) == owner) continue;
+    if (slot.handle.load(std::memory_order_relaxed) == owner) continue;
     // The writer's GUID from its publication handle (allocates: here, not on the tick).
     dds_builtintopic_endpoint_t* ep = dds_get_matched_publication_data(intake_.reader(), owner);
     if (ep == nullptr) continue;  // not matched (any more): try again next round

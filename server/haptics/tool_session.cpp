@@ -64,6 +64,7 @@ void ToolSession::release() noexcept {
 void ToolSession::restart() noexcept {
   ++reanchors_;
   gain_ = 0.0;
+  settling_ = false;
   if (!has_device_) return;
   offset_p_ = sub(target_.position_m, device_.position_m);
   offset_q_ = mul(target_.orientation, conj(device_.orientation));
@@ -73,6 +74,7 @@ void ToolSession::restart() noexcept {
 void ToolSession::new_world(const Pose& tool_pose) noexcept {
   target_ = tool_pose;
   approaching_ = false;
+  settling_ = false;
   offset_p_ = {0, 0, 0};
   offset_q_ = kIdentityQuat;
   restart();
@@ -110,7 +112,7 @@ void ToolSession::decay_offset() noexcept {
   if (norm(offset_p_) == 0.0 && angle(offset_q_) == 0.0) approaching_ = false;
 }
 
-SessionOutput ToolSession::advance(std::uint64_t tick, bool hold) noexcept {
+SessionOutput ToolSession::advance(std::uint64_t tick, bool hold, double raw_force_n) noexcept {
   SessionOutput out;
   if (owner_ != 0 && tick > last_command_tick_ &&
       static_cast<double>(tick - last_command_tick_) * config_.tick_s > config_.release_after_s)
@@ -135,19 +137,39 @@ SessionOutput ToolSession::advance(std::uint64_t tick, bool hold) noexcept {
   }
 
   if (owner_ != 0 && has_device_) {
+    const bool was_approaching = approaching_;
     decay_offset();
+    if (was_approaching && !approaching_) {  // arrived: now wait for the force to settle
+      settling_ = true;
+      settle_start_ = window_start_ = tick;
+      window_min_ = window_max_ = raw_force_n;
+    }
     target_.position_m = add(device_.position_m, offset_p_);
     target_.orientation = mul(offset_q_, device_.orientation);
     out.drive = true;
   }
+  if (settling_) {
+    const double f = std::isfinite(raw_force_n) ? raw_force_n : 1e300;
+    window_min_ = std::min(window_min_, f);
+    window_max_ = std::max(window_max_, f);
+    const double window = static_cast<double>(tick - window_start_) * config_.tick_s;
+    if (window >= config_.settle_window_s) {
+      if (window_max_ - window_min_ <= config_.settle_tolerance_n)
+        settling_ = false;  // steady: ramp in
+      window_start_ = tick;
+      window_min_ = window_max_ = f;
+    }
+    if (static_cast<double>(tick - settle_start_) * config_.tick_s >= config_.settle_timeout_s)
+      settling_ = false;
+  }
   if (out.output_on) {
-    if (approaching_) {
+    if (approaching_ || settling_) {
       gain_ = 0.0;
     } else if (gain_ < 1.0) {
       gain_ += 1.0 / ticks_of(config_.engage_ramp_s, config_.tick_s);
       if (gain_ > 1.0 - 1e-9) gain_ = 1.0;
     }
-    if (approaching_ || gain_ < 1.0) out.flags |= kFlagEngaging;
+    if (approaching_ || settling_ || gain_ < 1.0) out.flags |= kFlagEngaging;
   } else {
     gain_ = 0.0;
   }

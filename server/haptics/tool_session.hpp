@@ -12,10 +12,14 @@
 // Transitions. A new owner's first command, a jump (CommandValidator::kJump), the dead-man
 // switch pressed again, the end of a hold (resume after pause, a new scene swapped in) re-anchor
 // the tool: the offset between the world's tool target and the device becomes the difference of
-// the two at that moment, so the target does not move; the offset then shrinks to zero (at most
-// `anchor_speed` and `anchor_angular_speed`, slowing down over `anchor_settle_s` near the end)
-// while the gain is 0, and once the target is at the device the gain rises linearly to 1 over
-// `engage_ramp_s`. A hold (pause, scene swap) takes the gain to 0 over `hold_ramp_s`.
+// the two at that moment, so the target does not move. Then, with the gain at 0:
+//   1. approach: the offset shrinks to zero (at most `anchor_speed` and `anchor_angular_speed`,
+//      slowing down over `anchor_settle_s` near the end);
+//   2. settle: the coupling's raw force must stay within `settle_tolerance_n` for
+//      `settle_window_s` (a tool pushed into a body by the approach sets it ringing; the person
+//      is not to feel that), or `settle_timeout_s` pass;
+//   3. ramp: the gain rises linearly to 1 over `engage_ramp_s`.
+// A hold (pause, scene swap) takes the gain to 0 over `hold_ramp_s`.
 //
 // Plain arithmetic in ticks: no allocation, no exceptions, deterministic.
 #pragma once
@@ -35,6 +39,9 @@ struct SessionConfig {
   double anchor_speed_m_per_s = 0.1;
   double anchor_angular_speed_rad_per_s = 1.0;
   double anchor_settle_s = 0.05;   ///< time constant of the approach's last part [s]
+  double settle_window_s = 0.1;    ///< the raw force must be steady this long [s] ...
+  double settle_tolerance_n = 0.02;  ///< ... within this band [N] ...
+  double settle_timeout_s = 3.0;   ///< ... or this long after the approach, the ramp starts [s]
 };
 
 /// What offer() decided for one sample.
@@ -75,7 +82,8 @@ class ToolSession {
   void writer_gone(std::uint64_t writer) noexcept;
 
   /// Once per tick, after the commands. `hold`: paused, or a scene swap is pending.
-  SessionOutput advance(std::uint64_t tick, bool hold) noexcept;
+  /// `raw_force_n`: |force| of the coupling after the last step, before any shaping.
+  SessionOutput advance(std::uint64_t tick, bool hold, double raw_force_n = 0.0) noexcept;
 
   /// A new world in which the tool's target is `tool_pose`; the owner stays, the tool is
   /// re-anchored.
@@ -92,6 +100,7 @@ class ToolSession {
     return owned() && tick > last_command_tick_ ? tick - last_command_tick_ : 0;
   }
   bool approaching() const noexcept { return approaching_; }
+  bool settling() const noexcept { return settling_; }
   double gain() const noexcept { return gain_; }
   const Vec3& offset_m() const noexcept { return offset_p_; }
   const Pose& target() const noexcept { return target_; }
@@ -117,6 +126,9 @@ class ToolSession {
   Vec3 offset_p_{0, 0, 0};
   Quat4 offset_q_ = kIdentityQuat;
   bool approaching_ = false;
+  bool settling_ = false;
+  std::uint64_t settle_start_ = 0, window_start_ = 0;
+  double window_min_ = 0, window_max_ = 0;
   bool holding_ = false;
   double gain_ = 0.0;
   std::uint64_t claims_ = 0, foreign_ = 0, reanchors_ = 0, releases_ = 0;

@@ -18,6 +18,9 @@ SessionConfig config() {
   c.anchor_speed_m_per_s = 0.1;    // 0.1 mm a tick
   c.anchor_angular_speed_rad_per_s = 1.0;
   c.anchor_settle_s = 0.01;
+  c.settle_window_s = 0.005;       // 5 ticks
+  c.settle_tolerance_n = 0.02;
+  c.settle_timeout_s = 0.5;
   return c;
 }
 
@@ -105,12 +108,47 @@ TEST(ToolSession, AClaimReAnchorsThenApproachesAtTheAnchorSpeedThenRampsTheGainI
   // 4 cm at 0.1 mm a tick is 400 ticks, plus the settling tail of a few time constants.
   EXPECT_GE(approach_ticks, 380);
   EXPECT_LE(approach_ticks, 500);
-  // Then the gain rises linearly to 1 over the engage ramp (100 ticks).
+  // Then (the raw force steady for 5 ticks) the gain rises linearly to 1 over the engage ramp
+  // (100 ticks).
   const int ramp = engage_fully(s, device, tick);
-  EXPECT_GE(ramp, 98);
-  EXPECT_LE(ramp, 101);
+  EXPECT_GE(ramp, 100);
+  EXPECT_LE(ramp, 112);
   o = s.advance(++tick, false);
   EXPECT_EQ(o.flags & kFlagEngaging, 0u);
+}
+
+TEST(ToolSession, TheRampWaitsUntilTheRawForceIsSteady) {
+  ToolSession s(config(), at(0, 0, 0.07));
+  std::uint64_t tick = 0;
+  ASSERT_EQ(s.offer(kDevice, true), Claim::kClaimed);
+  // Arrived at once (device at the tool), but the raw force rings at +-0.1 N for 200 ticks.
+  for (int k = 0; k < 200; ++k) {
+    s.command(at(0, 0, 0.07), true, false, ++tick);
+    const double raw = 0.5 + 0.1 * std::sin(0.3 * k);
+    const SessionOutput o = s.advance(tick, false, raw);
+    EXPECT_EQ(o.gain, 0.0) << k;
+    EXPECT_TRUE(o.flags & kFlagEngaging);
+  }
+  EXPECT_TRUE(s.settling());
+  // Steady from now on: within one or two windows the ramp starts.
+  int ticks = 0;
+  while (s.settling() && ticks < 50) {
+    s.command(at(0, 0, 0.07), true, false, ++tick);
+    s.advance(tick, false, 0.5);
+    ++ticks;
+  }
+  EXPECT_FALSE(s.settling());
+  EXPECT_LE(ticks, 11);
+  // And a force that never settles still ramps in after the timeout (0.5 s).
+  ToolSession t(config(), at(0, 0, 0.07));
+  ASSERT_EQ(t.offer(kDevice, true), Claim::kClaimed);
+  int k = 0;
+  for (; k < 2000 && t.gain() == 0.0; ++k) {
+    t.command(at(0, 0, 0.07), true, false, ++tick);
+    t.advance(tick, false, 0.5 + 0.1 * std::sin(0.3 * k));
+  }
+  EXPECT_GE(k, 500);
+  EXPECT_LE(k, 502);
 }
 
 TEST(ToolSession, AJumpOrAReEngagementRestartsTheRamp) {

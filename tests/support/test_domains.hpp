@@ -1,0 +1,64 @@
+// DDS domain ids 131..169: one per test of tests/safety and the tests added with it (security,
+// faults, soak, bad input, replay's guard). Each test has its own id so ctest -j never lets two
+// tests hear each other; the enumerators count up, so no two share one. The other areas keep
+// their ranges (docs/protocol.md, "Domain and configuration").
+#pragma once
+
+#include <dds/dds.h>
+
+namespace kudaku::test {
+
+enum class Domain : dds_domainid_t {
+  kFirst = 131,
+  // tests/safety/test_ownership.cpp
+  kSecondWriter = kFirst,
+  kUnknownFlood,
+  kExtremeSeq,
+  kWriterLeaves,
+  kTwoDevicesRace,
+  // tests/safety/test_transitions.cpp
+  kFirstPoseFar,
+  kPauseLiftResume,
+  kReconnectFar,
+  kJumpFreeSpace,
+  kJumpIntoContact,
+  kResetWhilePressing,
+  kLoadWhilePressing,
+  kClaimInContact,
+  kJumpIntoContactFalcon,
+  kResetWhilePressingFalcon,
+  kLoadWhilePressingFalcon,
+  kClaimInContactFalcon,
+  kTurnJump,
+  // tests/safety/test_control_plane.cpp
+  kHostileNames,
+  kHostileFiles,
+  kBudget,
+  kRequestFlood,
+  kClientTable,
+  // tests/safety/test_bad_input.cpp
+  kBadToolCommand,
+  kBadControlRequest,
+  // tests/safety/test_process_faults.cpp
+  kSigtermRunning,
+  kSigtermPaused,
+  kSigtermLoading,
+  kCommandLogFull,
+  kKillToolPressing,
+  kKillServerRestart,
+  kStopViewer,
+  kPartition,
+  // tests/replay, tests/safety/test_security.cpp, the soak
+  kReplayGuard,
+  kSecureApplied,
+  kSecureNoIdentity,
+  kSecureViewerWrites,
+  kSecureClients,
+  kSoak,
+  kEnd
+};
+static_assert(static_cast<dds_domainid_t>(Domain::kEnd) <= 170, "ids 131..169 only");
+
+inline dds_domainid_t id(Domain d) { return static_cast<dds_domainid_t>(d); }
+
+}  // namespace kudaku::test
