@@ -34,9 +34,12 @@ std::string printable(const std::string& s, std::size_t max = 80) {
   return out;
 }
 
+// Instances (clients with a live writer) the reader holds: twice the client table, so the table's
+// own bound (least recently used forgotten) is what a crowd of clients meets first.
 dds::Qos control_reader_qos(int max_clients) {
+  const int instances = 2 * max_clients;
   return dds::Qos(dds::preset_qos(dds::QosPreset::kControl))
-      .resource_limits(max_clients * dds::kControlDepth, max_clients, dds::kControlDepth);
+      .resource_limits(instances * dds::kControlDepth, instances, dds::kControlDepth);
 }
 
 }  // namespace

@@ -149,9 +149,16 @@ void SceneCatalog::check_structure(const std::string& text, const std::string& n
   YAML::Node root;
   try {
     root = YAML::Load(text);  // depth-guarded by yaml-cpp itself
-  } catch (const YAML::Exception&) {
-    return;  // not YAML: the scene loader says where, with its own message
+  } catch (const YAML::Exception& e) {
+    // Not YAML: where, never what (yaml-cpp's messages name the line and column only).
+    throw SceneRefused("LOAD_SCENE " + shown_name(name) + ": not a YAML file (line " +
+                       std::to_string(e.mark.line + 1) + ", column " + std::to_string(e.mark.column + 1) + ")");
   }
+  // A scene is a map with bodies (docs/scenes.md). Anything else is not a scene, and the
+  // loader's messages, which quote values, must not quote it back to the requester.
+  if (!root.IsMap() || !root["bodies"])
+    throw SceneRefused("LOAD_SCENE " + shown_name(name) +
+                       ": not a scene (a scene file is a YAML map with a bodies list, docs/scenes.md)");
   // Count nodes as a tree walk sees them (an alias is walked again each time it is used).
   std::vector<YAML::Node> stack{root};
   std::size_t visited = 0;

@@ -6,9 +6,10 @@
 //   ".yaml" added when missing; the resolved file (symlinks followed) must lie inside the
 //   directory and be a regular file of at most scenes.max_file_bytes. It is opened without
 //   blocking (a FIFO or device never stalls the reader) and read up to that size.
-// - Before the scene loader parses it, the text must be a YAML tree of at most kMaxYamlNodes
-//   nodes with aliases expanded (a small file cannot make the loader build a huge tree), and
-//   every shape at most kMaxShapeNodes nodes.
+// - Before the scene loader parses it, the text must be YAML whose root is a map with a
+//   `bodies` key (else it is not a scene, and nothing of it is quoted back), a tree of at most
+//   kMaxYamlNodes nodes with aliases expanded (a small file cannot make the loader build a
+//   huge tree), and every shape at most kMaxShapeNodes nodes.
 // - After parsing and before building: the masses of every body are counted on an FCC lattice
 //   (shape_contains on the body's bounding box; bounded work), and the scene is refused when
 //   the masses exceed scenes.max_masses or masses x the per-mass step cost exceed

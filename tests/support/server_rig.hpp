@@ -115,10 +115,18 @@ struct TestOperator {
     EXPECT_EQ(requests.write(r), DDS_RETCODE_OK);
     return r.request_id;
   }
-  /// A reply to `request_id` if it has arrived.
+  /// A reply to `request_id` if it has arrived. Every reply is kept in `got`, in arrival order.
   bool reply_to(std::uint64_t request_id, kudaku_SimControlReply& out) {
-    if (replies.take_latest_per_key() > 0)
-      for (const kudaku_SimControlReply& r : replies.latest()) got.push_back(r);
+    for (;;) {  // every sample, not the newest per client: replies share the client's instance
+      kudaku_SimControlReply buf[16];
+      void* ptrs[16];
+      dds_sample_info_t infos[16];
+      for (int i = 0; i < 16; ++i) ptrs[i] = &buf[i];
+      const dds_return_t n = dds_take(replies.handle(), ptrs, infos, 16, 16);
+      if (n <= 0) break;
+      for (dds_return_t i = 0; i < n; ++i)
+        if (infos[i].valid_data) got.push_back(buf[i]);
+    }
     for (const kudaku_SimControlReply& r : got)
       if (client_id == r.client_id && r.request_id == request_id) {
         out = r;

@@ -34,15 +34,14 @@ enum class Domain : dds_domainid_t {
   kHostileNames,
   kHostileFiles,
   kBudget,
-  kRequestFlood,
+  kStepCost,
+  kLargeLoad,
   kClientTable,
   // tests/safety/test_bad_input.cpp
   kBadToolCommand,
   kBadControlRequest,
   // tests/safety/test_process_faults.cpp
-  kSigtermRunning,
-  kSigtermPaused,
-  kSigtermLoading,
+  kSigterm,
   kCommandLogFull,
   kKillToolPressing,
   kKillServerRestart,
