@@ -393,10 +393,11 @@ void ControlPlane::handle(const kudaku_SimControlRequest& req) {
       const std::string name = text_of(req.argument);
       const std::string value = text_of(req.value);
       if (name == "state_every") {
-        char* end = nullptr;
-        errno = 0;
-        const long v = std::strtol(value.c_str(), &end, 10);
-        if (end == value.c_str() || *end != '\0' || errno != 0 || v < 1 || v > 100000) {
+        // Digits only: no sign, no spaces, no base prefix, no exponent.
+        const bool digits = !value.empty() && value.size() <= 6 &&
+                            std::all_of(value.begin(), value.end(), [](char c) { return c >= '0' && c <= '9'; });
+        const long v = digits ? std::strtol(value.c_str(), nullptr, 10) : -1;
+        if (v < 1 || v > 100000) {
           reply(req, false, "state_every = '" + printable(value) + "': an integer in [1, 100000]", 0,
                 generation);
         } else {

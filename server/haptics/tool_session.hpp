@@ -104,6 +104,8 @@ class ToolSession {
   double gain() const noexcept { return gain_; }
   const Vec3& offset_m() const noexcept { return offset_p_; }
   const Pose& target() const noexcept { return target_; }
+  /// The device pose of the owner's last accepted command.
+  const Pose& device() const noexcept { return device_; }
 
   std::uint64_t claims() const noexcept { return claims_; }
   std::uint64_t foreign() const noexcept { return foreign_; }
