@@ -7,3 +7,17 @@ kudaku_add_test(test_safety test_ownership.cpp test_transitions.cpp test_control
 target_include_directories(test_safety PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 target_link_libraries(test_safety PRIVATE kudaku_server_loop)
 target_compile_definitions(test_safety PRIVATE KUDAKU_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The process faults: the real binaries, one at a time (RUN_SERIAL), with device_probe as the
+# device process (killable, or run in another network namespace).
+add_executable(device_probe device_probe.cpp)
+target_link_libraries(device_probe PRIVATE kudaku_dds kudaku_idl kudaku_rt)
+kudaku_add_serial_test(test_process_faults test_process_faults.cpp)
+target_include_directories(test_process_faults PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+target_link_libraries(test_process_faults PRIVATE kudaku_dds kudaku_idl kudaku_rt)
+target_compile_definitions(test_process_faults PRIVATE
+  KUDAKU_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  KUDAKU_SERVER_BIN="$<TARGET_FILE:kudaku-server>"
+  KUDAKU_RECORD_BIN="$<TARGET_FILE:kudaku-record>"
+  KUDAKU_DEVICE_PROBE_BIN="$<TARGET_FILE:device_probe>")
+add_dependencies(test_process_faults kudaku-server kudaku-record device_probe)
