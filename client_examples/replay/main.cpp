@@ -15,6 +15,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <exception>
 #include <memory>
 #include <string>
@@ -42,7 +43,13 @@ void install_pause_handlers() {
 
 struct TopicCount {
   uint64_t messages = 0, bytes = 0, errors = 0;
+  uint64_t withheld = 0;  // commands or control requests not published: a server was running
 };
+
+// Topics a server acts on: replaying them onto a live domain would drive its tools or control it.
+bool acts_on_server(const std::string& topic) {
+  return topic == kudaku_TOPIC_TOOL_COMMAND || topic == kudaku_TOPIC_SIM_CONTROL_REQUEST;
+}
 
 }  // namespace
 
@@ -52,7 +59,7 @@ int main(int argc, char** argv) {
   std::string file_path;
   double rate = 1.0, from = 0.0, wait_readers_s = 0.0;
   std::vector<std::string> patterns;
-  bool loop = false, quiet = false;
+  bool loop = false, quiet = false, allow_commands = false;
   kudaku::client::DdsOptions dds;
   app.add_option("FILE", file_path, "MCAP file written by kudaku-record")->required();
   app.add_option("--rate", rate, "Speed factor: 2 plays twice as fast, 0.5 at half speed")
@@ -70,6 +77,11 @@ int main(int argc, char** argv) {
                  "a matched reader (0: start at once)")
       ->check(CLI::NonNegativeNumber);
   app.add_flag("-q,--quiet", quiet, "No progress line");
+  app.add_flag("--allow-commands-to-server", allow_commands,
+               "Also republish kudaku/ToolCommand and kudaku/SimControlRequest while a kudaku-server "
+               "runs on the domain. It will act on them: the recorded commands drive its live tools "
+               "(and the hand on them) and control it. Without this flag they are withheld whenever a "
+               "server is there (docs/safety.md)");
   kudaku::client::add_dds_options(app, dds);
   CLI11_PARSE(app, argc, argv);
 
@@ -90,6 +102,42 @@ int main(int argc, char** argv) {
     for (const auto& t : plan.topics)
       writers.push_back(
           std::make_unique<kudaku::replay::CdrWriter>(session->participant->handle(), t));
+    // A server is a writer of SimStatus. While one is there, commands and control requests are
+    // withheld unless --allow-commands-to-server; it is looked for before the first message
+    // (discovery takes a moment) and before every such message.
+    const kudaku::dds::Topic<kudaku_SimStatus> status_topic(*session->participant);
+    kudaku::dds::Reader<kudaku_SimStatus> status_reader(status_topic, 1);
+    // Our own SimStatus writer (a recording may hold SimStatus) does not count: only another
+    // participant's. Looked up at most every 100 ms.
+    dds_guid_t self{};
+    dds_get_guid(session->participant->handle(), &self);
+    int64_t next_look = 0;
+    bool running = false;
+    auto server_running = [&] {
+      const int64_t now = monotonic_ns();
+      if (now < next_look) return running;
+      next_look = now + 100'000'000;
+      running = false;
+      dds_instance_handle_t handles[64];
+      const dds_return_t n = dds_get_matched_publications(status_reader.handle(), handles, 64);
+      for (dds_return_t i = 0; i < n && i < 64 && !running; ++i) {
+        dds_builtintopic_endpoint_t* ep = dds_get_matched_publication_data(status_reader.handle(), handles[i]);
+        if (ep == nullptr) continue;
+        running = std::memcmp(ep->participant_key.v, self.v, 12) != 0;  // another participant
+        dds_builtintopic_free_endpoint(ep);
+      }
+      return running;
+    };
+    const bool any_commands = std::any_of(plan.topics.begin(), plan.topics.end(), acts_on_server);
+    if (any_commands && !allow_commands) {
+      const int64_t until = monotonic_ns() + 2'000'000'000;
+      while (!server_running() && monotonic_ns() < until && !kudaku::client::stop_requested())
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    if (any_commands && !allow_commands && server_running())
+      std::fprintf(stderr, "kudaku-replay: a kudaku-server runs on domain %d: kudaku/ToolCommand "
+                   "and kudaku/SimControlRequest are withheld (--allow-commands-to-server "
+                   "publishes them, and the server acts on them)\n", dds.domain_id);
     std::fprintf(stderr, "kudaku-replay: domain %d (%s), %s: %zu messages of %zu topics, "
                  "%.3f s recorded, from %.3f s, rate %g%s\n",
                  dds.domain_id, session->config_source.c_str(), file_path.c_str(),
@@ -162,6 +210,10 @@ int main(int argc, char** argv) {
         const auto& m = file.messages[step.message];
         const auto data = file.data(m);
         auto& c = counts[step.writer];
+        if (!allow_commands && acts_on_server(writers[step.writer]->topic()) && server_running()) {
+          ++c.withheld;
+          continue;
+        }
         if (writers[step.writer]->write(data) == DDS_RETCODE_OK) {
           ++c.messages;
           c.bytes += data.size();
@@ -190,15 +242,16 @@ int main(int argc, char** argv) {
                 static_cast<unsigned long long>(loops), loops == 1 ? "" : "es",
                 static_cast<double>(paused_total) * 1e-9, static_cast<double>(max_late) * 1e-6,
                 kudaku::client::stop_requested() ? " (stopped)" : "");
-    std::printf("  %-26s %10s %12s %8s %8s\n", "topic", "messages", "bytes", "errors",
-                "readers");
+    std::printf("  %-26s %10s %12s %8s %8s %9s\n", "topic", "messages", "bytes", "errors",
+                "readers", "withheld");
     uint64_t errors = 0;
     for (std::size_t i = 0; i < writers.size(); ++i) {
-      std::printf("  %-26s %10llu %12llu %8llu %8u\n", writers[i]->topic().c_str(),
+      std::printf("  %-26s %10llu %12llu %8llu %8u %9llu\n", writers[i]->topic().c_str(),
                   static_cast<unsigned long long>(counts[i].messages),
                   static_cast<unsigned long long>(counts[i].bytes),
                   static_cast<unsigned long long>(counts[i].errors),
-                  writers[i]->matched_readers());
+                  writers[i]->matched_readers(),
+                  static_cast<unsigned long long>(counts[i].withheld));
       errors += counts[i].errors;
     }
     if (plan.skipped_other_channels > 0)

@@ -19,5 +19,6 @@ target_compile_definitions(test_process_faults PRIVATE
   KUDAKU_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   KUDAKU_SERVER_BIN="$<TARGET_FILE:kudaku-server>"
   KUDAKU_RECORD_BIN="$<TARGET_FILE:kudaku-record>"
+  KUDAKU_REPLAY_BIN="$<TARGET_FILE:kudaku-replay>"
   KUDAKU_DEVICE_PROBE_BIN="$<TARGET_FILE:device_probe>")
-add_dependencies(test_process_faults kudaku-server kudaku-record device_probe)
+add_dependencies(test_process_faults kudaku-server kudaku-record kudaku-replay device_probe)

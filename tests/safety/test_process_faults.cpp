@@ -427,6 +427,64 @@ TEST(ProcessFaults, ARecorderStoppedForTenSecondsDoesNotSlowTheLoopOrTheFeedback
               static_cast<unsigned long long>(base_ticks), base_fb, static_cast<unsigned long long>(ticks), fb);
 }
 
+// ---- kudaku-replay's guard ---------------------------------------------------------------------
+
+TEST(ProcessFaults, ReplayNeverRepublishesCommandsOrControlOntoALiveServerUnlessTold) {
+  const int domain = id(Domain::kReplayGuard);
+  const std::string mcap = tmp("commands.mcap"), rec_out = tmp("guard_recorder.txt");
+  {  // A recording of a device pressing the tool 1 cm into the block, and a PAUSE request.
+    const pid_t recorder = spawn({KUDAKU_RECORD_BIN, "--domain", std::to_string(domain), "--dds-config", xml(),
+                                  "-q", "-o", mcap, "--topics", "kudaku/ToolCommand", "--topics",
+                                  "kudaku/SimControlRequest"},
+                                 rec_out);
+    Observer o(domain);
+    ASSERT_TRUE(o.cmd.wait_for_readers(1, DDS_SECS(20)));
+    ASSERT_TRUE(o.requests.wait_for_readers(1, DDS_SECS(20)));
+    o.start_device(0.0021, -0.0013, kTouchZ - 0.01);
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    kudaku_SimControlRequest r{};
+    std::snprintf(r.client_id, sizeof r.client_id, "recorded-operator");
+    r.request_id = 1;
+    r.command = kudaku_CONTROL_PAUSE;
+    o.requests.write(r);
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    o.stop_device();
+    ::kill(recorder, SIGINT);
+    int st = 0;
+    ::waitpid(recorder, &st, 0);
+  }
+  const std::string out = tmp("guard_server.txt");
+  kudaku::test::Child server(server_args(domain), out);
+  Observer o(domain);
+  ASSERT_TRUE(o.wait_until([&] { return o.statuses.size() > 100; }, 30)) << slurp(out);
+  auto replay = [&](bool allow) {
+    std::vector<std::string> a{KUDAKU_REPLAY_BIN, mcap, "--domain", std::to_string(domain), "--dds-config", xml(), "-q"};
+    if (allow) a.push_back("--allow-commands-to-server");
+    const std::string rout = tmp(allow ? "replay_allow.txt" : "replay_guard.txt");
+    kudaku::test::Child c(a, rout);
+    EXPECT_EQ(c.wait(60), 0) << slurp(rout);
+    return slurp(rout);
+  };
+  o.feedback.clear();
+  const std::string guarded = replay(false);
+  o.wait_until([&] { return false; }, 0.5);
+  EXPECT_NE(guarded.find("withheld"), std::string::npos) << guarded;
+  bool driven = false, paused = false;
+  for (const kudaku_ToolFeedback& f : o.feedback) driven = driven || !(f.flags & kudaku_TOOL_FLAG_UNOWNED);
+  for (const kudaku_SimStatus& s : o.statuses) paused = paused || s.run_state == kudaku_RUN_STATE_PAUSED;
+  EXPECT_FALSE(driven) << "the replayed commands drove the live tool";
+  EXPECT_FALSE(paused) << "the replayed PAUSE reached the server";
+  ASSERT_FALSE(o.feedback.empty());
+  // Told to: the server acts on them (what the flag warns about).
+  o.feedback.clear();
+  replay(true);
+  o.wait_until([&] { return false; }, 0.5);
+  for (const kudaku_ToolFeedback& f : o.feedback) driven = driven || !(f.flags & kudaku_TOOL_FLAG_UNOWNED);
+  for (const kudaku_SimStatus& s : o.statuses) paused = paused || s.run_state == kudaku_RUN_STATE_PAUSED;
+  EXPECT_TRUE(driven);
+  EXPECT_TRUE(paused);
+}
+
 // ---- The partition ---------------------------------------------------------------------------
 
 // Two network namespaces joined by a veth pair, 10.x addresses inside them only; removed on
