@@ -22,3 +22,20 @@ target_compile_definitions(test_process_faults PRIVATE
   KUDAKU_REPLAY_BIN="$<TARGET_FILE:kudaku-replay>"
   KUDAKU_DEVICE_PROBE_BIN="$<TARGET_FILE:device_probe>")
 add_dependencies(test_process_faults kudaku-server kudaku-record kudaku-replay device_probe)
+
+# DDS Security with identities made by scripts/security/make-identities.sh (openssl).
+find_program(KUDAKU_XVFB_FOR_SECURITY Xvfb)
+kudaku_add_serial_test(test_security test_security.cpp)
+target_include_directories(test_security PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+target_link_libraries(test_security PRIVATE nlohmann_json::nlohmann_json)
+target_compile_definitions(test_security PRIVATE
+  KUDAKU_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  KUDAKU_SERVER_BIN="$<TARGET_FILE:kudaku-server>"
+  KUDAKU_RECORD_BIN="$<TARGET_FILE:kudaku-record>"
+  KUDAKU_TOOL_BIN="$<TARGET_FILE:kudaku-tool>"
+  KUDAKU_LATENCY_BIN="$<TARGET_FILE:kudaku-latency>"
+  KUDAKU_VIEW_BIN="$<TARGET_FILE:kudaku-view>"
+  KUDAKU_DEVICE_PROBE_BIN="$<TARGET_FILE:device_probe>"
+  KUDAKU_XVFB="${KUDAKU_XVFB_FOR_SECURITY}")
+add_dependencies(test_security kudaku-server kudaku-record kudaku-tool kudaku-latency kudaku-view
+                 device_probe)

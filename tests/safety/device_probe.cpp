@@ -13,6 +13,7 @@
 #include <cstring>
 #include <mutex>
 #include <string>
+#include <stdexcept>
 #include <thread>
 #include <vector>
 
@@ -35,7 +36,18 @@ struct Row {
 
 }  // namespace
 
+int run(int argc, char** argv);
+
 int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "device_probe: %s\n", e.what());
+    return 3;
+  }
+}
+
+int run(int argc, char** argv) {
   namespace kd = kudaku::dds;
   int domain = 0;
   std::string config, csv;
