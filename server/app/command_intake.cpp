@@ -124,21 +124,30 @@ void CommandIntake::collect(dds_return_t n) noexcept {
 std::span<const CommandIntake::Entry> CommandIntake::take() noexcept {
   entry_count_ = 0;
   const auto cap = static_cast<std::uint32_t>(capacity_);
-  // Known tools first, each from its own instance: nothing else can crowd them out.
+  constexpr std::uint32_t kUnread =
+      DDS_NOT_READ_SAMPLE_STATE | DDS_ANY_VIEW_STATE | DDS_ANY_INSTANCE_STATE;
+  // Known tools first, each from its own instance: nothing else can crowd them out. Read, not
+  // take: the sample stays in the reader until the next one replaces it, so its serialised copy
+  // is freed on Cyclone's receive thread, never here. (Freed here it would go into this thread's
+  // part of Cyclone's serdata pool, sized for a ToolCommand, and the tick's writes would then
+  // find undersized or no buffers there: about one heap call a tick, measured with
+  // kudaku-server-probed.)
   const std::uint32_t tools = table_->count.load(std::memory_order_relaxed);
   for (std::uint32_t s = 0; s < tools; ++s) {
     Slot& slot = table_->slots[s];
     if (slot.instance == 0) continue;
-    const dds_return_t n =
-        dds_take_instance(reader_.get(), ptrs_.data(), infos_.data(), capacity_, cap, slot.instance);
+    const dds_return_t n = dds_read_instance_mask(reader_.get(), ptrs_.data(), infos_.data(),
+                                                  capacity_, cap, slot.instance, kUnread);
     if (n < 0) {
       slot.instance = 0;  // the instance is gone (its writers left); found again by the take below
       continue;
     }
     collect(n);
   }
-  // Then one bounded pass over everything else.
-  const dds_return_t n = dds_take(reader_.get(), ptrs_.data(), infos_.data(), capacity_, cap);
+  // Then one bounded pass over everything else not yet seen: a tool's first sample, notices that
+  // writers went away (rare: taking these frees in this thread).
+  const dds_return_t n =
+      dds_take_mask(reader_.get(), ptrs_.data(), infos_.data(), capacity_, cap, kUnread);
   if (n < 0) {
     take_failures_.fetch_add(1, std::memory_order_relaxed);
   } else {

@@ -11,6 +11,17 @@
 #include "common/state_hash.hpp"
 #include "rt/periodic_clock.hpp"
 
+// Optional hooks around every tick of run(), for a build that counts the tick thread's heap calls
+// (tests/soak: kudaku-server-probed, used by scripts/soak.sh). Weak: the server has none.
+extern "C" {
+__attribute__((weak)) void kudaku_tick_probe_begin() noexcept;
+__attribute__((weak)) void kudaku_tick_probe_end() noexcept;
+__attribute__((weak)) void kudaku_tick_probe_counts(std::uint64_t* allocations,
+                                                    std::uint64_t* frees) noexcept;
+__attribute__((weak)) bool kudaku_tick_probe_since_mark(std::uint64_t* allocations,
+                                                        std::uint64_t* frees) noexcept;
+}
+
 namespace kudaku::server {
 
 static_assert(haptics::kFlagClamped == kudaku_TOOL_FLAG_CLAMPED);
@@ -89,6 +100,7 @@ ServerLoop::ServerLoop(const config::ServerConfig& config, const haptics::Device
       owner_guids_(std::make_unique<std::array<GuidSlot, CommandIntake::kMaxTools>>()),
       owner_gone_(std::make_unique<std::array<std::atomic<std::uint64_t>, CommandIntake::kMaxTools>>()),
       command_log_queue_(std::make_unique<rt::SpscQueue<CommandLogRecord, 16384>>()),
+      input_queue_(std::make_unique<rt::SpscQueue<kudaku_ToolInput, 4096>>()),
       actions_(std::make_unique<rt::SpscQueue<ControlAction, 64>>()),
       acks_(std::make_unique<rt::SpscQueue<ControlAck, 64>>()) {
   if (current_->tools.size() > intake_.max_tools())
@@ -155,6 +167,7 @@ void ServerLoop::stop_worker() {
   worker_stop_.store(true);
   worker_.join();
   drain_logs();
+  publish_tool_inputs();
 }
 
 void ServerLoop::start_control() { control_->start(); }
@@ -384,7 +397,7 @@ void ServerLoop::publish_inputs() noexcept {
   if (!stepped_) return;
   const core::State& st = current_->world->state();
   for (const ToolChannel& t : current_->tools) {
-    kudaku_ToolInput& in = input_;
+    kudaku_ToolInput in{};
     in.tool_id = t.tool_id;
     in.tick = st.tick;
     in.generation = generation_;
@@ -392,7 +405,12 @@ void ServerLoop::publish_inputs() noexcept {
     to_idl(st.tool_target_position_m[t.tool], in.position);
     to_idl(st.tool_target_orientation[t.tool], in.orientation);
     in.engaged = t.out.output_on;
-    if (input_writer_.write(in) != DDS_RETCODE_OK) ++write_failures_;
+    // Written by the publisher, not here: with remote readers, Cyclone frees a ToolInput's
+    // serialised copy on another thread, so written from the tick its buffers leave the tick's
+    // share of Cyclone's serdata pool and every few writes allocate (measured: about one heap
+    // call a tick in the soak). It is for recording and verification: a millisecond later is
+    // fine. A full queue drops (counted).
+    (void)input_queue_->try_push(in);
   }
 }
 
@@ -577,9 +595,21 @@ void ServerLoop::run(const std::atomic<bool>& stop, std::uint64_t max_ticks) {
                   "overrun: tick work ended after the next deadline; %" PRIu64
                   " overruns, %" PRIu64 " slots skipped so far", overruns_, skipped_slots_);
     }
+    if (kudaku_tick_probe_begin != nullptr) kudaku_tick_probe_begin();
     tick(w.lateness_ns);
+    if (kudaku_tick_probe_end != nullptr) kudaku_tick_probe_end();
     ++ran;
   }
+}
+
+bool ServerLoop::tick_heap_calls(std::uint64_t& allocations, std::uint64_t& frees) {
+  if (kudaku_tick_probe_counts == nullptr) return false;
+  kudaku_tick_probe_counts(&allocations, &frees);
+  return true;
+}
+
+bool ServerLoop::tick_heap_calls_since_mark(std::uint64_t& allocations, std::uint64_t& frees) {
+  return kudaku_tick_probe_since_mark != nullptr && kudaku_tick_probe_since_mark(&allocations, &frees);
 }
 
 void ServerLoop::stop_outputs() noexcept {

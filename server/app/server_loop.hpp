@@ -96,6 +96,12 @@ class ServerLoop {
   /// What the loop has measured, for the shutdown summary.
   std::string summary() const;
 
+  /// The heap calls run()'s ticks made, when the program counts them (tests/soak's
+  /// kudaku-server-probed); false otherwise.
+  static bool tick_heap_calls(std::uint64_t& allocations, std::uint64_t& frees);
+  /// The same since the program was asked to mark a moment (kudaku-server-probed: SIGUSR1).
+  static bool tick_heap_calls_since_mark(std::uint64_t& allocations, std::uint64_t& frees);
+
   const core::World& world() const { return *current_->world; }
   const LoadedScene& scene() const { return current_->scene; }
   std::uint64_t loop_ticks() const { return loop_ticks_; }
@@ -166,6 +172,7 @@ class ServerLoop {
   void publish_loop_stats();
   void resolve_owner_guids();
   void drain_logs();
+  void publish_tool_inputs();  // the tick's ToolInput queue, written
   /// Registers the feedback and tool-input instances of `ids` (any thread; before they are used).
   void register_tool_instances(const std::vector<std::uint32_t>& ids);
 
@@ -190,7 +197,6 @@ class ServerLoop {
 
   kudaku_ToolFeedback feedback_{};
   kudaku_SimStatus status_{};
-  kudaku_ToolInput input_{};
   std::uint32_t generation_ = 0;
   bool paused_ = false;
   bool faulted_ = false;         // the world's step threw: held until a reset or load
@@ -236,6 +242,8 @@ class ServerLoop {
 
   rt::LogQueue log_;
   std::unique_ptr<rt::SpscQueue<CommandLogRecord, 16384>> command_log_queue_;
+  // ToolInput samples of the tick, written by the publisher (see publish_inputs).
+  std::unique_ptr<rt::SpscQueue<kudaku_ToolInput, 4096>> input_queue_;
   std::atomic<std::FILE*> command_log_{nullptr};
   std::atomic<bool> command_log_active_{false};
   std::atomic<std::uint64_t> command_log_write_errors_{0};

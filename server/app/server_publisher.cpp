@@ -144,6 +144,12 @@ void ServerLoop::drain_logs() {
   }
 }
 
+void ServerLoop::publish_tool_inputs() {
+  kudaku_ToolInput in;
+  while (input_queue_->try_pop(in))
+    if (input_writer_.write(in) != DDS_RETCODE_OK) spdlog::debug("ToolInput write failed");
+}
+
 void ServerLoop::publish_snapshot(const Snapshot& s) {
   const core::Model& m = current_->world->model();
   std::vector<dds::Sample<kudaku_BodyState>>& samples = current_->state_samples;
@@ -262,6 +268,7 @@ void ServerLoop::publish_loop_stats() {
   d.snapshots_skipped = shared_snapshot_busy_.load(std::memory_order_relaxed);
   d.write_failures = shared_write_failures_.load(std::memory_order_relaxed) + cc.write_failures;
   d.take_failures = ic.take_failures;
+  d.tool_inputs_dropped = input_queue_->dropped();
   if (loop_stats_writer_.write(s) != DDS_RETCODE_OK) spdlog::debug("LoopStats write failed");
 }
 
@@ -271,6 +278,7 @@ void ServerLoop::worker_main() noexcept {
   while (!worker_stop_.load()) {
     try {
       drain_logs();
+      publish_tool_inputs();
       resolve_owner_guids();
       if (rt::monotonic_ns() >= next_stats_ns) {
         publish_loop_stats();
@@ -339,8 +347,18 @@ std::string ServerLoop::summary() const {
       us(step_.max()), overruns_, skipped_slots_, rejected_commands(), foreign,
       intake_.unknown_dropped(), claims, jumps, watchdog_events(), write_failures_, log_.dropped(),
       command_log_write_errors_.load(), step_exceptions_);
+  std::string probe;
+  std::uint64_t allocations = 0, frees = 0;
+  if (tick_heap_calls(allocations, frees)) {
+    probe = "\n  heap calls in the ticks: " + std::to_string(allocations) + " allocations, " +
+            std::to_string(frees) + " frees";
+    if (tick_heap_calls_since_mark(allocations, frees))
+      probe += "; since the mark: " + std::to_string(allocations) + " allocations, " +
+               std::to_string(frees) + " frees";
+  }
   return buf + histogram_line("wake lateness", lateness_) + "\n" +
-         histogram_line("tick compute ", compute_) + "\n" + histogram_line("step compute ", step_);
+         histogram_line("tick compute ", compute_) + "\n" + histogram_line("step compute ", step_) +
+         probe;
 }
 
 }  // namespace kudaku::server

@@ -1,5 +1,7 @@
 #include "app/verify.hpp"
 
+#include <algorithm>
+
 #include <cinttypes>
 #include <cstdio>
 #include <map>
@@ -181,8 +183,13 @@ VerifyResult verify_generation(std::uint32_t generation, const Generation& g,
     r.message = "generation " + std::to_string(r.generation) + " has no SimStatus";
     return r;
   }
-  const std::uint64_t last = g.hashes.rbegin()->first;
+  std::uint64_t last = g.hashes.rbegin()->first;
   const std::uint64_t first_recorded = g.hashes.begin()->first;
+  // The server writes a tick's ToolInput from its publisher thread, a moment after the tick's
+  // SimStatus: a recording's last statuses (the end of a session, a cut file) may be ahead of
+  // its last inputs. They cannot be re-simulated, and are not compared; a missing input before
+  // the last one recorded is still a gap.
+  if (!tools.empty() && !g.inputs.empty()) last = std::min(last, g.inputs.rbegin()->first);
   if (!tools.empty()) {
     const auto it = g.inputs.find(1);
     if (it == g.inputs.end() || it->second.size() < tools.size()) {

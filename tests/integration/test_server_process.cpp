@@ -62,8 +62,12 @@ TEST(ServerProcess, FeedbackEveryTickAndTheLiveHashMatchesTheOfflineRunner) {
   kd::Topic<kudaku_ToolFeedback> fb_topic(participant);
   kd::Topic<kudaku_SimStatus> status_topic(participant);
   kd::Writer<kudaku_ToolCommand> cmd(cmd_topic);
-  kd::Reader<kudaku_ToolFeedback> fb(fb_topic);
-  kd::Reader<kudaku_SimStatus> status(status_topic);
+  // Deep histories, taken sample by sample: a receive thread that the loaded machine does not
+  // schedule for a few milliseconds must not lose samples that did arrive (with keep-last 1 it
+  // did, and the ratio below then measured this test, not the server: 0.91 was seen).
+  kd::Reader<kudaku_ToolFeedback> fb(
+      fb_topic, kd::Qos(kd::preset_qos(kd::QosPreset::kFeedback)).deadline(DDS_INFINITY).keep_last(10000), 1);
+  kd::Reader<kudaku_SimStatus> status(status_topic, kd::Qos(kd::preset_qos(kd::QosPreset::kStream)).keep_last(10000), 1);
   ASSERT_TRUE(cmd.wait_for_readers(1, DDS_SECS(20)));
   ASSERT_TRUE(fb.wait_for_writers(1, DDS_SECS(20)));
   ASSERT_TRUE(status.wait_for_writers(1, DDS_SECS(20)));
@@ -74,19 +78,32 @@ TEST(ServerProcess, FeedbackEveryTickAndTheLiveHashMatchesTheOfflineRunner) {
   std::map<std::uint64_t, std::uint64_t> hashes;
   double max_force = 0;
   std::thread receiver([&] {
-    kudaku_ToolFeedback f{};
-    kudaku_SimStatus s{};
+    kudaku_ToolFeedback fbuf[256];
+    kudaku_SimStatus sbuf[256];
+    void* ptrs[256];
+    dds_sample_info_t infos[256];
     while (!stop.load()) {
       fb.wait(DDS_MSECS(50));
-      while (fb.take_latest(f) == 1) {
-        fb_ticks.insert(f.tick);
-        max_force = std::max(max_force, std::abs(f.force[2]));
+      for (dds_return_t n = 256; n == 256;) {
+        for (int i = 0; i < 256; ++i) ptrs[i] = &fbuf[i];
+        n = dds_take(fb.handle(), ptrs, infos, 256, 256);
+        for (dds_return_t i = 0; i < n; ++i) {
+          if (!infos[i].valid_data) continue;
+          fb_ticks.insert(fbuf[i].tick);
+          max_force = std::max(max_force, std::abs(fbuf[i].force[2]));
+        }
       }
-      while (status.take_latest(s) == 1) hashes[s.tick] = s.state_hash;
+      for (dds_return_t n = 256; n == 256;) {
+        for (int i = 0; i < 256; ++i) ptrs[i] = &sbuf[i];
+        n = dds_take(status.handle(), ptrs, infos, 256, 256);
+        for (dds_return_t i = 0; i < n; ++i)
+          if (infos[i].valid_data) hashes[sbuf[i].tick] = sbuf[i].state_hash;
+      }
     }
   });
 
-  // A 1 kHz client: a slow approach down 1 cm, 5 mm into the block, then back up.
+  // A 1 kHz client: a slow approach down 1 cm, 5 mm into the block, then back up. Its first
+  // command claims the tool; the force ramps in (docs/safety.md).
   kudaku_ToolCommand c{};
   c.tool_id = 1;
   c.orientation[0] = 1;

@@ -52,11 +52,12 @@ enum class Domain : dds_domainid_t {
   kSecureApplied,
   kSecureNoIdentity,
   kSecureViewerWrites,
-  kSecureClients,
   kSoak,
   kEnd
 };
 static_assert(static_cast<dds_domainid_t>(Domain::kEnd) <= 170, "ids 131..169 only");
+static_assert(static_cast<dds_domainid_t>(Domain::kSoak) == 167,
+              "tests/soak/CMakeLists.txt passes 167 to scripts/soak.sh");
 
 inline dds_domainid_t id(Domain d) { return static_cast<dds_domainid_t>(d); }
 
