@@ -5,12 +5,16 @@
 # the server's resident memory every 5 s (its growth after the warm-up), the heap calls of the
 # tick thread (kudaku-server-probed counts them), overruns and drops of every process.
 #
-#   bash scripts/soak.sh MINUTES [--out DIR] [--keep]
+#   bash scripts/soak.sh MINUTES [--out DIR] [--keep] [--heap strict|report]
 #
 # DIR (default build/soak) gets rss.csv, each process's log and summary, and soak.txt (the
-# figures). The recording is deleted at the end unless --keep. Exit 0 when the tick made no
-# heap call, the memory stayed flat after the warm-up (growth <= KUDAKU_SOAK_MAX_GROWTH_KB,
-# default 8192 kB) and every process ran to the end; 1 otherwise. Uses an existing build
+# figures). The recording is deleted at the end unless --keep. Exit 0 when the memory stayed flat
+# after the warm-up (growth <= KUDAKU_SOAK_MAX_GROWTH_KB, default 8192 kB), every process ran to
+# the end, the device received feedback for at least 90 % of the ticks and the subscriber drew,
+# and (with --heap strict, the default) the tick made no heap call after the warm-up; 1
+# otherwise. --heap report only reports the tick's heap calls: they depend on how Cyclone's
+# serdata pool shares its buffers out between threads in a run (docs/safety.md, "Soak"), and
+# ctest's 60 s run uses it; the tick's own code is held to zero by ServerLoop.TheTickDoesNotAllocate. Uses an existing build
 # (KUDAKU_BUILD_DIR, default build/; scripts/test.sh builds it) and the DDS domain KUDAKU_DOMAIN
 # (default 0). For a timed run on a shared machine hold the lock: flock /work/wt/measure.lock ...
 set -euo pipefail
@@ -18,17 +22,19 @@ root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${KUDAKU_BUILD_DIR:-$root/build}
 domain=${KUDAKU_DOMAIN:-0}
 max_growth_kb=${KUDAKU_SOAK_MAX_GROWTH_KB:-8192}
-usage() { echo "usage: bash scripts/soak.sh MINUTES [--out DIR] [--keep]" >&2; exit 2; }
+usage() { echo "usage: bash scripts/soak.sh MINUTES [--out DIR] [--keep] [--heap strict|report]" >&2; exit 2; }
 [ $# -ge 1 ] || usage
 minutes=$1
 shift
 [[ "$minutes" =~ ^[0-9]+([.][0-9]+)?$ ]] || usage
 out="$build/soak"
 keep=0
+heap=strict
 while [ $# -gt 0 ]; do
   case "$1" in
     --out) out=$2; shift 2 ;;
     --keep) keep=1; shift ;;
+    --heap) heap=$2; shift 2; [ "$heap" = strict ] || [ "$heap" = report ] || usage ;;
     *) usage ;;
   esac
 done
@@ -46,7 +52,8 @@ warmup=$(awk -v s="$seconds" 'BEGIN { w = s / 5; if (w < 15) w = 15; if (w > 300
 common=(--domain "$domain" --dds-config "$xml")
 
 echo "soak: $minutes min on domain $domain (warm-up ${warmup} s), results in $out"
-"$server_bin" "${common[@]}" --state-every 1 --log-level warn > "$out/server.log" 2>&1 &
+"$server_bin" --config "$root/config/server.yaml" "${common[@]}" --state-every 1 --log-level warn \
+  > "$out/server.log" 2>&1 &
 server=$!
 cleanup() {
   for p in ${tool:-} ${recorder:-} ${snap:-}; do kill -INT "$p" 2>/dev/null || true; done
@@ -94,8 +101,8 @@ trap - EXIT
 
 # The figures.
 summary=$(sed -n '/^kudaku-server:/,$p' "$out/server.log")
-heap=$(sed -n 's/.*heap calls in the ticks: \([0-9]*\) allocations, \([0-9]*\) frees.*/\1 \2/p' <<< "$summary")
-read -r allocations frees <<< "${heap:-x x}"
+heap_calls=$(sed -n 's/.*heap calls in the ticks: \([0-9]*\) allocations, \([0-9]*\) frees.*/\1 \2/p' <<< "$summary")
+read -r allocations frees <<< "${heap_calls:-x x}"
 heap_after=$(sed -n 's/.*since the mark: \([0-9]*\) allocations, \([0-9]*\) frees.*/\1 \2/p' <<< "$summary")
 read -r allocations_after frees_after <<< "${heap_after:-x x}"
 ticks=$(sed -n 's/^kudaku-server: \([0-9]*\) ticks.*/\1/p' <<< "$summary")
@@ -119,7 +126,15 @@ load=$(cut -d' ' -f1-3 /proc/loadavg)
   echo "  recorder: ${mcap_bytes} bytes recorded; ${recorded}"
   echo "  subscriber (kudaku-snapshot): ${snapshots} pictures"
 } | tee "$out/soak.txt"
-[ "$allocations_after" = "0" ] && [ "$frees_after" = "0" ] || { echo "soak: FAILED: the tick made heap calls after the warm-up"; failed=1; }
+if [ "$allocations_after" != "0" ] || [ "$frees_after" != "0" ]; then
+  if [ "$heap" = strict ]; then
+    echo "soak: FAILED: the tick made heap calls after the warm-up"; failed=1
+  else
+    echo "soak: the tick made heap calls after the warm-up (reported only: --heap report)"
+  fi
+fi
+[ "${ticks:-0}" -gt 0 ] && [ "$fb_received" != "?" ] && [ $((fb_received * 10)) -ge $((ticks * 9)) ] ||
+  { echo "soak: FAILED: the device received feedback for fewer than 90 % of the ticks"; failed=1; }
 [ "$growth" -le "$max_growth_kb" ] || { echo "soak: FAILED: resident memory grew $growth kB after the warm-up (limit $max_growth_kb kB)"; failed=1; }
 [ "$snapshots" -ge 1 ] || { echo "soak: FAILED: the subscriber drew nothing"; failed=1; }
 [ "$keep" -eq 1 ] || rm -f "$out/soak.mcap"

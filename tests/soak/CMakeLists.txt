@@ -9,7 +9,8 @@ target_link_libraries(kudaku-server-probed PRIVATE kudaku_server_loop CLI11::CLI
 target_link_options(kudaku-server-probed PRIVATE -rdynamic)
 
 add_test(NAME Soak.SixtySecondsOfTheDemoWithBodyStateEveryTick
-         COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/soak.sh 1 --out ${CMAKE_CURRENT_BINARY_DIR}/soak60)
+         COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/soak.sh 1 --heap report
+                 --out ${CMAKE_CURRENT_BINARY_DIR}/soak60)
 set_tests_properties(Soak.SixtySecondsOfTheDemoWithBodyStateEveryTick PROPERTIES
   RUN_SERIAL TRUE TIMEOUT 300
   ENVIRONMENT "KUDAKU_BUILD_DIR=${CMAKE_BINARY_DIR};KUDAKU_DOMAIN=167")
