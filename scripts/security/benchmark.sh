@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The cost of DDS Security (docs/safety.md, "The cost of security"): the same server and the same
 # 1 kHz latency client twice, over config/cyclonedds.xml and over config/cyclonedds-secure.xml,
-# side by side: pose-to-force latency (kudaku-latency, free mode) and the tick thread's heap
+# side by side: pose-to-force latency (kudaku-latency, locked to the server's ticks, so the figures
+# do not depend on the client's phase) and the tick thread's heap
 # calls (kudaku-server-probed).
 #
 #   bash scripts/security/benchmark.sh [SECONDS] [--out DIR]      # default 20 s a run, build/bench-security
@@ -31,7 +32,8 @@ run() {  # name config
     --domain "$domain" --dds-config "$xml" --log-level warn > "$out/$name-server.log" 2>&1 &
   local server=$!
   env KUDAKU_IDENTITY=device "$build/client_examples/latency/kudaku-latency" --domain "$domain" --dds-config "$xml" \
-    --duration "$seconds" --warmup 3 --wait-server 30 --json "$out/$name.json" -q > "$out/$name-latency.log" 2>&1 || true
+    --mode locked --duration "$seconds" --warmup 3 --wait-server 30 --json "$out/$name.json" -q \
+    > "$out/$name-latency.log" 2>&1 || true
   kill -TERM "$server"
   wait "$server" || true
   python3 - "$name" "$out/$name.json" "$out/$name-server.log" <<'PY'

@@ -9,10 +9,15 @@
   - Read and write access control on every kudaku topic: each identity's permissions say what it
     may publish and subscribe (only the device writes ToolCommand, only the operator
     SimControlRequest, viewers and recorders only read).
-  - The device's commands and the forces sent back, and the control requests and replies, are
-    signed (SIGN: authenticated and integrity-checked, not encrypted); the bulk streams
-    (BodyState, topology) are not, which keeps their cost down. ENCRYPT instead of SIGN would
-    also hide them from an eavesdropper on the network.
+  - The device's commands and the control requests and replies are signed (SIGN: authenticated
+    and integrity-checked, not encrypted). Their cost falls on the device and on the server's
+    receive and control threads, never on the tick. ENCRYPT instead of SIGN would also hide them
+    from an eavesdropper on the network.
+  - ToolFeedback is under access control (only the server identity may write it, only
+    authenticated participants match) but not signed by default: signing it costs the tick about
+    12 heap calls a tick inside Cyclone's crypto plugin (measured, docs/safety.md). With
+    make-identities.sh --sign-feedback it is signed too, which also protects it against forged
+    RTPS packets sent from outside DDS.
 -->
 <dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
      xsi:noNamespaceSchemaLocation="https://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_governance.xsd">
@@ -42,8 +47,8 @@
           <enable_liveliness_protection>true</enable_liveliness_protection>
           <enable_read_access_control>true</enable_read_access_control>
           <enable_write_access_control>true</enable_write_access_control>
-          <metadata_protection_kind>SIGN</metadata_protection_kind>
-          <data_protection_kind>SIGN</data_protection_kind>
+          <metadata_protection_kind>NONE</metadata_protection_kind>
+          <data_protection_kind>NONE</data_protection_kind>
         </topic_rule>
         <topic_rule>
           <topic_expression>kudaku/SimControl*</topic_expression>

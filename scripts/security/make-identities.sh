@@ -5,7 +5,7 @@
 # role's permissions, and the governance (scripts/security/governance.xml), signed by the
 # permissions CA (S/MIME). config/cyclonedds-secure.xml uses them:
 #
-#   bash scripts/security/make-identities.sh [DIR]       # default DIR: build/security
+#   bash scripts/security/make-identities.sh [--sign-feedback] [DIR]   # default DIR: build/security
 #   KUDAKU_SECURITY_DIR=DIR KUDAKU_IDENTITY=device build/client_examples/tool/kudaku-tool \
 #       --dds-config config/cyclonedds-secure.xml ...
 #
@@ -14,10 +14,17 @@
 #   device    publishes ToolCommand; subscribes to the server's outputs
 #   operator  publishes SimControlRequest; subscribes to the server's outputs
 #   viewer    publishes nothing; subscribes to every kudaku topic (viewers, recorders)
+# --sign-feedback signs ToolFeedback too (the governance's default leaves it under access control
+# only: signing costs the tick heap calls in Cyclone's crypto plugin, docs/safety.md).
 # The private keys are written mode 600; keep DIR out of version control (build/ is).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
+sign_feedback=0
+if [ "${1:-}" = "--sign-feedback" ]; then
+  sign_feedback=1
+  shift
+fi
 out="${1:-$root/build/security}"
 days="${KUDAKU_SECURITY_DAYS:-3650}"
 command -v openssl >/dev/null || { echo "make-identities.sh: openssl is missing (apt-get install openssl)" >&2; exit 1; }
@@ -85,6 +92,10 @@ XML
   sign "permissions_${role}.xml" "permissions_${role}.p7s"
 done
 cp "$here/governance.xml" governance.xml
+if [ "$sign_feedback" -eq 1 ]; then  # the ToolFeedback rule's protection: NONE -> SIGN
+  awk '/kudaku\/ToolFeedback/ { fb = 1 } fb && /protection_kind>NONE/ { sub(/NONE/, "SIGN") }
+       /<\/topic_rule>/ { fb = 0 } { print }' "$here/governance.xml" > governance.xml
+fi
 sign governance.xml governance.p7s
 chmod 600 ./*_key.pem
 chmod 644 ./*.pem ./*.p7s ./*.xml
