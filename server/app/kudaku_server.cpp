@@ -17,6 +17,9 @@
 #include <optional>
 #include <string>
 #include <vector>
+#include <chrono>
+#include <exception>
+#include <thread>
 
 #include "app/control_plane.hpp"
 #include "app/server_loop.hpp"
@@ -182,7 +185,29 @@ int run_server(int argc, char** argv) {
                      "interface, multicast), not the loopback deployment");
       participant = std::make_unique<dds::Participant>(cfg.dds.domain_id);
     }
-    loop = std::make_unique<server::ServerLoop>(cfg, profile, std::move(loaded), *participant);
+    // The world of a large scene takes a while to build (and the step cost is calibrated): do it
+    // on a helper thread so that a stop request meanwhile is honoured at once. Nothing has gone
+    // to a device yet, so there is no force to zero.
+    std::exception_ptr init_error;
+    std::atomic<bool> built{false};
+    std::thread builder([&] {
+      try {
+        loop = std::make_unique<server::ServerLoop>(cfg, profile, std::move(loaded), *participant);
+      } catch (...) {
+        init_error = std::current_exception();
+      }
+      built.store(true);
+    });
+    while (!built.load()) {
+      if (g_stop.load()) {
+        std::fprintf(stderr, "kudaku-server: stopped while building the scene\n");
+        std::fflush(nullptr);
+        std::_Exit(kExitOk);  // the builder cannot be interrupted; nothing else needs cleaning up
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    builder.join();
+    if (init_error) std::rethrow_exception(init_error);
   } catch (const dds::DdsError& e) {
     std::cerr << "kudaku-server: DDS: " << e.what() << '\n';
     return kExitDds;

@@ -211,6 +211,17 @@ TEST(ProcessFaults, SigtermStopsTheServerInEveryStateWithAZeroForceFirst) {
     text.replace(text.find("masses: [6, 6, 4]"), 17, "masses: [60, 60, 40]");
     std::ofstream((scenes / "large.yaml").string()) << text;
   }
+  {  // Starting: a start scene of 144000 masses takes a while to build; SIGTERM meanwhile.
+    const std::string out = tmp("sigterm_starting.txt");
+    const pid_t server = spawn(server_args(domain, {"--scene", (scenes / "large.yaml").string()}), out);
+    ASSERT_GT(server, 0);
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    const auto [rc, took] = terminate(server);
+    EXPECT_EQ(rc, 0) << slurp(out);
+    EXPECT_LT(took, 5.0) << slurp(out);
+    std::printf("SIGTERM while starting: stopped in %.1f ms (%s)\n", took * 1e3,
+                slurp(out).find("stopped while building") != std::string::npos ? "while building the scene" : "after it");
+  }
   for (const std::string state : {"running", "paused", "loading"}) {
     SCOPED_TRACE(state);
     const std::string out = tmp("sigterm_" + state + ".txt");
