@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <iterator>
 #include <limits>
 
 namespace kudaku::foxglove {
@@ -15,8 +16,8 @@ namespace {
 constexpr std::uint32_t kMaxMasses = 10'000'000;
 
 const char* outcome_name(std::uint8_t o) {
-  static constexpr const char* kNames[] = {"stability", "crack", "crush", "disunion", "smash"};
-  return o < 5 ? kNames[o] : "?";
+  static constexpr const char* kNames[] = {"stability", "crack", "crush", "disunion", "smash", "dent"};
+  return o < std::size(kNames) ? kNames[o] : "?";
 }
 
 std::string flag_names(std::uint32_t flags) {

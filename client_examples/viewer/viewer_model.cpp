@@ -116,6 +116,7 @@ const char* outcome_name(uint8_t outcome) {
     case kudaku_OUTCOME_CRUSH: return "crush";
     case kudaku_OUTCOME_DISUNION: return "disunion";
     case kudaku_OUTCOME_SMASH: return "smash";
+    case kudaku_OUTCOME_DENT: return "dent";
     default: return "?";
   }
 }

@@ -509,6 +509,13 @@ void ServerLoop::hand_off_snapshot() noexcept {
         : st.spring_yield_ratio[sp] > m.spring_initial_yield_ratio[sp] ? kudaku_SPRING_YIELDED
                                                                       : kudaku_SPRING_ELASTIC;
   }
+  // BodyState.outcome carries core::Outcome as it is: the IDL's OUTCOME_* follow its order.
+  static_assert(static_cast<int>(core::Outcome::kStability) == kudaku_OUTCOME_STABILITY &&
+                static_cast<int>(core::Outcome::kCrack) == kudaku_OUTCOME_CRACK &&
+                static_cast<int>(core::Outcome::kCrush) == kudaku_OUTCOME_CRUSH &&
+                static_cast<int>(core::Outcome::kDisunion) == kudaku_OUTCOME_DISUNION &&
+                static_cast<int>(core::Outcome::kSmash) == kudaku_OUTCOME_SMASH &&
+                static_cast<int>(core::Outcome::kDent) == kudaku_OUTCOME_DENT);
   for (core::Index b = 0; b < m.bodies.size(); ++b) {
     const core::BodyStats bs = w.body_stats(b);
     snap.fragments[b] = bs.fragments;

@@ -100,4 +100,15 @@ TEST(ViewerModel, StateOfWrongSizeIsDropped) {
   EXPECT_EQ(m.dropped_states(), 1u);
 }
 
+TEST(ViewerModel, NamesEveryOutcomeTheServerSends) {
+  using kudaku::viewer::outcome_name;
+  EXPECT_STREQ(outcome_name(kudaku_OUTCOME_STABILITY), "stability");
+  EXPECT_STREQ(outcome_name(kudaku_OUTCOME_CRACK), "crack");
+  EXPECT_STREQ(outcome_name(kudaku_OUTCOME_CRUSH), "crush");
+  EXPECT_STREQ(outcome_name(kudaku_OUTCOME_DISUNION), "disunion");
+  EXPECT_STREQ(outcome_name(kudaku_OUTCOME_SMASH), "smash");
+  EXPECT_STREQ(outcome_name(kudaku_OUTCOME_DENT), "dent");
+  EXPECT_STREQ(outcome_name(200), "?");  // a value of a newer server: shown as unknown
+}
+
 }  // namespace
