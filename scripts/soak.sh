@@ -5,8 +5,10 @@
 # the server's resident memory every 5 s (its growth after the warm-up), the heap calls of the
 # tick thread (kudaku-server-probed counts them), overruns and drops of every process.
 #
-#   bash scripts/soak.sh MINUTES [--out DIR] [--keep] [--heap strict|report]
+#   bash scripts/soak.sh MINUTES [--out DIR] [--keep] [--heap strict|report] [--rt]
 #
+# --rt (as root) runs the server's tick thread at SCHED_FIFO 80 on CPU 1 with its memory locked, as
+# a lab deployment would (docs/server.md: --priority 80 --cpu 1 --mlock); without it the tick is SCHED_OTHER.
 # DIR (default build/soak) gets rss.csv, each process's log and summary, and soak.txt (the
 # figures). The recording is deleted at the end unless --keep. Exit 0 when the memory stayed flat
 # after the warm-up (growth <= KUDAKU_SOAK_MAX_GROWTH_KB, default 8192 kB), every process ran to
@@ -22,7 +24,7 @@ root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${KUDAKU_BUILD_DIR:-$root/build}
 domain=${KUDAKU_DOMAIN:-0}
 max_growth_kb=${KUDAKU_SOAK_MAX_GROWTH_KB:-8192}
-usage() { echo "usage: bash scripts/soak.sh MINUTES [--out DIR] [--keep] [--heap strict|report]" >&2; exit 2; }
+usage() { echo "usage: bash scripts/soak.sh MINUTES [--out DIR] [--keep] [--heap strict|report] [--rt]" >&2; exit 2; }
 [ $# -ge 1 ] || usage
 minutes=$1
 shift
@@ -30,10 +32,12 @@ shift
 out="$build/soak"
 keep=0
 heap=strict
+rt=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --out) out=$2; shift 2 ;;
     --keep) keep=1; shift ;;
+    --rt) rt=(--priority 80 --cpu 1 --mlock); shift ;;
     --heap) heap=$2; shift 2; [ "$heap" = strict ] || [ "$heap" = report ] || usage ;;
     *) usage ;;
   esac
@@ -51,8 +55,8 @@ seconds=$(awk -v m="$minutes" 'BEGIN { printf "%d", m * 60 }')
 warmup=$(awk -v s="$seconds" 'BEGIN { w = s / 5; if (w < 15) w = 15; if (w > 300) w = 300; printf "%d", w }')
 common=(--domain "$domain" --dds-config "$xml")
 
-echo "soak: $minutes min on domain $domain (warm-up ${warmup} s), results in $out"
-"$server_bin" --config "$root/config/server.yaml" "${common[@]}" --state-every 1 --log-level warn \
+echo "soak: $minutes min on domain $domain (warm-up ${warmup} s${rt[0]+, tick thread SCHED_FIFO 80 on CPU 1}), results in $out"
+"$server_bin" --config "$root/config/server.yaml" "${common[@]}" ${rt[@]+"${rt[@]}"} --state-every 1 --log-level warn \
   > "$out/server.log" 2>&1 &
 server=$!
 cleanup() {
