@@ -9,6 +9,8 @@
 #
 # --rt (as root) runs the server's tick thread at SCHED_FIFO 80 on CPU 1 with its memory locked, as
 # a lab deployment would (docs/server.md: --priority 80 --cpu 1 --mlock); without it the tick is SCHED_OTHER.
+# KUDAKU_ALLOC_PROBE_TRACE=after-mark in the environment: the server log gets the stack of every
+# heap call the tick makes after the warm-up (to find where it comes from).
 # DIR (default build/soak) gets rss.csv, each process's log and summary, and soak.txt (the
 # figures). The recording is deleted at the end unless --keep. Exit 0 when the memory stayed flat
 # after the warm-up (growth <= KUDAKU_SOAK_MAX_GROWTH_KB, default 8192 kB), every process ran to

@@ -3,8 +3,10 @@
 #include <execinfo.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cstddef>
 #include <cstdlib>
+#include <string_view>
 
 // glibc's own entry points, which the replacements below forward to.
 extern "C" {
@@ -25,9 +27,10 @@ struct ThreadCounters {
 constinit thread_local ThreadCounters t_counters{false, 0, 0};
 
 // KUDAKU_ALLOC_PROBE_TRACE=1: print the stack of every counted allocation to stderr, to find
-// which call made it. backtrace_symbols_fd does not allocate; the probe is disarmed meanwhile
+// which call made it; KUDAKU_ALLOC_PROBE_TRACE=after-mark: only of those after trace_from_now(). backtrace_symbols_fd does not allocate; the probe is disarmed meanwhile
 // so that backtrace's own first-call set-up is not counted.
 bool g_trace = false;
+std::atomic<bool> g_trace_from_now{false};
 
 void count_allocation() {
   if (!t_counters.armed) return;
@@ -72,18 +75,21 @@ void free(void* ptr) {
 namespace kudaku::dds::test {
 
 AllocProbe::AllocProbe() noexcept {
-  static const bool trace = [] {
+  enum Trace { kNone, kAll, kAfterMark };
+  static const Trace trace = [] {
     const char* v = std::getenv("KUDAKU_ALLOC_PROBE_TRACE");
-    if (v == nullptr || *v == '0') return false;
+    if (v == nullptr || *v == '0') return kNone;
     void* warm[1];
     (void)backtrace(warm, 1);  // loads the unwinder now, not while counting
-    return true;
+    return std::string_view(v) == "after-mark" ? kAfterMark : kAll;
   }();
-  g_trace = trace;
+  g_trace = trace == kAll || (trace == kAfterMark && g_trace_from_now.load(std::memory_order_relaxed));
   t_counters = {true, 0, 0};
 }
 
 AllocProbe::~AllocProbe() { t_counters.armed = false; }
+
+void trace_from_now() noexcept { g_trace_from_now.store(true); }
 
 AllocCounts AllocProbe::counts() const noexcept {
   return {t_counters.allocations, t_counters.frees};

@@ -26,4 +26,8 @@ class AllocProbe {
   AllocCounts counts() const noexcept;
 };
 
+/// With KUDAKU_ALLOC_PROBE_TRACE=after-mark: the probes made from now on print the stack of each
+/// allocation they count.
+void trace_from_now() noexcept;
+
 }  // namespace kudaku::dds::test

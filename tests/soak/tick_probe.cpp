@@ -47,6 +47,7 @@ extern "C" void kudaku_tick_probe_end() noexcept {
     g_mark_allocations.store(g_allocations.load());
     g_mark_frees.store(g_frees.load());
     g_marked.store(true);
+    kudaku::dds::test::trace_from_now();
   }
 }
 
