@@ -23,6 +23,7 @@
 
 #include "app/control_plane.hpp"
 #include "app/server_loop.hpp"
+#include "common/install_dirs.hpp"
 #include "config/scene_loader.hpp"
 #include "config/server_config.hpp"
 #include "rt/sched.hpp"
@@ -71,7 +72,9 @@ namespace {
 
 int run_server(int argc, char** argv) {
   using namespace kudaku;
-  std::string config_path = "config/server.yaml";
+  // Installed: <sysconfdir>/kudaku/server.yaml; from the build tree: the source tree's
+  // config/server.yaml; $KUDAKU_CONFIG overrides both (common/install_dirs.hpp).
+  std::string config_path = common::default_server_config();
   std::vector<std::string> sets, scene_sets;
   std::optional<std::string> scene, dds_config, device, log_level, log_commands;
   std::optional<double> period;
@@ -86,7 +89,9 @@ int run_server(int argc, char** argv) {
       "tool, then the loop statistics.\n"
       "Exit codes: 0 done, 1 usage, 2 configuration error, 3 DDS error, 4 the command log could\n"
       "not be written completely, 5 internal error."};
-  app.add_option("--config,-c", config_path, "server configuration (YAML)")
+  app.add_option("--config,-c", config_path,
+                 "server configuration (YAML); default: $KUDAKU_CONFIG, else the installed "
+                 "<sysconfdir>/kudaku/server.yaml, else the source tree's config/server.yaml")
       ->capture_default_str();
   app.add_option("--set", sets,
                  "override a server.yaml value, e.g. --set safety.watchdog_timeout=0.02 "
