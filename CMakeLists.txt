@@ -57,6 +57,9 @@ foreach(dir ${optional_dirs})
   endif()
 endforeach()
 
+# cmake --install, find_package(kudaku), pkg-config, the systemd unit and the Debian packages.
+include(cmake/KudakuInstall.cmake)
+
 if(KUDAKU_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)

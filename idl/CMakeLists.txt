@@ -13,7 +13,8 @@ idlc_generate(TARGET kudaku_idl_generated
 
 add_library(kudaku_idl STATIC ${CMAKE_CURRENT_BINARY_DIR}/kudaku.c)
 add_dependencies(kudaku_idl kudaku_idl_generated_generate)
-target_include_directories(kudaku_idl PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+# Installed as include/kudaku/kudaku.h (cmake/KudakuInstall.cmake).
+target_include_directories(kudaku_idl PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}>)
 target_link_libraries(kudaku_idl PUBLIC CycloneDDS::ddsc)
 # Position independent so that a client may link it into a shared library (bindings, plugins).
 set_target_properties(kudaku_idl PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -12,7 +12,8 @@ add_library(kudaku_client_common STATIC
   ownership.cpp
   signals.cpp
   stats.cpp)
-target_include_directories(kudaku_client_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# Installed as include/kudaku/kudaku_client/ (cmake/KudakuInstall.cmake).
+target_include_directories(kudaku_client_common PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(kudaku_client_common PUBLIC kudaku_dds kudaku_idl kudaku_mcap CLI11::CLI11
                       PRIVATE spdlog::spdlog)
 target_compile_features(kudaku_client_common PUBLIC cxx_std_20)

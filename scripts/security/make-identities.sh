@@ -6,6 +6,7 @@
 # permissions CA (S/MIME). config/cyclonedds-secure.xml uses them:
 #
 #   bash scripts/security/make-identities.sh [--sign-feedback] [DIR]   # default DIR: build/security
+#   (installed as <prefix>/share/kudaku/security/make-identities.sh, DIR must be given)
 #   KUDAKU_SECURITY_DIR=DIR KUDAKU_IDENTITY=device build/client_examples/tool/kudaku-tool \
 #       --dds-config config/cyclonedds-secure.xml ...
 #
@@ -25,7 +26,15 @@ if [ "${1:-}" = "--sign-feedback" ]; then
   sign_feedback=1
   shift
 fi
-out="${1:-$root/build/security}"
+if [ $# -ge 1 ]; then
+  out=$1
+elif [ -f "$root/CMakeLists.txt" ]; then
+  out=$root/build/security  # in a source tree
+else
+  # Installed (<prefix>/share/kudaku/security): there is no build/ to write into.
+  echo "usage: make-identities.sh [--sign-feedback] DIR   (e.g. /etc/kudaku/security)" >&2
+  exit 1
+fi
 days="${KUDAKU_SECURITY_DAYS:-3650}"
 command -v openssl >/dev/null || { echo "make-identities.sh: openssl is missing (apt-get install openssl)" >&2; exit 1; }
 mkdir -p "$out"

@@ -10,6 +10,7 @@ add_library(kudaku_dds STATIC
   cdr.cpp)
 # Headers are included as "dds/<name>.hpp", like "core/<name>.hpp". None is named like a Cyclone
 # header (dds/dds.h, dds/ddsc/..., dds/ddsrt/...), so both resolve unambiguously.
-target_include_directories(kudaku_dds PUBLIC ${PROJECT_SOURCE_DIR}/server)
+# Installed as include/kudaku/dds/ (cmake/KudakuInstall.cmake).
+target_include_directories(kudaku_dds PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/server>)
 target_link_libraries(kudaku_dds PUBLIC kudaku_idl CycloneDDS::ddsc)
 target_compile_features(kudaku_dds PUBLIC cxx_std_20)

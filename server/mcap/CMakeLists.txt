@@ -3,5 +3,6 @@
 # No DDS: the offline runner reads recordings without a participant.
 # Headers are included as "mcap/<name>.hpp".
 add_library(kudaku_mcap STATIC format.cpp reader.cpp)
-target_include_directories(kudaku_mcap PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# Installed as include/kudaku/mcap/ (cmake/KudakuInstall.cmake).
+target_include_directories(kudaku_mcap PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_compile_features(kudaku_mcap PUBLIC cxx_std_20)
