@@ -12,10 +12,14 @@ set(CPACK_PACKAGE_CONTACT "kudaku maintainers <kudaku@localhost>")
 set(CPACK_PACKAGE_DESCRIPTION_SUMMARY
     "haptic-rate real-time simulation of elasto-visco-plastic bodies that dent, crack and break")
 set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
-set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
-# Install with DESTDIR, so that the install code sees the prefix /usr and puts the configuration
-# in /etc (cmake/install_generated.cmake).
+# Install with DESTDIR into the prefix /usr, so that the install code sees /usr and puts the
+# configuration in /etc (cmake/install_generated.cmake), whatever CMAKE_INSTALL_PREFIX the build
+# was configured with.
 set(CPACK_SET_DESTDIR ON)
+set(CPACK_INSTALL_PREFIX /usr)
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+# Programs without their debug information (the build tree keeps it).
+set(CPACK_STRIP_FILES ON)
 set(CPACK_DEB_COMPONENT_INSTALL ON)
 set(CPACK_COMPONENTS_ALL runtime dev)
 set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
@@ -32,6 +36,7 @@ set(CPACK_DEBIAN_RUNTIME_DESCRIPTION
  tool, over Cyclone DDS; with the offline runner, the tool client, the recorder, replay,
  latency probe, snapshot renderer, Foxglove bridge and viewer, and a systemd unit.")
 set(CPACK_DEBIAN_RUNTIME_PACKAGE_CONTROL_EXTRA
+    ${PROJECT_SOURCE_DIR}/cmake/debian/conffiles
     ${PROJECT_SOURCE_DIR}/cmake/debian/postinst
     ${PROJECT_SOURCE_DIR}/cmake/debian/prerm
     ${PROJECT_SOURCE_DIR}/cmake/debian/postrm)

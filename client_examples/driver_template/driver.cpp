@@ -15,17 +15,23 @@
 //   stop      (Ctrl-C, SIGTERM, --duration) one disengaged command, so the server outputs zero
 //             force at once; the device's force to zero and its output off
 //
-// The cycle never blocks, allocates or prints: counters go to the summary at the end.
+// The cycle never blocks, allocates or prints: a status thread prints a line a second from
+// atomics the cycle writes, and the counters go to the summary at the end.
 // Exit codes: 0 done, 1 usage, 3 DDS error or no server.
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
 #include <array>
+#include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <condition_variable>
 #include <exception>
+#include <mutex>
 #include <string>
+#include <thread>
 
 #include "dds/kudaku_dds.hpp"
 #include "kudaku.h"
@@ -102,6 +108,14 @@ Vec3 safe_force(int64_t now_ns, const Vec3& force_n, int64_t feedback_ns, bool e
   return {force_n[0] * k, force_n[1] * k, force_n[2] * k};
 }
 
+/// What the status thread shows, written by the cycle.
+struct Live {
+  std::atomic<double> t_s{0};
+  std::atomic<double> force_n{0};
+  std::atomic<uint32_t> contacts{0};
+  std::atomic<bool> owned{false};
+};
+
 struct Counters {
   uint64_t cycles = 0, write_errors = 0, feedback = 0, owned = 0, engaging = 0;
   uint32_t max_contacts = 0;
@@ -161,6 +175,28 @@ int main(int argc, char** argv) {
       return 3;
     }
 
+    // ---- the status line, once a second, off the servo loop ----
+    Live live;
+    std::mutex status_mutex;
+    std::condition_variable status_cv;
+    bool status_stop = false;
+    std::thread status([&] {
+      std::unique_lock lock(status_mutex);
+      while (!status_cv.wait_for(lock, std::chrono::seconds(1), [&] { return status_stop; })) {
+        std::fprintf(stderr, "status: t %.1f s, %s, |force| %.4f N, contacts %u\n",
+                     live.t_s.load(), live.owned.load() ? "owner" : "not owner",
+                     live.force_n.load(), live.contacts.load());
+      }
+    });
+    auto stop_status = [&] {
+      {
+        std::lock_guard lock(status_mutex);
+        status_stop = true;
+      }
+      status_cv.notify_all();
+      status.join();
+    };
+
     // ---- the servo loop ----
     Vec3 feedback_force{};
     int64_t feedback_ns = 0;
@@ -190,13 +226,19 @@ int main(int argc, char** argv) {
           const std::array<double, 3> f = kc::force_to_render(fb, my_guid);
           feedback_force = {f[0], f[1], f[2]};
           feedback_ns = now;
-          if (kc::owns(fb, my_guid)) ++c.owned;
+          const bool ours = kc::owns(fb, my_guid);
+          if (ours) ++c.owned;
           if (fb.flags & kudaku_TOOL_FLAG_ENGAGING) ++c.engaging;
           c.max_contacts = std::max(c.max_contacts, fb.contact_count);
+          live.owned.store(ours, std::memory_order_relaxed);
+          live.contacts.store(fb.contact_count, std::memory_order_relaxed);
         }
       }
       device.set_force(safe_force(now, feedback_force, feedback_ns, s.button));
+      live.t_s.store(t, std::memory_order_relaxed);
+      live.force_n.store(norm(device.force_n()), std::memory_order_relaxed);
     }
+    stop_status();
 
     // ---- stop: the server to zero force at once, then the device ----
     cmd.seq += 1;

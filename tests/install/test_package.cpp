@@ -29,7 +29,7 @@ using kudaku::test::wait_for_text;
 
 namespace {
 
-enum Domain : int { kDebServer = 15, kDebUnit = 16 };
+enum Domain : int { kDebServer = 15, kDebUnit = 16, kDebDriver = 17 };
 
 const fs::path kWork = KUDAKU_TEST_WORK_DIR;
 
@@ -132,8 +132,8 @@ TEST(Package, TheDebsInstallAWorkingServerAndToolAndPurgeCleanly) {
     EXPECT_NE(slurp(log).find("/usr/share/kudaku/scenes/poke.yaml"), std::string::npos) << slurp(log);
     const auto tool = run("/usr/bin/kudaku-tool --domain " + std::to_string(kDebServer) +
                           " --dds-config /etc/kudaku/cyclonedds.xml --tool-id 1 --wait-server 30 "
-                          "poke --start 0.0021 -0.0013 0.07 --target 0.0021 -0.0013 0.049 "
-                          "--depth 0.005 --speed 0.02 --dwell 0.5 --pause 0.3 --repeat 1");
+                          "press --start 0.0021 -0.0013 0.07 --target 0.0021 -0.0013 0.049 "
+                          "--depth 0.005 --speed 0.02 --hold 4");
     server.stop();
     EXPECT_EQ(tool.rc, 0) << tool.output << slurp(log);
     const auto at = tool.output.rfind("kudaku-tool: tool");
@@ -145,21 +145,61 @@ TEST(Package, TheDebsInstallAWorkingServerAndToolAndPurgeCleanly) {
     EXPECT_GT(number_after(summary.substr(force), ", max "), 0.1) << summary;  // pressed, felt
   }
   {
-    // As systemd starts it: the kudaku user, no capabilities, the unit's limits and ExecStart.
+    // kudaku-dev: the driver template builds with find_package(kudaku) from /usr, no prefix
+    // given, and drives the installed server.
+    const fs::path build = kWork / "deb-driver-build";
+    fs::remove_all(build);
+    const std::string launcher =
+        std::string(KUDAKU_CXX_LAUNCHER).empty()
+            ? ""
+            : " -DCMAKE_CXX_COMPILER_LAUNCHER=" + sh_quote(KUDAKU_CXX_LAUNCHER);
+    const auto configure = run(std::string(KUDAKU_CMAKE_COMMAND) +
+                               " -S /usr/share/kudaku/examples/driver_template -B " +
+                               sh_quote(build.string()) + " -G Ninja -DCMAKE_MAKE_PROGRAM=" +
+                               sh_quote(KUDAKU_MAKE_PROGRAM) + launcher);
+    ASSERT_EQ(configure.rc, 0) << configure.output;
+    EXPECT_NE(configure.output.find("kudaku 0.1.0 from /usr/lib"), std::string::npos)
+        << configure.output;
+    const auto compile = run(std::string(KUDAKU_CMAKE_COMMAND) + " --build " + sh_quote(build.string()));
+    ASSERT_EQ(compile.rc, 0) << compile.output;
+    const fs::path log = kWork / "deb_driver_server.log";
+    Child server({"/usr/bin/kudaku-server", "--domain", std::to_string(kDebDriver)}, log.string());
+    ASSERT_TRUE(wait_for_text(log, "running: domain", 60)) << slurp(log);
+    const auto driver = run((build / "kudaku-driver-template").string() + " --domain " +
+                            std::to_string(kDebDriver) + " --duration 2 --wait-server 30");
+    server.stop();
+    EXPECT_EQ(driver.rc, 0) << driver.output;
+    EXPECT_GT(number_after(driver.output, "owned "), 0) << driver.output;
+    fs::remove_all(build);
+  }
+  {
+    // As systemd starts it: the kudaku user, no capabilities, the unit's ExecStart and its
+    // LimitRTPRIO / LimitMEMLOCK (set with prlimit, which needs CAP_SYS_RESOURCE, as systemd
+    // has; a container's root may lack it).
     const std::string exec = unit_command(unit);
     ASSERT_NE(exec.find("--priority 80"), std::string::npos) << exec;
+    const bool limits = run("prlimit --rtprio=99 --memlock=unlimited true").rc == 0;
     const int cpus = static_cast<int>(std::thread::hardware_concurrency());
     const std::string cmd =
-        "prlimit --rtprio=99 --memlock=unlimited -- setpriv --reuid=kudaku --regid=kudaku "
-        "--init-groups --inh-caps=-all --bounding-set=-all env -C / " +
+        std::string(limits ? "prlimit --rtprio=99 --memlock=unlimited -- " : "") +
+        "setpriv --reuid=kudaku --regid=kudaku --init-groups --inh-caps=-all --bounding-set=-all "
+        "env -C / " +
         std::regex_replace(exec, std::regex("--cpu [0-9]+"), "--cpu " + std::to_string(cpus - 1)) +
         " --domain " + std::to_string(kDebUnit) + " --ticks 1000";
     const auto r = run(cmd);
     EXPECT_EQ(r.rc, 0) << cmd << "\n" << r.output;
-    EXPECT_NE(r.output.find("tick thread at SCHED_FIFO priority 80"), std::string::npos)
-        << cmd << "\n" << r.output;
-    EXPECT_NE(r.output.find("memory locked (mlockall)"), std::string::npos) << r.output;
-    EXPECT_EQ(r.output.find("[warning]"), std::string::npos) << r.output;
+    if (limits) {
+      EXPECT_NE(r.output.find("tick thread at SCHED_FIFO priority 80"), std::string::npos)
+          << cmd << "\n" << r.output;
+      EXPECT_NE(r.output.find("memory locked (mlockall)"), std::string::npos) << r.output;
+      EXPECT_EQ(r.output.find("[warning]"), std::string::npos) << r.output;
+    } else {
+      // Without the limits the user may not: the server says so and runs on.
+      EXPECT_NE(r.output.find("[warning]"), std::string::npos) << r.output;
+      std::printf("[   NOTE   ] root here cannot raise RLIMIT_RTPRIO/RLIMIT_MEMLOCK (no "
+                  "CAP_SYS_RESOURCE): the unit's limits were not applied; the server ran as kudaku "
+                  "without SCHED_FIFO and mlock\n");
+    }
   }
 
   const auto purge = dpkg("--purge kudaku-dev kudaku");
