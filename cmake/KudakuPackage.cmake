@@ -45,7 +45,8 @@ set(CPACK_DEBIAN_RUNTIME_PACKAGE_CONTROL_STRICT_PERMISSION ON)
 set(CPACK_DEBIAN_DEV_PACKAGE_NAME kudaku-dev)
 set(CPACK_DEBIAN_DEV_PACKAGE_SECTION libdevel)
 set(CPACK_DEBIAN_DEV_PACKAGE_DEPENDS
-    "kudaku (= ${PROJECT_VERSION}), cyclonedds-dev, libspdlog-dev, libcli11-dev, cmake, pkg-config")
+    "kudaku (= ${PROJECT_VERSION}), cyclonedds-dev, libspdlog-dev, libcli11-dev")
+set(CPACK_DEBIAN_DEV_PACKAGE_RECOMMENDS "cmake, pkg-config, g++")
 set(CPACK_DEBIAN_DEV_DESCRIPTION
     "kudaku's DDS contract and client libraries, for device drivers
  The generated IDL types (kudaku::idl), the Cyclone DDS RAII layer (kudaku::dds) and the client
