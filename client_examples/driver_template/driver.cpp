@@ -56,8 +56,9 @@ struct DeviceSample {
   bool button = false;  ///< the dead-man switch: held = engaged
 };
 
-/// Stands in for a device: a stylus, its button held, moved straight down from `start` to
-/// `bottom_z` at `speed` and held there. It keeps the force it is asked to render.
+/// Stands in for a device: a stylus, its button held, poking straight down from `start` to
+/// `bottom_z` at `speed`, 0.5 s at the bottom, back up at the same speed, 0.3 s at the top, again
+/// and again. It keeps the force it is asked to render.
 class SimulatedDevice {
  public:
   SimulatedDevice(const Vec3& start, double bottom_z, double speed_m_per_s)
@@ -65,9 +66,21 @@ class SimulatedDevice {
 
   /// The pose and button at `t_s` seconds after the loop started (your SDK: read the encoders).
   DeviceSample read(double t_s) const {
+    constexpr double kDwellS = 0.5, kPauseS = 0.3;
+    const double travel_s = std::max(0.0, start_[2] - bottom_z_) / speed_;
+    const double t = std::fmod(t_s, 2 * travel_s + kDwellS + kPauseS);
+    double down_m;  // below the start
+    if (t < travel_s)
+      down_m = speed_ * t;
+    else if (t < travel_s + kDwellS)
+      down_m = speed_ * travel_s;
+    else if (t < 2 * travel_s + kDwellS)
+      down_m = speed_ * (2 * travel_s + kDwellS - t);
+    else
+      down_m = 0;
     DeviceSample s;
     s.position_m = start_;
-    s.position_m[2] = std::max(bottom_z_, start_[2] - speed_ * t_s);
+    s.position_m[2] = start_[2] - down_m;
     s.button = true;
     return s;
   }
@@ -112,6 +125,7 @@ Vec3 safe_force(int64_t now_ns, const Vec3& force_n, int64_t feedback_ns, bool e
 struct Live {
   std::atomic<double> t_s{0};
   std::atomic<double> force_n{0};
+  std::atomic<double> peak_contact_force_n{0};  ///< the largest in contact since the last line
   std::atomic<uint32_t> contacts{0};
   std::atomic<bool> owned{false};
 };
@@ -119,6 +133,7 @@ struct Live {
 struct Counters {
   uint64_t cycles = 0, write_errors = 0, feedback = 0, owned = 0, engaging = 0;
   uint32_t max_contacts = 0;
+  double max_contact_force_n = 0;
   uint64_t deadline_missed = 0;
 };
 
@@ -134,7 +149,7 @@ int main(int argc, char** argv) {
   Vec3 start{0.0021, -0.0013, 0.07};
   CLI::App app{
       "kudaku-driver-template: a 1 kHz haptic device driver against kudaku-server, built with "
-      "find_package(kudaku).\nIts simulated device presses the tool of config/scenes/poke.yaml "
+      "find_package(kudaku).\nIts simulated device pokes the tool of config/scenes/poke.yaml "
       "into the block and renders the force it gets back; replace it with your device's SDK."};
   kc::add_dds_options(app, dds_options);
   app.add_option("--tool-id", tool_id, "the tool body this device drives")->capture_default_str();
@@ -183,9 +198,12 @@ int main(int argc, char** argv) {
     std::thread status([&] {
       std::unique_lock lock(status_mutex);
       while (!status_cv.wait_for(lock, std::chrono::seconds(1), [&] { return status_stop; })) {
-        std::fprintf(stderr, "status: t %.1f s, %s, |force| %.4f N, contacts %u\n",
+        std::fprintf(stderr,
+                     "status: t %.1f s, %s, |force| %.4f N, contacts %u (largest in contact "
+                     "since the last line: %.4f N)\n",
                      live.t_s.load(), live.owned.load() ? "owner" : "not owner",
-                     live.force_n.load(), live.contacts.load());
+                     live.force_n.load(), live.contacts.load(),
+                     live.peak_contact_force_n.exchange(0));
       }
     });
     auto stop_status = [&] {
@@ -232,6 +250,14 @@ int main(int argc, char** argv) {
           c.max_contacts = std::max(c.max_contacts, fb.contact_count);
           live.owned.store(ours, std::memory_order_relaxed);
           live.contacts.store(fb.contact_count, std::memory_order_relaxed);
+          if (ours && fb.contact_count > 0) {
+            // What the block pushes back with (the coupling also pulls a little in free space).
+            const double fc = norm(feedback_force);
+            c.max_contact_force_n = std::max(c.max_contact_force_n, fc);
+            for (double peak = live.peak_contact_force_n.load(std::memory_order_relaxed);
+                 fc > peak && !live.peak_contact_force_n.compare_exchange_weak(peak, fc);) {
+            }
+          }
         }
       }
       device.set_force(safe_force(now, feedback_force, feedback_ns, s.button));
@@ -258,8 +284,8 @@ int main(int argc, char** argv) {
                 static_cast<unsigned long long>(c.owned),
                 static_cast<unsigned long long>(c.engaging),
                 static_cast<unsigned long long>(c.deadline_missed));
-    std::printf("  rendered: max force %.4f N, max contacts %u\n", device.max_force_n(),
-                c.max_contacts);
+    std::printf("  rendered: max force %.4f N, in contact %.4f N, max contacts %u\n",
+                device.max_force_n(), c.max_contact_force_n, c.max_contacts);
     std::printf("  stopped: disengaged command sent, device force %.4f N\n",
                 norm(device.force_n()));
   } catch (const std::exception& e) {

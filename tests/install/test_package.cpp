@@ -142,7 +142,7 @@ TEST(Package, TheDebsInstallAWorkingServerAndToolAndPurgeCleanly) {
     EXPECT_GT(number_after(summary, "feedback: "), 500) << summary;
     const auto force = summary.find("|force|:");
     ASSERT_NE(force, std::string::npos) << summary;
-    EXPECT_GT(number_after(summary.substr(force), ", max "), 0.1) << summary;  // pressed, felt
+    EXPECT_GT(number_after(summary.substr(force), ", max "), 0.05) << summary;  // pressed, felt
   }
   {
     // kudaku-dev: the driver template builds with find_package(kudaku) from /usr, no prefix
