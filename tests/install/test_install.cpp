@@ -66,6 +66,7 @@ kudaku::test::RunResult Install::install_;
 std::unique_ptr<Child> installed_server(int domain, const fs::path& log,
                                         std::vector<std::string> extra = {},
                                         std::vector<std::string> env = {}) {
+  fs::remove(log);  // so that a line of an earlier run is never taken for this one's
   std::vector<std::string> argv{"/usr/bin/env", "-C", "/"};
   argv.insert(argv.end(), env.begin(), env.end());
   argv.push_back(in_prefix("bin/kudaku-server").string());

@@ -126,6 +126,7 @@ TEST(Package, TheDebsInstallAWorkingServerAndToolAndPurgeCleanly) {
   {
     // The installed server with its default configuration, from /, and the installed tool.
     const fs::path log = kWork / "deb_server.log";
+    fs::remove(log);  // so that a line of an earlier run is never taken for this one's
     Child server({"/usr/bin/env", "-C", "/", "/usr/bin/kudaku-server", "--domain",
                   std::to_string(kDebServer)}, log.string());
     ASSERT_TRUE(wait_for_text(log, "running: domain", 60)) << slurp(log);
@@ -163,6 +164,7 @@ TEST(Package, TheDebsInstallAWorkingServerAndToolAndPurgeCleanly) {
     const auto compile = run(std::string(KUDAKU_CMAKE_COMMAND) + " --build " + sh_quote(build.string()));
     ASSERT_EQ(compile.rc, 0) << compile.output;
     const fs::path log = kWork / "deb_driver_server.log";
+    fs::remove(log);
     Child server({"/usr/bin/kudaku-server", "--domain", std::to_string(kDebDriver)}, log.string());
     ASSERT_TRUE(wait_for_text(log, "running: domain", 60)) << slurp(log);
     const auto driver = run((build / "kudaku-driver-template").string() + " --domain " +
