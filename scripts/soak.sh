@@ -8,7 +8,7 @@
 #   bash scripts/soak.sh MINUTES [--out DIR] [--keep] [--heap strict|report] [--rt]
 #
 # --rt (as root) runs the server's tick thread at SCHED_FIFO 80 on CPU 1 with its memory locked, as
-# a lab deployment would (docs/server.md: --priority 80 --cpu 1 --mlock); without it the tick is SCHED_OTHER.
+# a lab deployment would (docs/deploy.md); without it the tick is SCHED_OTHER.
 # KUDAKU_ALLOC_PROBE_TRACE=after-mark in the environment: the server log gets the stack of every
 # heap call the tick makes after the warm-up (to find where it comes from).
 # DIR (default build/soak) gets rss.csv, each process's log and summary, and soak.txt (the

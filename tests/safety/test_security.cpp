@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <regex>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -117,7 +118,14 @@ TEST_F(Secure, TheDevicesCommandsAreAppliedAndTheClientsWork) {
   EXPECT_EQ(recorder.wait(60), 0) << slurp(rec_out);
   EXPECT_GT(fs::exists(mcap) ? fs::file_size(mcap) : 0, 100000u) << slurp(rec_out);
   const std::string summary = stop(srv, out);
-  EXPECT_NE(summary.find("claims 2"), std::string::npos) << summary;  // kudaku-tool, then kudaku-latency
+  // kudaku-tool, then kudaku-latency claim the tool; on a loaded machine a gap in a device's
+  // commands longer than the watchdog releases the tool and its next command claims it again.
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(summary, m, std::regex(R"(claims (\d+), jumps \d+, watchdog events (\d+))")))
+      << summary;
+  const int claims = std::stoi(m[1]), watchdog_events = std::stoi(m[2]);
+  EXPECT_GE(claims, 2) << summary;
+  EXPECT_LE(claims, 2 + watchdog_events) << summary;
 }
 
 TEST_F(Secure, AParticipantWithoutAnIdentityIsNeverMatched) {
