@@ -1,12 +1,11 @@
 # kudaku-latency: a 1 kHz haptic device against a running kudaku-server that measures
 # pose-to-force latency, feedback jitter and loss, and the server's own loop figures, in a free
 # or a phase-locked mode (docs/latency.md). The measuring parts are a library so tests/latency
-# can test the phase-lock estimator and the feedback bookkeeping without the program.
+# can test the feedback bookkeeping without the program.
 add_library(kudaku_latency_lib STATIC
   charts.cpp
   feedback_tracker.cpp
   latency_client.cpp
-  phase_lock.cpp
   report.cpp)
 # Headers as "latency/<name>.hpp".
 target_include_directories(kudaku_latency_lib PUBLIC ${PROJECT_SOURCE_DIR}/client_examples)

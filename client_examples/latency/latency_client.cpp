@@ -15,7 +15,6 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
-#include <mutex>
 #include <numbers>
 #include <thread>
 
@@ -65,32 +64,6 @@ std::string set_fifo(int priority) {
   return "";
 }
 
-// Times of ToolFeedback writes by tick, so the SimStatus thread can use the feedback's
-// server_time_ns (written before the status, closer to the deadline) for its observation.
-class FeedbackTimeRing {
- public:
-  void put(uint64_t tick, int64_t server_time_ns) noexcept {
-    Slot& s = slots_[tick % kSize];
-    s.tick.store(~uint64_t{0}, std::memory_order_relaxed);
-    s.time.store(server_time_ns, std::memory_order_relaxed);
-    s.tick.store(tick, std::memory_order_release);
-  }
-  bool get(uint64_t tick, int64_t& out) const noexcept {
-    const Slot& s = slots_[tick % kSize];
-    if (s.tick.load(std::memory_order_acquire) != tick) return false;
-    out = s.time.load(std::memory_order_relaxed);
-    return s.tick.load(std::memory_order_acquire) == tick;
-  }
-
- private:
-  static constexpr std::size_t kSize = 256;
-  struct Slot {
-    std::atomic<uint64_t> tick{~uint64_t{0}};
-    std::atomic<int64_t> time{0};
-  };
-  std::array<Slot, kSize> slots_{};
-};
-
 // The deadline each seq was sent for (locked mode), by seq.
 class TargetRing {
  public:
@@ -122,15 +95,6 @@ struct Shared {
   std::atomic<bool> measuring_done{false};  // the measured time is over: record nothing more
   std::atomic<int64_t> measure_start_ns{0};
 
-  std::mutex fit_mutex;
-  GridFit fit;  // copy of the estimator's fit, for the device loop and the feedback thread
-  GridFit fit_at_start;
-  bool have_start_fit = false;
-
-  std::mutex warmup_mutex;
-  std::vector<double> warmup_one_way_us;
-
-  FeedbackTimeRing fb_times;
   TargetRing targets;
 };
 
@@ -212,7 +176,13 @@ LatencyResult run_latency(const kd::Participant& participant, const LatencyOptio
   Shared sh;
   const auto cap = static_cast<std::size_t>((opt.duration_s + opt.warmup_s + 6.0) * 1e9 /
                                             static_cast<double>(P) * 1.05) + 1024;
-  sh.warmup_one_way_us.reserve(static_cast<std::size_t>((opt.warmup_s + 6.0) * 1e9 / static_cast<double>(P)) + 1024);
+  // Both modes learn the grid; only locked mode sends by it (and adapts the lead).
+  client::PhaseLockConfig plc;
+  if (opt.mode == Mode::kLocked && opt.lead_us >= 0)
+    plc = client::PhaseLockConfig::fixed(static_cast<int64_t>(opt.lead_us * 1e3), P);
+  plc.period_ns = P;
+  if (opt.lead_us < 0) plc.lead.initial_ns = static_cast<int64_t>(opt.initial_lead_us * 1e3);
+  client::PhaseLock lock(plc);
 
   // ---- Feedback thread ------------------------------------------------------------------------
   std::vector<double> lat_us, wait_us, service_us, one_way_us, ia_us, jitter_us;
@@ -252,18 +222,15 @@ LatencyResult run_latency(const kd::Participant& participant, const LatencyOptio
           if (measuring) ++not_ours;
           continue;
         }
-        sh.fb_times.put(fb.tick, fb.server_time_ns);
         const FeedbackEvent ev = tracker.add(fb.tick, fb.applied_seq);
         if (!ev.counted) continue;
+        (void)lock.on_feedback(fb);  // the grid's feedback times; locked: the lead's outcomes
         if (measuring) {
           if (first_tick == 0 || ev.restarted) first_tick = fb.tick;
           last_tick = fb.tick;
         }
         const int64_t one_way = now - fb.server_time_ns;
         if (!measuring) {
-          std::lock_guard lock(sh.warmup_mutex);
-          if (sh.warmup_one_way_us.size() < sh.warmup_one_way_us.capacity())
-            sh.warmup_one_way_us.push_back(static_cast<double>(one_way) * kUs);
           prev_recv = now;
           continue;
         }
@@ -284,11 +251,7 @@ LatencyResult run_latency(const kd::Participant& participant, const LatencyOptio
         lat_us.push_back(static_cast<double>(lat) * kUs);
         res.traces.latency_t.push_back(t);
         res.traces.latency_us.push_back(static_cast<double>(lat) * kUs);
-        GridFit fit;
-        {
-          std::lock_guard lock(sh.fit_mutex);
-          fit = sh.fit;
-        }
+        const client::GridFit fit = lock.fit();
         if (fit.locked) {
           const int64_t d = fit.deadline_at_or_before(fb.server_time_ns);
           wait_us.push_back(static_cast<double>(d - fb.applied_client_time_ns) * kUs);
@@ -310,9 +273,6 @@ LatencyResult run_latency(const kd::Participant& participant, const LatencyOptio
   uint64_t st_received = 0, st_lost = 0;
   bool have_first_status = false;
   kudaku_SimStatus first_status{}, last_status{};
-  PhaseLockConfig plc;
-  plc.nominal_period_ns = P;
-  PhaseLockEstimator est(plc);
   std::thread status_thread([&] {
     (void)set_fifo(opt.priority > 1 ? opt.priority - 1 : opt.priority);
     kudaku_SimStatus s{};
@@ -324,21 +284,9 @@ LatencyResult run_latency(const kd::Participant& participant, const LatencyOptio
         if (sh.measuring_done.load(std::memory_order_acquire)) continue;
         if (s.run_state != kudaku_RUN_STATE_RUNNING && s.run_state != kudaku_RUN_STATE_PAUSED)
           continue;
-        int64_t written = s.server_time_ns;
-        (void)sh.fb_times.get(s.tick, written);
-        const int64_t obs = written - s.wake_lateness_ns - s.step_compute_ns;
+        const client::PhaseLock::Observation obs = lock.on_status(s);
         const bool measuring = sh.measuring.load(std::memory_order_acquire);
-        {
-          std::lock_guard lock(sh.fit_mutex);
-          const bool inlier = est.add(obs);
-          sh.fit = est.fit();
-          if (measuring && !sh.have_start_fit) {
-            sh.fit_at_start = sh.fit;
-            sh.have_start_fit = true;
-          }
-          if (measuring && inlier && est.locked())
-            residual_us.push_back(est.residual(obs) * kUs);
-        }
+        if (measuring && obs.inlier && lock.locked()) residual_us.push_back(obs.residual_ns * kUs);
         if (!measuring) {
           have_tick = true;
           last_tick = s.tick;
@@ -377,10 +325,15 @@ LatencyResult run_latency(const kd::Participant& participant, const LatencyOptio
   const int64_t max_extra_warmup_ns = 5 * client::kNsPerSec;
   int64_t measure_start = 0;  // 0: still warming up
   bool locked_active = false;
-  int64_t lead_ns = opt.lead_us >= 0 ? static_cast<int64_t>(opt.lead_us * 1e3) : 0;
-  res.lead_source = opt.mode == Mode::kFree ? "" : opt.lead_us >= 0 ? "option" : "";
-  int64_t last_target = 0;
+  if (opt.mode == Mode::kLocked)
+    res.lead_source = opt.lead_us >= 0 ? "fixed (--lead-us)"
+                                       : "adaptive from " + std::to_string(lock.lead_ns() / 1000) +
+                                             " us (kudaku_client/phase_lock.hpp)";
   uint64_t locked_skips = 0, free_skips_at_start = 0;
+  client::GridFit fit_at_start;
+  std::vector<double>& lead_t = res.traces.lead_t;
+  std::vector<double>& lead_us = res.traces.lead_us;
+  reserve_all(cap, lead_t, lead_us);
   client::PeriodicSchedule schedule(t_start, P);
   cmd.orientation[0] = 1.0;
   uint64_t seq = seq_base;
@@ -413,29 +366,11 @@ LatencyResult run_latency(const kd::Participant& participant, const LatencyOptio
     if (measure_start != 0 && now >= measure_start + duration_ns) break;
 
     if (opt.mode == Mode::kLocked && !locked_active && now - t_start >= warmup_ns / 2) {
-      bool locked;
-      GridFit fit;
-      {
-        std::lock_guard lock(sh.fit_mutex);
-        locked = sh.fit.locked;
-        fit = sh.fit;
-      }
-      if (locked) {
-        if (opt.lead_us < 0) {
-          std::vector<double> ow;
-          {
-            std::lock_guard lock(sh.warmup_mutex);
-            ow = sh.warmup_one_way_us;
-          }
-          const Distribution d = Distribution::of(ow);
-          lead_ns = std::clamp<int64_t>(static_cast<int64_t>(d.p99 * 1e3), 10'000, P * 9 / 10);
-          res.lead_source = "measured: p99 of the feedback's one-way delay in the warm-up (" +
-                            std::to_string(d.count) + " samples)";
-        }
+      if (lock.locked()) {
         locked_active = true;
-        last_target = 0;
-        spdlog::info("locked to the server's ticks (period {:.1f} ns); lead {:.0f} us",
-                     fit.period_ns, static_cast<double>(lead_ns) * 1e-3);
+        spdlog::info("locked to the server's ticks (period {:.1f} ns); lead {:.0f} us{}",
+                     lock.fit().period_ns, static_cast<double>(lock.lead_ns()) * 1e-3,
+                     opt.lead_us >= 0 ? " (fixed)" : ", adapting");
       } else if (now - t_start > warmup_ns + max_extra_warmup_ns) {
         sh.stop.store(true);
         fb_thread.join();
@@ -453,24 +388,19 @@ LatencyResult run_latency(const kd::Participant& participant, const LatencyOptio
       writer.offered_deadline_missed(odm);  // reset the change counter
       locked_skips = 0;
       free_skips_at_start = schedule.skipped();
+      fit_at_start = lock.fit();
+      lock.reset_stats();
     }
 
     if (locked_active) {
-      GridFit fit;
-      {
-        std::lock_guard lock(sh.fit_mutex);
-        fit = sh.fit;
+      const client::PhaseLock::Slot slot = lock.plan(seq + 1, monotonic_ns());
+      if (measure_start != 0) {
+        locked_skips += slot.skipped;
+        lead_t.push_back(static_cast<double>(slot.send_at_ns - measure_start) * 1e-9);
+        lead_us.push_back(static_cast<double>(lock.lead_ns()) * 1e-3);
       }
-      int64_t target = fit.next_deadline_after(monotonic_ns() + lead_ns);
-      if (last_target != 0 && target <= last_target + P / 2)
-        target = fit.next_deadline_after(last_target + P / 2);
-      if (last_target != 0 && measure_start != 0) {
-        const int64_t gap = std::llround(static_cast<double>(target - last_target) / fit.period_ns);
-        if (gap > 1) locked_skips += static_cast<uint64_t>(gap - 1);
-      }
-      client::sleep_until_ns(target - lead_ns);
-      last_target = target;
-      send(true, target);
+      client::sleep_until_ns(slot.send_at_ns);
+      send(true, slot.deadline_ns);
     } else {
       schedule.wait();
       send(true, 0);
@@ -488,7 +418,16 @@ LatencyResult run_latency(const kd::Participant& participant, const LatencyOptio
   status_thread.join();
   if (!fb_prio_note.empty() && opt.priority > 0 && res.priority_applied) res.priority_note = fb_prio_note;
 
-  res.lead_us = opt.mode == Mode::kLocked ? static_cast<double>(lead_ns) * 1e-3 : 0.0;
+  if (opt.mode == Mode::kLocked) {
+    const client::PhaseLock::Stats ls = lock.stats();
+    res.lead_us = static_cast<double>(lock.lead_ns()) * 1e-3;
+    res.lead_min_us = static_cast<double>(ls.lead_min_ns) * 1e-3;
+    res.lead_max_us = static_cast<double>(ls.lead_max_ns) * 1e-3;
+    res.lead_made = ls.made;
+    res.lead_missed = ls.missed;
+    res.lead_below_bulk = ls.below_bulk;
+    res.lead_adaptive = opt.lead_us < 0;
+  }
   res.warmup_s = measure_start ? static_cast<double>(measure_start - t_start) * 1e-9 : 0.0;
   res.duration_s = measure_start ? static_cast<double>(measure_end - measure_start) * 1e-9 : 0.0;
   res.missed_tick = missed_tick;
@@ -515,23 +454,25 @@ LatencyResult run_latency(const kd::Participant& participant, const LatencyOptio
     res.rejected_commands = last_status.rejected_commands - first_status.rejected_commands;
     res.watchdog_events = last_status.watchdog_events - first_status.watchdog_events;
   }
-  res.locked = est.locked();
-  res.period_est_ns = est.fit().period_ns;
-  res.period_ppm = (est.fit().period_ns / static_cast<double>(P) - 1.0) * 1e6;
-  if (sh.have_start_fit && sh.fit_at_start.locked && est.locked()) {
+  const client::GridFit fit_at_end = lock.fit();
+  const client::PhaseLock::Stats ls = lock.stats();
+  res.locked = fit_at_end.locked;
+  res.period_est_ns = fit_at_end.period_ns;
+  res.period_ppm = (fit_at_end.period_ns / static_cast<double>(P) - 1.0) * 1e6;
+  if (fit_at_start.locked && fit_at_end.locked) {
     // How far the fitted grid moved against a grid of the nominal period through the fitted
     // deadline at the start: 0 for a server on this host's clock at the nominal period, up to
     // the phase estimate's noise.
-    const GridFit& a = sh.fit_at_start;
-    const GridFit& b = est.fit();
+    const client::GridFit& a = fit_at_start;
+    const client::GridFit& b = fit_at_end;
     const double d1 = b.deadline_of(b.nearest_index(measure_end));
     const double d0 = a.anchor_ns;
     const double drift = std::remainder(d1 - d0, static_cast<double>(P));
     res.phase_drift_us = drift * kUs;
   }
   res.phase_residual = Distribution::of(residual_us);
-  res.phase_outliers = est.outliers();
-  res.phase_relocks = est.relocks();
+  res.phase_outliers = ls.grid_outliers;
+  res.phase_relocks = ls.grid_relocks;
   return res;
 }
 

@@ -6,7 +6,7 @@
 #pragma once
 
 #include "latency/feedback_tracker.hpp"
-#include "latency/phase_lock.hpp"
+#include "kudaku_client/phase_lock.hpp"
 
 #include "dds/kudaku_dds.hpp"
 
@@ -20,7 +20,7 @@ namespace kudaku::latency {
 
 enum class Mode {
   kFree,    ///< the device's own 1 ms schedule (clock_nanosleep, absolute), phase unrelated to the server
-  kLocked,  ///< each command sent lead_us before the server's next tick, learned from its stream
+  kLocked,  ///< each command sent a lead before the server's next tick, learned from its streams
 };
 
 const char* mode_name(Mode m) noexcept;
@@ -30,7 +30,8 @@ struct LatencyOptions {
   uint32_t tool_id = 1;
   double duration_s = 10.0;      ///< measured time after the warm-up [s]
   double warmup_s = 1.0;         ///< excluded from every figure [s]
-  double lead_us = -1;           ///< locked: send this long before the tick [us]; < 0: measured
+  double lead_us = -1;           ///< locked: a fixed lead [us]; < 0: adaptive (kudaku_client/phase_lock.hpp)
+  double initial_lead_us = 200;  ///< locked, adaptive: the lead it starts from [us]
   int64_t period_ns = 1'000'000; ///< device period; also the nominal server period
   double late_us = 1000;         ///< feedback older than this on arrival is late [us]
   int priority = 0;              ///< SCHED_FIFO priority of the device and receive threads; 0: none
@@ -57,14 +58,19 @@ struct Distribution {
 struct Traces {
   std::vector<double> latency_t, latency_us;      // per newly applied command
   std::vector<double> status_t, wake_lateness_us, step_compute_us;  // per SimStatus
+  std::vector<double> lead_t, lead_us;  // locked: the centre lead per command sent
 };
 
 struct LatencyResult {
   Mode mode = Mode::kFree;
   double duration_s = 0, warmup_s = 0;  // as measured
   int64_t period_ns = 0;
-  double lead_us = 0;                   // locked: the lead used
-  std::string lead_source;              // "option", "measured: p99 of one-way in warm-up"
+  double lead_us = 0;                   // locked: the lead at the end
+  double lead_min_us = 0, lead_max_us = 0;  // locked: its range over the measurement
+  bool lead_adaptive = false;
+  uint64_t lead_made = 0, lead_missed = 0;  // locked: commands judged at their tick by the lock
+  uint64_t lead_below_bulk = 0;         // outcomes where the lead backed off at the full rate
+  std::string lead_source;              // "fixed (--lead-us)", "adaptive from 200 us (...)"
   int priority = 0;
   bool priority_applied = false;
   std::string priority_note;

@@ -49,8 +49,8 @@ int main(int argc, char** argv) {
   app.add_option("--mode", mode,
                  "free: the device's own 1 ms schedule (clock_nanosleep, absolute deadlines), "
                  "unrelated to the server's phase; locked: learn the server's tick phase from "
-                 "ToolFeedback/SimStatus server_time_ns and send each command --lead-us before "
-                 "the server's next tick")
+                 "SimStatus and send each command a lead before the server's next tick, the "
+                 "lead adapted to the commands' outcomes (or fixed by --lead-us)")
       ->check(CLI::IsMember({"free", "locked"}))
       ->capture_default_str();
   app.add_option("--duration", opt.duration_s, "measured time after the warm-up [s]")
@@ -62,10 +62,14 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   app.add_option("--lead-us", lead_us,
-                 "locked mode: send each command this long before the server's tick deadline "
-                 "[us]; default: the p99 of the feedback's one-way delay measured in the warm-up "
-                 "(clamped to 10 .. 900 us)")
+                 "locked mode: a fixed lead, send each command this long before the server's "
+                 "tick deadline [us]; default: adaptive (docs/latency.md, \"The adaptive lead\")")
       ->check(CLI::Range(0.0, 900.0));
+  app.add_option("--initial-lead-us", opt.initial_lead_us,
+                 "locked mode, adaptive lead: the lead it starts from [us] (kept within 20 .. "
+                 "500 us)")
+      ->check(CLI::Range(0.0, 900.0))
+      ->capture_default_str();
   app.add_option("--tool-id", opt.tool_id, "the tool to drive (BodyTopology.body_id of a tool)")
       ->capture_default_str();
   app.add_option("--late-us", opt.late_us,

@@ -27,6 +27,16 @@ nlohmann::json result_json(const LatencyResult& r) {
   j["period_ns"] = r.period_ns;
   j["lead_us"] = r.mode == Mode::kLocked ? json(r.lead_us) : json(nullptr);
   j["lead_source"] = r.mode == Mode::kLocked ? json(r.lead_source) : json(nullptr);
+  if (r.mode == Mode::kLocked)
+    j["lead"] = {{"adaptive", r.lead_adaptive},
+                 {"final_us", r.lead_us},
+                 {"min_us", r.lead_min_us},
+                 {"max_us", r.lead_max_us},
+                 {"made", r.lead_made},
+                 {"missed", r.lead_missed},
+                 {"below_bulk", r.lead_below_bulk}};
+  else
+    j["lead"] = nullptr;
   j["priority"] = {{"requested", r.priority}, {"applied", r.priority_applied},
                    {"note", r.priority_note}};
   j["interrupted"] = r.interrupted;
@@ -80,6 +90,15 @@ void print_result(std::FILE* out, const LatencyResult& r) {
   std::fprintf(out, "kudaku-latency: mode %s, %.1f s measured after %.1f s warm-up, period %.0f us",
                mode_name(r.mode), r.duration_s, r.warmup_s, static_cast<double>(r.period_ns) * 1e-3);
   if (r.mode == Mode::kLocked) std::fprintf(out, ", lead %.0f us (%s)", r.lead_us, r.lead_source.c_str());
+  if (r.mode == Mode::kLocked)
+    std::fprintf(out,
+                 "\n  lead: %.0f us at the end, %.0f .. %.0f us over the measurement; %" PRIu64
+                 " commands made their tick, %" PRIu64 " missed it (%.2f %%)",
+                 r.lead_us, r.lead_min_us, r.lead_max_us, r.lead_made, r.lead_missed,
+                 r.lead_made + r.lead_missed
+                     ? 100.0 * static_cast<double>(r.lead_missed) /
+                           static_cast<double>(r.lead_made + r.lead_missed)
+                     : 0.0);
   std::fprintf(out, "\n  priority: %s\n",
                r.priority <= 0 ? "SCHED_OTHER"
                : r.priority_applied ? ("SCHED_FIFO " + std::to_string(r.priority)).c_str()

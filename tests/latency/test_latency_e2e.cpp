@@ -131,10 +131,19 @@ void run_mode(const std::string& mode, int domain) {
   EXPECT_TRUE(j["phase_lock"]["locked"].get<bool>());
   EXPECT_NEAR(j["phase_lock"]["period_ns"].get<double>(), 1e6, 1000.0);
   if (mode == "locked") {
-    EXPECT_GE(j["lead_us"].get<double>(), 10.0);
+    // The adaptive lead stays within its clamps, and the lock judged commands at their ticks.
+    const json& lead = j["lead"];
+    EXPECT_TRUE(lead["adaptive"].get<bool>());
+    EXPECT_GE(lead["min_us"].get<double>(), 20.0);
+    EXPECT_LE(lead["max_us"].get<double>(), 500.0);
+    EXPECT_LE(lead["min_us"].get<double>(), j["lead_us"].get<double>());
+    EXPECT_GE(lead["max_us"].get<double>(), j["lead_us"].get<double>());
+    EXPECT_GT(lead["made"].get<uint64_t>() + lead["missed"].get<uint64_t>(), 1000u);
+    EXPECT_LE(lead["made"].get<uint64_t>() + lead["missed"].get<uint64_t>(), sent + 2);
     EXPECT_TRUE(c["missed_tick"].is_number_unsigned());
   } else {
     EXPECT_TRUE(j["lead_us"].is_null());
+    EXPECT_TRUE(j["lead"].is_null());
   }
 
   for (const char* suffix : {"_histogram.png", "_timeline.png"}) {

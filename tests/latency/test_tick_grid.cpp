@@ -1,7 +1,7 @@
 // The phase-lock estimator on synthetic deadline observations: it finds the true period and
 // phase, follows a drifting period, ignores outliers and lost or skipped slots, and locks again
 // when the grid moves.
-#include "latency/phase_lock.hpp"
+#include "kudaku_client/tick_grid.hpp"
 
 #include <gtest/gtest.h>
 
@@ -9,7 +9,7 @@
 #include <cstdint>
 #include <random>
 
-namespace kudaku::latency {
+namespace kudaku::client {
 namespace {
 
 // A server grid: deadline k at t0 + k * period (period may change over time).
@@ -39,11 +39,11 @@ double phase_error(const GridFit& fit, double true_deadline) {
   return d - true_deadline;
 }
 
-TEST(PhaseLock, ConvergesToTheTruePeriodAndPhase) {
+TEST(TickGrid, ConvergesToTheTruePeriodAndPhase) {
   Grid g;
   g.period = 1'000'000.0 + 37.0;  // 37 ppm off the nominal 1 ms
   Noise noise(1);
-  PhaseLockEstimator est;
+  TickGridEstimator est;
   EXPECT_FALSE(est.locked());
   for (int k = 0; k < 3000; ++k)
     est.add(static_cast<int64_t>(std::llround(g.t0 + k * g.period + noise(0.0))));
@@ -57,10 +57,10 @@ TEST(PhaseLock, ConvergesToTheTruePeriodAndPhase) {
   EXPECT_EQ(est.outliers(), 0u);
 }
 
-TEST(PhaseLock, PredictsTheNextDeadline) {
+TEST(TickGrid, PredictsTheNextDeadline) {
   Grid g;
   Noise noise(2);
-  PhaseLockEstimator est;
+  TickGridEstimator est;
   for (int k = 0; k < 1000; ++k)
     est.add(static_cast<int64_t>(std::llround(g.t0 + k * g.period + noise(0.0))));
   ASSERT_TRUE(est.locked());
@@ -75,12 +75,12 @@ TEST(PhaseLock, PredictsTheNextDeadline) {
   EXPECT_EQ(fit.deadline_at_or_before(d), d);
 }
 
-TEST(PhaseLock, IgnoresOutliersLostSamplesAndSkippedSlots) {
+TEST(TickGrid, IgnoresOutliersLostSamplesAndSkippedSlots) {
   Grid g;
   Noise noise(3);
   std::mt19937_64 rng(4);
   std::uniform_real_distribution<double> u(0.0, 1.0);
-  PhaseLockEstimator est;
+  TickGridEstimator est;
   int64_t k = 0;
   for (int i = 0; i < 5000; ++i) {
     k += 1;
@@ -99,10 +99,10 @@ TEST(PhaseLock, IgnoresOutliersLostSamplesAndSkippedSlots) {
   EXPECT_EQ(est.relocks(), 0u);
 }
 
-TEST(PhaseLock, FollowsADriftingPeriod) {
+TEST(TickGrid, FollowsADriftingPeriod) {
   // The period drifts linearly from 1 ms - 100 ppm to 1 ms + 100 ppm over 20 s.
   Noise noise(5);
-  PhaseLockEstimator est;
+  TickGridEstimator est;
   double t = 1'000'000'000.0;
   const int n = 20000;
   double max_err_late = 0;
@@ -123,10 +123,10 @@ TEST(PhaseLock, FollowsADriftingPeriod) {
   EXPECT_EQ(est.relocks(), 0u);
 }
 
-TEST(PhaseLock, LocksAgainWhenTheGridMoves) {
+TEST(TickGrid, LocksAgainWhenTheGridMoves) {
   Grid g;
   Noise noise(6);
-  PhaseLockEstimator est;
+  TickGridEstimator est;
   for (int k = 0; k < 2000; ++k)
     est.add(static_cast<int64_t>(std::llround(g.t0 + k * g.period + noise(0.0))));
   ASSERT_TRUE(est.locked());
@@ -141,10 +141,10 @@ TEST(PhaseLock, LocksAgainWhenTheGridMoves) {
   EXPECT_LT(e, 3000.0);
 }
 
-TEST(PhaseLock, NotLockedBeforeEnoughObservations) {
-  PhaseLockConfig c;
+TEST(TickGrid, NotLockedBeforeEnoughObservations) {
+  TickGridConfig c;
   c.min_samples = 64;
-  PhaseLockEstimator est(c);
+  TickGridEstimator est(c);
   for (int k = 0; k < 63; ++k) est.add(1'000'000'000 + k * 1'000'000);
   EXPECT_FALSE(est.locked());
   est.add(1'000'000'000 + 63 * 1'000'000);
@@ -153,4 +153,4 @@ TEST(PhaseLock, NotLockedBeforeEnoughObservations) {
 }
 
 }  // namespace
-}  // namespace kudaku::latency
+}  // namespace kudaku::client

@@ -1,9 +1,9 @@
-#include "latency/phase_lock.hpp"
+#include "kudaku_client/tick_grid.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-namespace kudaku::latency {
+namespace kudaku::client {
 
 int64_t GridFit::nearest_index(int64_t t_ns) const noexcept {
   return anchor_index + std::llround((static_cast<double>(t_ns) - anchor_ns) / period_ns);
@@ -31,7 +31,7 @@ int64_t GridFit::deadline_at_or_before(int64_t t_ns) const noexcept {
   return std::llround(deadline_of(next_index_after(*this, t_ns) - 1));
 }
 
-PhaseLockEstimator::PhaseLockEstimator(const PhaseLockConfig& config)
+TickGridEstimator::TickGridEstimator(const TickGridConfig& config)
     : config_(config),
       idx_(std::max<std::size_t>(config.window, 4)),
       t_(idx_.size()),
@@ -44,7 +44,7 @@ PhaseLockEstimator::PhaseLockEstimator(const PhaseLockConfig& config)
   fit_.period_ns = static_cast<double>(config_.nominal_period_ns);
 }
 
-void PhaseLockEstimator::restart(int64_t t_ns) noexcept {
+void TickGridEstimator::restart(int64_t t_ns) noexcept {
   fit_.locked = false;
   fit_.period_ns = static_cast<double>(config_.nominal_period_ns);
   fit_.anchor_ns = static_cast<double>(t_ns);
@@ -55,13 +55,13 @@ void PhaseLockEstimator::restart(int64_t t_ns) noexcept {
   consecutive_outliers_ = 0;
 }
 
-double PhaseLockEstimator::residual(int64_t t_ns) const noexcept {
+double TickGridEstimator::residual(int64_t t_ns) const noexcept {
   if (!started_) return 0.0;
   const int64_t j = fit_.nearest_index(t_ns);
   return static_cast<double>(t_ns) - fit_.deadline_of(j);
 }
 
-bool PhaseLockEstimator::add(int64_t t_ns) noexcept {
+bool TickGridEstimator::add(int64_t t_ns) noexcept {
   if (!started_) {
     started_ = true;
     restart(t_ns);
@@ -101,7 +101,7 @@ bool PhaseLockEstimator::add(int64_t t_ns) noexcept {
   return true;
 }
 
-void PhaseLockEstimator::refit() noexcept {
+void TickGridEstimator::refit() noexcept {
   since_fit_ = 0;
   const std::size_t n = count_;
   const std::size_t w = config_.window;
@@ -141,4 +141,4 @@ void PhaseLockEstimator::refit() noexcept {
   ++fits_;
 }
 
-}  // namespace kudaku::latency
+}  // namespace kudaku::client

@@ -1,6 +1,7 @@
-// The phase-lock estimator of kudaku-latency: learns the server's tick grid (deadlines
-// phase + j * period on the shared CLOCK_MONOTONIC) from noisy observations of its deadlines, so
-// a client can send each command to arrive just before the server's next tick.
+// The tick-grid estimator: learns the server's tick grid (deadlines phase + j * period on the
+// shared CLOCK_MONOTONIC) from noisy observations of its deadlines, so a client can send each
+// command to arrive just before the server's next tick. kudaku_client/phase_lock.hpp builds the
+// device's phase lock on it; use that unless you need the grid alone.
 //
 // An observation is a time that is a server deadline plus a small, mostly positive error: the
 // client computes it from ToolFeedback / SimStatus as
@@ -26,9 +27,9 @@
 #include <cstdint>
 #include <vector>
 
-namespace kudaku::latency {
+namespace kudaku::client {
 
-struct PhaseLockConfig {
+struct TickGridConfig {
   int64_t nominal_period_ns = 1'000'000;  ///< the period assumed until the first fit
   std::size_t window = 2048;              ///< observations in the fit (sliding window)
   std::size_t min_samples = 64;           ///< observations before the first fit
@@ -56,16 +57,16 @@ struct GridFit {
   }
 };
 
-class PhaseLockEstimator {
+class TickGridEstimator {
  public:
-  explicit PhaseLockEstimator(const PhaseLockConfig& config = {});
+  explicit TickGridEstimator(const TickGridConfig& config = {});
 
   /// One observation of a deadline [ns] (plus its error). Returns false for an outlier.
   bool add(int64_t t_ns) noexcept;
 
   const GridFit& fit() const noexcept { return fit_; }
   bool locked() const noexcept { return fit_.locked; }
-  const PhaseLockConfig& config() const noexcept { return config_; }
+  const TickGridConfig& config() const noexcept { return config_; }
 
   /// Residual [ns] of `t_ns` against the current grid (observation minus nearest deadline).
   double residual(int64_t t_ns) const noexcept;
@@ -80,7 +81,7 @@ class PhaseLockEstimator {
   void restart(int64_t t_ns) noexcept;
   void refit() noexcept;
 
-  PhaseLockConfig config_;
+  TickGridConfig config_;
   GridFit fit_;
   // Ring buffer of accepted observations: grid index and time.
   std::vector<int64_t> idx_;
@@ -94,4 +95,4 @@ class PhaseLockEstimator {
   uint64_t accepted_ = 0, outliers_ = 0, fits_ = 0, relocks_ = 0;
 };
 
-}  // namespace kudaku::latency
+}  // namespace kudaku::client
