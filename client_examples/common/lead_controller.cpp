@@ -52,10 +52,11 @@ void LeadController::record(int arm_id, bool made) noexcept {
     return;
   }
   arm(arm_id).add(!made, config_.window);
+  if (arm_id > 0) longer_run_ = made ? 0 : longer_run_ + 1;
   if (shorter_.n == 0 || longer_.n == 0) return;
   const double max_backoff = -config_.backoff_gain;
   double g;
-  if (longer_.miss > 0.5) {
+  if (longer_.miss > 0.5 || longer_run_ >= kBelowBulkRun) {
     g = max_backoff;  // below the bulk of the delays: both arms miss, their difference says nothing
     ++below_bulk_;
   } else {

@@ -20,10 +20,12 @@
 //   off (at most backoff_gain * step_ns per outcome);
 // - misses that a longer lead would not have prevented (a stalled receive thread, a server
 //   overrun) hit both arms alike and do not move it: the lead does not run away under load;
-// - when the longer probe misses more than half of its ticks the lead lies below most of the
-//   commands' delays, where both arms miss and the difference says nothing: it backs off at the
-//   full rate until the longer probe makes its tick again. (This assumes that fewer than half of
-//   the commands are lost to delays no lead can cover; if more are, the lead ends at max_ns.)
+// - when the longer probe misses more than half of its ticks (moving ratio), or 8 in a row, the
+//   lead lies below most of the commands' delays, where both arms miss and their difference says
+//   nothing (a sudden slower link, or a start below the delays): it backs off at the full rate
+//   until the longer probe makes its tick again. (This assumes that fewer than half of the
+//   commands are lost to delays no lead can cover; if more are, the lead ends at max_ns. A stall
+//   of the link that holds up 16 commands in a row costs a few microseconds of lead.)
 // Pure and deterministic: no clock, no threads, no allocation. Bounded by counts of outcomes,
 // never by wall time; kudaku_client/phase_lock.hpp feeds it from the feedback stream.
 #pragma once
@@ -36,9 +38,9 @@ struct LeadConfig {
   int64_t initial_ns = 200'000;  ///< the lead before any outcome [ns]
   int64_t min_ns = 20'000;       ///< lower clamp [ns]
   int64_t max_ns = 500'000;      ///< upper clamp [ns] (half a 1 ms period)
-  int64_t probe_ns = 20'000;     ///< each command is sent this much earlier or later [ns]; 0: a fixed lead
+  int64_t probe_ns = 30'000;     ///< each command is sent this much earlier or later [ns]; 0: a fixed lead
   int64_t miss_cost_ns = 1'000'000;  ///< what a missed tick costs in pose age [ns] (one period)
-  double step_ns = 250.0;        ///< the lead's change per outcome at |dJ/dlead| = 1 [ns]
+  double step_ns = 120.0;        ///< the lead's change per outcome at |dJ/dlead| = 1 [ns]
   double backoff_gain = 8.0;     ///< the largest back-off, in steps per outcome
   uint32_t window = 512;         ///< outcomes per arm in the moving miss ratio
 };
@@ -66,7 +68,7 @@ class LeadController {
   double miss_ratio(int arm) const noexcept;
   uint64_t made() const noexcept { return made_; }
   uint64_t missed() const noexcept { return missed_; }
-  /// Outcomes at which the lead was raised because the longer probe missed more than half.
+  /// Outcomes at which the lead backed off at the full rate (the longer probe missing: above).
   uint64_t below_bulk() const noexcept { return below_bulk_; }
   const LeadConfig& config() const noexcept { return config_; }
 
@@ -78,8 +80,11 @@ class LeadController {
   };
   Arm& arm(int a) noexcept { return a < 0 ? shorter_ : longer_; }
 
+  static constexpr uint32_t kBelowBulkRun = 8;  // misses in a row of the longer probe
+
   LeadConfig config_;
   double lead_ns_ = 0;
+  uint32_t longer_run_ = 0;  // the longer probe's current run of misses
   double gradient_ = 0;
   Arm shorter_, longer_;
   uint64_t made_ = 0, missed_ = 0, below_bulk_ = 0;
