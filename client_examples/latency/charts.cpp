@@ -47,6 +47,11 @@ void write_charts(const LatencyResult& r, const std::string& prefix) {
                       .x = r.traces.latency_t,
                       .y = r.traces.latency_us,
                       .style = ch::Style::kPoints});
+  if (!r.traces.lead_t.empty())
+    c.series.push_back({.name = "lead (locked)",
+                        .x = r.traces.lead_t,
+                        .y = r.traces.lead_us,
+                        .style = ch::Style::kStep});
   c.series.push_back({.name = "wake lateness",
                       .x = r.traces.status_t,
                       .y = r.traces.wake_lateness_us,
