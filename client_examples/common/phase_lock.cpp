@@ -72,18 +72,23 @@ PhaseLock::PhaseLock(const PhaseLockConfig& config)
       lead_max_(lead_.lead_ns()) {
   config_.lead = lead_.config();  // as clamped
   feedback_fit_.period_ns = device_fit_.period_ns = static_cast<double>(config_.period_ns);
+  fit_cell_.store(feedback_fit_);  // not locked, the nominal period
   period_.store(static_cast<double>(config_.period_ns), kRelaxed);
 }
 
-bool PhaseLock::locked() const noexcept {
-  GridFit f;
-  return fit_cell_.load(f) ? f.locked : device_fit_.locked;
-}
+bool PhaseLock::locked() const noexcept { return locked_.load(std::memory_order_acquire); }
 
 GridFit PhaseLock::fit() const noexcept {
-  GridFit f;
-  if (!fit_cell_.load(f)) f = device_fit_;
-  return f;
+  // The calling thread's last good snapshot of this lock's fit, for when a write is in progress.
+  thread_local const PhaseLock* owner = nullptr;
+  thread_local GridFit last;
+  if (owner != this) {
+    owner = this;
+    last = GridFit{};
+    last.period_ns = static_cast<double>(config_.period_ns);
+  }
+  (void)fit_cell_.load(last);
+  return last;
 }
 
 PhaseLock::Observation PhaseLock::on_status(const kudaku_SimStatus& s) noexcept {
@@ -105,6 +110,7 @@ PhaseLock::Observation PhaseLock::on_status(const kudaku_SimStatus& s) noexcept 
     published_fits_ = grid_.fits();
     published_locked_ = grid_.locked();
     fit_cell_.store(grid_.fit());
+    locked_.store(grid_.locked(), std::memory_order_release);
     period_.store(grid_.fit().period_ns, kRelaxed);
   }
   outliers_.store(grid_.outliers(), kRelaxed);

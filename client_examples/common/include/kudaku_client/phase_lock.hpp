@@ -89,7 +89,8 @@ class PhaseLock {
 
   /// The current centre lead [ns].
   int64_t lead_ns() const noexcept { return lead_ns_.load(std::memory_order_relaxed); }
-  /// The last fit the device thread or any caller could read.
+  /// A snapshot of the fitted grid (any thread; a snapshot being written gives the calling
+  /// thread's previous one).
   GridFit fit() const noexcept;
 
   struct Stats {
@@ -149,6 +150,7 @@ class PhaseLock {
   int64_t last_deadline_ = 0;
   // Shared
   FitCell fit_cell_;
+  std::atomic<bool> locked_{false};
   std::atomic<int64_t> lead_ns_;
   std::array<Planned, kPlanned> planned_{};
   std::array<FeedbackTime, kFeedbackTimes> fb_times_{};
