@@ -1,7 +1,8 @@
 # tests/latency: kudaku-latency (client_examples/latency) and the device's phase lock
 # (kudaku_client/phase_lock.hpp). Unit tests of the tick-grid estimator, the adaptive lead and the
-# phase lock on simulated clocks and delays, and of the feedback bookkeeping on synthetic streams, and an end-to-end run of the real
-# kudaku-server with kudaku-latency in both modes over config/cyclonedds.xml.
+# phase lock on simulated clocks and delays, and of the feedback bookkeeping on synthetic
+# streams; an end-to-end run of the real kudaku-server with kudaku-latency in both modes over
+# config/cyclonedds.xml.
 # DDS domain ids 40-49 only.
 kudaku_add_test(test_latency test_tick_grid.cpp test_lead_controller.cpp test_phase_lock.cpp
   test_feedback_tracker.cpp)
