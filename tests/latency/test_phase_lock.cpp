@@ -1,156 +1,230 @@
-// The phase-lock estimator on synthetic deadline observations: it finds the true period and
-// phase, follows a drifting period, ignores outliers and lost or skipped slots, and locks again
-// when the grid moves.
-#include "latency/phase_lock.hpp"
+// The device's phase lock against a simulated server and link: a 1 kHz server grid with wake-up
+// lateness and step times, commands that take a random time to arrive (a few of them far too
+// long), lost feedback. Discrete events on a simulated clock with fixed seeds: counts, not wall
+// time. The lock must learn the grid, aim one command at each tick, judge exactly the commands
+// the simulated server judged, and settle its lead near the bulk of the delays.
+#include "kudaku_client/phase_lock.hpp"
 
 #include <gtest/gtest.h>
 
-#include <cmath>
 #include <cstdint>
+#include <map>
+#include <queue>
 #include <random>
+#include <vector>
 
-namespace kudaku::latency {
+namespace kudaku::client {
 namespace {
 
-// A server grid: deadline k at t0 + k * period (period may change over time).
-struct Grid {
-  double t0 = 5'000'000'123.0;
-  double period = 1'000'000.0;
-};
+constexpr int64_t kP = 1'000'000;
+constexpr int64_t kT0 = 10'000'123'457;
 
-// Observation error: a few microseconds, one-sided (what the tick adds before its write).
-struct Noise {
-  explicit Noise(unsigned seed) : rng(seed) {}
+struct Sim {
+  explicit Sim(uint64_t seed, PhaseLockConfig cfg = {}) : rng(seed), lock(cfg) {}
+
   std::mt19937_64 rng;
-  std::exponential_distribution<double> small{1.0 / 4000.0};  // mean 4 us
-  std::uniform_real_distribution<double> u{0.0, 1.0};
-  std::uniform_real_distribution<double> big{200'000.0, 900'000.0};
-  double operator()(double outlier_rate) {
-    double e = small(rng);
-    if (u(rng) < outlier_rate) e += big(rng);  // preempted between the step and the write
-    return e;
+  PhaseLock lock;
+  double u() { return std::uniform_real_distribution<double>(0, 1)(rng); }
+  int64_t exp_ns(double mean_ns) {
+    return static_cast<int64_t>(std::exponential_distribution<double>(1.0 / mean_ns)(rng));
   }
-};
 
-// The distance [ns] between the fitted deadline nearest `t` and the true one.
-double phase_error(const GridFit& fit, double true_deadline) {
-  const auto t = static_cast<int64_t>(std::llround(true_deadline));
-  const double d = fit.deadline_of(fit.nearest_index(t));
-  return d - true_deadline;
-}
-
-TEST(PhaseLock, ConvergesToTheTruePeriodAndPhase) {
-  Grid g;
-  g.period = 1'000'000.0 + 37.0;  // 37 ppm off the nominal 1 ms
-  Noise noise(1);
-  PhaseLockEstimator est;
-  EXPECT_FALSE(est.locked());
-  for (int k = 0; k < 3000; ++k)
-    est.add(static_cast<int64_t>(std::llround(g.t0 + k * g.period + noise(0.0))));
-  ASSERT_TRUE(est.locked());
-  EXPECT_NEAR(est.fit().period_ns, g.period, 5.0);
-  // The phase is a low quantile of one-sided errors: within a few microseconds of the truth,
-  // at or after it.
-  const double e = phase_error(est.fit(), g.t0 + 3000 * g.period);
-  EXPECT_GT(e, -1000.0);
-  EXPECT_LT(e, 3000.0);
-  EXPECT_EQ(est.outliers(), 0u);
-}
-
-TEST(PhaseLock, PredictsTheNextDeadline) {
-  Grid g;
-  Noise noise(2);
-  PhaseLockEstimator est;
-  for (int k = 0; k < 1000; ++k)
-    est.add(static_cast<int64_t>(std::llround(g.t0 + k * g.period + noise(0.0))));
-  ASSERT_TRUE(est.locked());
-  const GridFit& fit = est.fit();
-  // Halfway between deadlines 1500 and 1501: the next one is 1501, the previous 1500.
-  const auto mid = static_cast<int64_t>(g.t0 + 1500.5 * g.period);
-  EXPECT_NEAR(static_cast<double>(fit.next_deadline_after(mid)), g.t0 + 1501 * g.period, 3000.0);
-  EXPECT_NEAR(static_cast<double>(fit.deadline_at_or_before(mid)), g.t0 + 1500 * g.period, 3000.0);
-  // Strictly after: a time equal to a fitted deadline gives the following one.
-  const int64_t d = fit.next_deadline_after(mid);
-  EXPECT_GT(fit.next_deadline_after(d), d);
-  EXPECT_EQ(fit.deadline_at_or_before(d), d);
-}
-
-TEST(PhaseLock, IgnoresOutliersLostSamplesAndSkippedSlots) {
-  Grid g;
-  Noise noise(3);
-  std::mt19937_64 rng(4);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  PhaseLockEstimator est;
-  int64_t k = 0;
-  for (int i = 0; i < 5000; ++i) {
-    k += 1;
-    if (u(rng) < 0.05) k += 1;                   // a lost sample
-    if (u(rng) < 0.005) k += 3;                  // slots skipped after an overrun
-    est.add(static_cast<int64_t>(std::llround(g.t0 + static_cast<double>(k) * g.period + noise(0.05))));
+  // The link: the time a command takes from its sample to the server's reader.
+  double stall_ratio = 0.02;
+  int64_t transit_shift_ns = 0;
+  int64_t transit() {
+    if (u() < stall_ratio) return 300'000 + static_cast<int64_t>(u() * 2'700'000);
+    return transit_shift_ns + 35'000 + exp_ns(8'000);
   }
-  ASSERT_TRUE(est.locked());
-  EXPECT_NEAR(est.fit().period_ns, g.period, 5.0);
-  const double e = phase_error(est.fit(), g.t0 + static_cast<double>(k) * g.period);
-  EXPECT_GT(e, -1000.0);
-  EXPECT_LT(e, 3000.0);
-  // About 5 % outliers, each at least 200 us off: most are gated (those that land within the
-  // gate of the next slot's deadline are not distinguishable, and the quantile ignores them).
-  EXPECT_GT(est.outliers(), 100u);
-  EXPECT_EQ(est.relocks(), 0u);
-}
+  double feedback_loss = 0.03;
 
-TEST(PhaseLock, FollowsADriftingPeriod) {
-  // The period drifts linearly from 1 ms - 100 ppm to 1 ms + 100 ppm over 20 s.
-  Noise noise(5);
-  PhaseLockEstimator est;
-  double t = 1'000'000'000.0;
-  const int n = 20000;
-  double max_err_late = 0;
-  for (int k = 0; k < n; ++k) {
-    const double period = 1'000'000.0 * (1.0 - 1e-4 + 2e-4 * k / n);
-    t += period;
-    est.add(static_cast<int64_t>(std::llround(t + noise(0.01))));
-    if (k > 3000) {
-      ASSERT_TRUE(est.locked());
-      EXPECT_NEAR(est.fit().period_ns, period, 30.0) << k;
-      // The next deadline the fit predicts, against the true one.
-      const double next_true = t + period * (1.0 + 1e-4 * 2.0 / n);
-      const double next_fit = static_cast<double>(est.fit().next_deadline_after(static_cast<int64_t>(t) + 1));
-      max_err_late = std::max(max_err_late, std::abs(next_fit - next_true));
+  // Events in time order: ticks of the server, the device's wake-ups, deliveries to the client.
+  enum class Kind { kTick, kDevice, kFeedback, kStatus, kArrive };
+  struct Event {
+    int64_t t;
+    uint64_t order;
+    Kind kind;
+    int64_t k;  // tick index, or seq for kArrive
+    bool operator>(const Event& o) const { return t != o.t ? t > o.t : order > o.order; }
+  };
+  std::priority_queue<Event, std::vector<Event>, std::greater<>> events;
+  uint64_t order = 0;
+  void at(int64_t t, Kind kind, int64_t k) { events.push({t, order++, kind, k}); }
+
+  // Server state
+  uint64_t latest_seq = 0;  // newest command in the server's reader
+  int64_t latest_time = 0;
+  std::map<int64_t, kudaku_ToolFeedback> fb_of_tick;
+  std::map<int64_t, kudaku_SimStatus> status_of_tick;
+  std::map<uint64_t, int64_t> sample_time;  // seq -> client_time_ns
+  // Device state
+  uint64_t seq = 0;
+  std::map<uint64_t, int64_t> planned_tick;  // seq -> the tick index it aimed at
+  std::vector<double> leads;
+  // Ground truth of the judged commands (feedback of the aimed-at tick delivered).
+  uint64_t truth_made = 0, truth_missed = 0, planned_ticks_twice = 0;
+  std::map<int64_t, uint64_t> seq_of_tick;
+
+  void tick(const Event& e) {
+    const int64_t wake = exp_ns(12'000);
+    const int64_t step = 40'000 + exp_ns(10'000);
+    const int64_t take = e.t + wake + 2'000;
+    // The tick takes the newest command to have arrived by `take`: the take is an event of its
+    // own (index -1 - k), after the arrivals before it.
+    kudaku_ToolFeedback fb{};
+    fb.tool_id = 1;
+    fb.tick = static_cast<uint64_t>(e.k) + 1;
+    fb.server_time_ns = take + step + 3'000;
+    kudaku_SimStatus st{};
+    st.tick = fb.tick;
+    st.run_state = kudaku_RUN_STATE_RUNNING;
+    st.wake_lateness_ns = wake;
+    st.step_compute_ns = step;
+    st.server_time_ns = fb.server_time_ns + 2'000;
+    fb_of_tick[e.k] = fb;
+    status_of_tick[e.k] = st;
+    at(take, Kind::kTick, -1 - e.k);
+  }
+
+  void take(int64_t k) {
+    kudaku_ToolFeedback& fb = fb_of_tick[k];
+    fb.applied_seq = latest_seq;
+    fb.applied_client_time_ns = latest_seq ? sample_time[latest_seq] : 0;
+    const bool delivered = u() >= feedback_loss;
+    if (delivered) at(fb.server_time_ns + 40'000 + exp_ns(10'000), Kind::kFeedback, k);
+    at(status_of_tick[k].server_time_ns + 40'000 + exp_ns(10'000), Kind::kStatus, k);
+    const auto it = seq_of_tick.find(k);
+    if (delivered && it != seq_of_tick.end()) (fb.applied_seq >= it->second ? truth_made : truth_missed)++;
+  }
+
+  void device(const Event& e) {
+    const int64_t now = e.t;
+    if (!lock.locked()) {  // a free 1 ms schedule until locked
+      send(now);
+      at(now + kP, Kind::kDevice, 0);
+      return;
+    }
+    const PhaseLock::Slot s = lock.plan(seq + 1, now);
+    const int64_t k = (s.deadline_ns - kT0 + kP / 2) / kP;
+    if (seq_of_tick.count(k)) ++planned_ticks_twice;
+    seq_of_tick[k] = seq + 1;
+    leads.push_back(static_cast<double>(lock.lead_ns()));
+    at(s.send_at_ns + exp_ns(8'000), Kind::kDevice, 1);  // wakes a little late
+  }
+
+  void send(int64_t now) {
+    ++seq;
+    sample_time[seq] = now;
+    at(now + transit(), Kind::kArrive, static_cast<int64_t>(seq));
+  }
+
+  void feedback(const Event& e) { lock.on_feedback(fb_of_tick.at(e.k)); }
+
+  // Runs the simulation on to the deadline of tick `end`. The device's events: kind 0 plans (or,
+  // not locked yet, sends on a free schedule), kind 1 is the wake-up to sample and send, after
+  // which it plans the next command.
+  void advance(int64_t end) {
+    if (next_tick == 0) at(kT0 - 300'000, Kind::kDevice, 0);
+    for (; next_tick < end; ++next_tick) at(kT0 + next_tick * kP, Kind::kTick, next_tick);
+    while (!events.empty() && events.top().t <= kT0 + end * kP) {
+      const Event e = events.top();
+      events.pop();
+      switch (e.kind) {
+        case Kind::kTick:
+          if (e.k >= 0) tick(e); else take(-1 - e.k);
+          break;
+        case Kind::kDevice:
+          if (e.k == 1) send(e.t);
+          device(Event{e.t + 5'000, 0, Kind::kDevice, 0});  // the next plan, after the write
+          break;
+        case Kind::kArrive:
+          if (static_cast<uint64_t>(e.k) > latest_seq) latest_seq = static_cast<uint64_t>(e.k);
+          break;
+        case Kind::kFeedback: feedback(e); break;
+        case Kind::kStatus: lock.on_status(status_of_tick.at(e.k)); break;
+      }
     }
   }
-  EXPECT_LT(max_err_late, 15'000.0);  // within 15 us all the time
-  EXPECT_EQ(est.relocks(), 0u);
+  int64_t next_tick = 0;
+};
+
+double mean_of_last(const std::vector<double>& v, std::size_t n) {
+  double sum = 0;
+  for (std::size_t i = v.size() - n; i < v.size(); ++i) sum += v[i];
+  return sum / static_cast<double>(n);
 }
 
-TEST(PhaseLock, LocksAgainWhenTheGridMoves) {
-  Grid g;
-  Noise noise(6);
-  PhaseLockEstimator est;
-  for (int k = 0; k < 2000; ++k)
-    est.add(static_cast<int64_t>(std::llround(g.t0 + k * g.period + noise(0.0))));
-  ASSERT_TRUE(est.locked());
-  // A restarted server: the same period, the phase 400 us later.
-  const double t1 = g.t0 + 2000 * g.period + 400'000.0;
-  for (int k = 0; k < 3000; ++k)
-    est.add(static_cast<int64_t>(std::llround(t1 + k * g.period + noise(0.0))));
-  EXPECT_EQ(est.relocks(), 1u);
-  ASSERT_TRUE(est.locked());
-  const double e = phase_error(est.fit(), t1 + 3000 * g.period);
-  EXPECT_GT(e, -1000.0);
-  EXPECT_LT(e, 3000.0);
+TEST(PhaseLock, LocksAimsOneCommandPerTickAndJudgesThemAsTheServerDid) {
+  Sim s(1);
+  s.advance(20'000);
+  ASSERT_TRUE(s.lock.locked());
+  EXPECT_NEAR(s.lock.fit().period_ns, static_cast<double>(kP), 5.0);
+  EXPECT_EQ(s.planned_ticks_twice, 0u);
+  const PhaseLock::Stats st = s.lock.stats();
+  EXPECT_GT(st.planned, 19'000u);
+  // Exactly the commands whose tick's feedback arrived, judged as the server applied them.
+  EXPECT_EQ(st.made, s.truth_made);
+  EXPECT_EQ(st.missed, s.truth_missed);
+  EXPECT_GT(st.made + st.missed, st.planned * 9 / 10);
+  EXPECT_LT(st.made + st.missed, st.planned);  // 3 % of the feedback was lost
 }
 
-TEST(PhaseLock, NotLockedBeforeEnoughObservations) {
-  PhaseLockConfig c;
-  c.min_samples = 64;
-  PhaseLockEstimator est(c);
-  for (int k = 0; k < 63; ++k) est.add(1'000'000'000 + k * 1'000'000);
-  EXPECT_FALSE(est.locked());
-  est.add(1'000'000'000 + 63 * 1'000'000);
-  EXPECT_TRUE(est.locked());
-  EXPECT_DOUBLE_EQ(est.fit().period_ns, 1'000'000.0);
+TEST(PhaseLock, SettlesItsLeadJustAboveTheBulkOfTheDelays) {
+  Sim s(2);
+  s.advance(20'000);
+  // The bulk: 35 us + ~8 us transit, ~8 us late device wake-up, minus ~12 us server wake-up.
+  const double settled = mean_of_last(s.leads, 5'000);
+  EXPECT_GT(settled, 30'000.0);
+  EXPECT_LT(settled, 130'000.0);
+  const PhaseLock::Stats st = s.lock.stats();
+  const double miss = static_cast<double>(st.missed) / static_cast<double>(st.made + st.missed);
+  EXPECT_GT(miss, 0.02);  // the stalls are there
+  EXPECT_LT(miss, 0.15);
+  EXPECT_GE(st.lead_min_ns, 20'000);
+  EXPECT_LE(st.lead_max_ns, 500'000);
+}
+
+TEST(PhaseLock, BacksOffWhenTheLinkSlowsDown) {
+  Sim s(3);
+  s.advance(10'000);
+  const int64_t before = s.lock.lead_ns();
+  s.transit_shift_ns = 200'000;
+  // The same simulation for another 10 s on the slower link.
+  const std::size_t n0 = s.leads.size();
+  s.advance(20'000);
+  ASSERT_GT(s.leads.size(), n0 + 5'000);
+  EXPECT_GT(s.leads[n0 + 1'000], static_cast<double>(before) + 150'000.0);
+  const double settled = mean_of_last(s.leads, 3'000);
+  EXPECT_GT(settled, 200'000.0);
+  EXPECT_LT(settled, 340'000.0);
+}
+
+TEST(PhaseLock, AFixedLeadIsKeptAndStillCounted) {
+  Sim s(4, PhaseLockConfig::fixed(150'000));
+  s.advance(5'000);
+  const PhaseLock::Stats st = s.lock.stats();
+  EXPECT_EQ(st.lead_min_ns, 150'000);
+  EXPECT_EQ(st.lead_max_ns, 150'000);
+  EXPECT_EQ(st.made, s.truth_made);
+  EXPECT_EQ(st.missed, s.truth_missed);
+  EXPECT_GT(st.made, 4'000u);
+}
+
+TEST(PhaseLock, NotLockedWithoutAStatusStream) {
+  PhaseLock lock;
+  EXPECT_FALSE(lock.locked());
+  kudaku_ToolFeedback fb{};
+  fb.tick = 5;
+  fb.applied_seq = 3;
+  fb.server_time_ns = kT0;
+  EXPECT_EQ(lock.on_feedback(fb), 0);
+  const PhaseLock::Slot slot = lock.plan(1, kT0);
+  EXPECT_EQ(slot.send_at_ns, kT0);  // not locked: now
+  EXPECT_EQ(lock.stats().planned, 0u);
+  kudaku_SimStatus st{};
+  st.run_state = kudaku_RUN_STATE_LOADING;
+  EXPECT_FALSE(lock.on_status(st).used);  // a loading server's status says nothing
 }
 
 }  // namespace
-}  // namespace kudaku::latency
+}  // namespace kudaku::client
