@@ -6,6 +6,8 @@ find_package(spdlog REQUIRED)
 add_subdirectory(common)
 # The derived scene channels in Foxglove's schemas (kudaku-record, kudaku-bridge).
 add_subdirectory(foxglove)
+# The closed-loop hand and device model (kudaku-tool --hand, tools/haptics).
+add_subdirectory(hand)
 add_subdirectory(tool)
 add_subdirectory(recorder)
 # Live topics and the derived scene channels for Foxglove (websocketpp + asio).

@@ -1,0 +1,23 @@
+# The demo scene (scripts/demo.sh, docs/haptics.md): a firm, brittle block clamped to the table by
+# its bottom layer, and the haptic tool 3 mm above it. Pressed a few millimetres it dents, cracks
+# and breaks, and the force the device renders drops when it does.
+name: demo
+dt: 0.001
+duration: 10.0
+floor: {enabled: true, height: 0.0}
+materials:
+  brittle: {mass: 1.0e-3, k1: 800, k2: 8, gamma: 0.1, yield_ratio: 1.01, break_ratio: 1.02}
+  stylus: {mass: 1.0e-3, k1: 5000, k2: 500, gamma: 0.1, yield_ratio: 1.5, break_ratio: 2.0}
+bodies:
+  - name: block
+    material: brittle
+    spacing: 0.01
+    shape: {box: {masses: [6, 6, 4]}}
+    position: [0, 0, 0.0081650]
+    drive: {hold: handle, handle_fraction: 0.25}
+  - name: tool
+    material: stylus
+    spacing: 0.01
+    shape: {capsule: {radius: 0.01, length: 0.04}}
+    position: [0.0021, -0.0013, 0.062]
+    tool: {handle_fraction: 0.3, stiffness: 300, damping: 1.0}
