@@ -47,6 +47,20 @@ std::vector<double> depth_below_first_contact_m(const Trace& trace) {
   return d;
 }
 
+Trace first_contact_episode(const Trace& trace) {
+  std::size_t first = trace.size();
+  for (std::size_t i = 0; i < trace.size(); ++i)
+    if (trace[i].contacts > 0) {
+      first = i;
+      break;
+    }
+  if (first == trace.size()) return {};
+  const double z0 = trace[first].position_m.z;
+  std::size_t end = first + 1;
+  while (end < trace.size() && trace[end].position_m.z <= z0) ++end;
+  return Trace(trace.begin() + static_cast<std::ptrdiff_t>(first), trace.begin() + static_cast<std::ptrdiff_t>(end));
+}
+
 TraceFigures figures(const Trace& trace, std::size_t window) {
   TraceFigures out;
   if (trace.empty()) return out;

@@ -34,6 +34,10 @@ void write_csv(const Trace& trace, const std::string& path);
 /// the first contact); the axis of force-depth curves.
 std::vector<double> depth_below_first_contact_m(const Trace& trace);
 
+/// The rows of the first contact episode: from the first tick with contact until the handle is
+/// back above the height of that first contact (or the end). Empty without contact.
+Trace first_contact_episode(const Trace& trace);
+
 /// What happened in a trace: the peak force and the largest fall of |F| within `window_ticks`
 /// after a tick (a fracture felt as a drop), and the energy figures.
 struct TraceFigures {

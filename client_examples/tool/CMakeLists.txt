@@ -8,7 +8,7 @@ add_library(kudaku_tool_lib STATIC
   tool_client.cpp)
 # Headers as "tool/<name>.hpp".
 target_include_directories(kudaku_tool_lib PUBLIC ${PROJECT_SOURCE_DIR}/client_examples)
-target_link_libraries(kudaku_tool_lib PUBLIC kudaku_client_common kudaku_dds kudaku_idl
+target_link_libraries(kudaku_tool_lib PUBLIC kudaku_client_common kudaku_dds kudaku_idl kudaku_hand
                       nlohmann_json::nlohmann_json PRIVATE spdlog::spdlog)
 find_package(Threads REQUIRED)
 target_link_libraries(kudaku_tool_lib PUBLIC Threads::Threads)

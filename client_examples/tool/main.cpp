@@ -5,6 +5,8 @@
 #include "tool/summary.hpp"
 #include "tool/tool_client.hpp"
 
+#include "hand/hand_model.hpp"
+
 #include "kudaku_client/dds_options.hpp"
 #include "kudaku_client/output.hpp"
 #include "kudaku_client/signals.hpp"
@@ -106,6 +108,28 @@ int main(int argc, char** argv) {
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))
       ->capture_default_str();
+  std::string hand_grip, hand_device = "touch";
+  double device_mass = 0;
+  app.add_option("--hand", hand_grip,
+                 "close the loop with a hand model (docs/haptics.md): the motion is where the hand "
+                 "means to go, a grip (relaxed or stiff spring-damper) pulls the device's handle "
+                 "there, the rendered force pushes it back, and the handle's pose is sent")
+      ->check(CLI::IsMember(kudaku::hand::builtin_grip_names()));
+  app.add_option("--hand-device", hand_device,
+                 "--hand: the device whose effective mass the handle has (touch, omni, falcon, "
+                 "omega); match the server's --device")
+      ->check(CLI::IsMember({"touch", "omni", "falcon", "omega"}))
+      ->capture_default_str();
+  app.add_option("--device-mass", device_mass, "--hand: the handle's mass [kg] instead of the device's")
+      ->check(CLI::Range(1e-4, 100.0));
+  app.add_option("--trace", topt.trace_csv,
+                 "write the run tick by tick as CSV (pose, aim, force, energy, contacts, breaks)");
+  app.add_option("--plot", topt.trace_plot, "draw the run over time as a PNG");
+  app.add_option("--force-depth", topt.force_depth_plot,
+                 "draw |F| against the depth below the first contact (the first contact episode) "
+                 "as a PNG");
+  app.add_flag("!--no-bodies", topt.watch_bodies,
+               "do not read kudaku/BodyState (no yield / crack / fragment events)");
   client::add_dds_options(app, dds_opt);
 
   auto add_vec = [](CLI::App* sub, const std::string& name, Arr3& a, const std::string& what) {
@@ -201,6 +225,12 @@ int main(int argc, char** argv) {
   topt.duration_s = duration > 0 ? duration : tool::kForever;
   topt.disengage_after_s = disengage_after > 0 ? disengage_after : tool::kForever;
   topt.engaged = !no_engage;
+  if (!hand_grip.empty()) {
+    kudaku::hand::HandParams hp;
+    hp.grip = *kudaku::hand::builtin_grip(hand_grip);
+    hp.device_mass_kg = device_mass > 0 ? device_mass : *kudaku::hand::device_mass_kg(hand_device);
+    topt.hand = hp;
+  }
   const Quat q{orientation[0], orientation[1], orientation[2], orientation[3]};
 
   std::unique_ptr<tool::PoseSource> source;
@@ -266,6 +296,9 @@ int main(int argc, char** argv) {
   } catch (const tool::NoServerError& e) {
     spdlog::error("{}", e.what());
     return kExitNoServer;
+  } catch (const std::invalid_argument& e) {
+    spdlog::error("{}", e.what());
+    return kExitUsage;
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());
     return kExitDds;

@@ -119,6 +119,26 @@ nlohmann::json summary_json(const RunSummary& s) {
                      {"p50", us(l.percentile_ns(50))}, {"p99", us(l.percentile_ns(99))},
                      {"max", us(l.max_ns())},        {"mean", l.mean_ns() * 1e-3}};
   j["flags"] = {{"counts", flags}, {"seen", seen}};
+  if (s.bodies.seen) {
+    j["bodies"] = {{"count", s.bodies.bodies},   {"springs_yielded", s.bodies.yielded},
+                   {"springs_broken", s.bodies.broken}, {"fragments", s.bodies.fragments}};
+  }
+  if (s.hand.on) {
+    const HandSummary& h = s.hand;
+    j["hand"] = {{"grip", h.grip},
+                 {"moving_mass_kg", h.moving_mass_kg},
+                 {"energy_delivered_J", h.energy_delivered_j},
+                 {"energy_in_J", h.energy_in_j},
+                 {"peak_force_N", h.peak_force_n},
+                 {"largest_drop_20ms_N", h.largest_drop_n},
+                 {"largest_drop_20ms_share", h.largest_drop_share},
+                 {"largest_drop_t_s", h.largest_drop_t_s},
+                 {"trace_rows", h.trace_rows},
+                 {"trace_truncated", h.trace_truncated},
+                 {"csv", h.csv},
+                 {"plot", h.plot},
+                 {"force_depth_plot", h.force_depth_plot}};
+  }
   if (s.stdin_mode) {
     const StdinCounters& c = s.stdin_counters;
     j["stdin"] = {{"lines", c.lines},           {"poses", c.poses},
@@ -172,6 +192,29 @@ void print_summary(std::FILE* out, const RunSummary& s) {
                  static_cast<unsigned long long>(c.renormalized),
                  static_cast<unsigned long long>(c.stale_ticks),
                  static_cast<unsigned long long>(c.underruns));
+  }
+  if (s.bodies.seen)
+    std::fprintf(out, "  bodies touched: %llu springs yielded, %llu broken, %llu fragments\n",
+                 static_cast<unsigned long long>(s.bodies.yielded),
+                 static_cast<unsigned long long>(s.bodies.broken),
+                 static_cast<unsigned long long>(s.bodies.fragments));
+  if (s.hand.on) {
+    const HandSummary& h = s.hand;
+    std::fprintf(out,
+                 "  hand (%s grip, %.0f g moving): energy delivered to the hand %.3f mJ (put in "
+                 "%.3f mJ); peak |F| %.3f N; largest drop within 20 ms %.3f N (%.0f %%) at %.3f s\n",
+                 h.grip.c_str(), h.moving_mass_kg * 1e3, h.energy_delivered_j * 1e3,
+                 h.energy_in_j * 1e3, h.peak_force_n, h.largest_drop_n, 100 * h.largest_drop_share,
+                 h.largest_drop_t_s);
+  }
+  if (!s.hand.csv.empty() || !s.hand.plot.empty() || !s.hand.force_depth_plot.empty()) {
+    std::fprintf(out, "  trace: %llu ticks%s", static_cast<unsigned long long>(s.hand.trace_rows),
+                 s.hand.trace_truncated ? " (truncated)" : "");
+    if (!s.hand.csv.empty()) std::fprintf(out, ", CSV %s", s.hand.csv.c_str());
+    if (!s.hand.plot.empty()) std::fprintf(out, ", plot %s", s.hand.plot.c_str());
+    std::fprintf(out, "\n");
+    if (!s.hand.force_depth_plot.empty())
+      std::fprintf(out, "  force against depth: %s\n", s.hand.force_depth_plot.c_str());
   }
 }
 

@@ -116,6 +116,31 @@ struct StdinCounters {
   uint64_t underruns = 0;      // paced mode: ticks with no queued line (last pose repeated)
 };
 
+/// What the tool did to the bodies it touched (from kudaku/BodyState of the other bodies).
+struct BodyCounters {
+  bool seen = false;           // a BodyState of another body arrived
+  uint64_t yielded = 0;        // springs that carry a plastic set (largest count seen)
+  uint64_t broken = 0;         // springs broken
+  uint64_t fragments = 0;      // connected pieces of those bodies (sum over the bodies)
+  uint64_t bodies = 0;
+};
+
+/// --hand: the closed-loop hand model's figures (docs/haptics.md).
+struct HandSummary {
+  bool on = false;
+  std::string grip;
+  double moving_mass_kg = 0;            // device + hand
+  double energy_delivered_j = 0;        // integral of F . v over the handle's motion
+  double energy_in_j = 0;               // its positive part per period
+  double peak_force_n = 0;
+  double largest_drop_share = 0;        // the largest fall of |F| within 20 ms, as a share
+  double largest_drop_n = 0;
+  double largest_drop_t_s = 0;
+  uint64_t trace_rows = 0;
+  bool trace_truncated = false;
+  std::string csv, plot, force_depth_plot;  // files written ("" none)
+};
+
 struct RunSummary {
   uint32_t tool_id = 0;
   std::string motion;          // the motion's describe()
@@ -127,6 +152,8 @@ struct RunSummary {
   uint64_t feedback_deadline_missed = 0;  // requested_deadline_missed on the feedback reader
   bool stdin_mode = false;
   StdinCounters stdin_counters;
+  BodyCounters bodies;
+  HandSummary hand;
 };
 
 /// Wall time [s] from the first to the last command.

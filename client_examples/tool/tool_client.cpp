@@ -4,11 +4,14 @@
 #include "kudaku_client/ownership.hpp"
 #include "kudaku_client/signals.hpp"
 
+#include "hand/trace.hpp"
+
 #include <atomic>
 #include <cmath>
 #include <condition_variable>
 #include <csignal>
 #include <cstring>
+#include <map>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -30,12 +33,71 @@ struct Live {
   bool ours = false;  // the newest feedback names this writer as the tool's owner
   const char* phase = "";
   double t = 0;
+  // The rendered force of the newest feedback that is ours, and when it arrived (the hand model).
+  Vec3 render_force{};
+  int64_t render_ns = 0;
+  // The bodies touched (BodyState of every body but the tool) and the events for the status.
+  BodyCounters bodies;
+  uint32_t last_contacts = 0;
+  std::vector<std::string> events;  // printed above the status line, then cleared
+  std::string last_event;
 };
+
+// Per body: yielded and broken springs and fragments of its newest BodyState.
+struct BodyCount {
+  uint64_t yielded = 0, broken = 0, fragments = 0;
+};
+
+// Adds an event line "t  what" (the status thread prints it above the status line).
+void add_event(Live& live, const std::string& what) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "t %7.2f s  %s", live.t, what.c_str());
+  live.events.emplace_back(buf);
+  live.last_event = what;
+}
+
+// The feedback's contact and the bodies' counts against the previous ones: contact, yield,
+// crack (the first broken springs), more breaks, new fragments.
+void update_bodies(Live& live, const std::map<uint32_t, BodyCount>& per_body) {
+  BodyCounters now;
+  now.seen = true;
+  for (const auto& [id, c] : per_body) {
+    now.yielded += c.yielded;
+    now.broken += c.broken;
+    now.fragments += c.fragments;
+    ++now.bodies;
+  }
+  const BodyCounters& was = live.bodies;
+  if (was.seen) {
+    if (now.yielded > was.yielded && was.yielded == 0)
+      add_event(live, "dent: " + std::to_string(now.yielded) + " springs yielded");
+    if (now.broken > was.broken && was.broken == 0)
+      add_event(live, "crack: " + std::to_string(now.broken) + " springs broken");
+    else if (now.broken >= was.broken + 10)
+      add_event(live, "cracking: " + std::to_string(now.broken) + " springs broken");
+    if (now.fragments > was.fragments)
+      add_event(live, "broken: " + std::to_string(now.fragments) + " pieces (" +
+                          std::to_string(now.broken) + " springs broken)");
+  }
+  now.yielded = std::max(now.yielded, was.yielded);
+  live.bodies = now;
+}
+
+// What a driver renders (docs/devices.md, "When the feedback is missing"): the newest force for
+// 5 ms, then fading to zero over 20 ms.
+Vec3 safe_force(const Live& live, int64_t now_ns) {
+  if (live.render_ns == 0) return {};
+  const double age_s = static_cast<double>(now_ns - live.render_ns) * 1e-9;
+  constexpr double kHold = 0.005, kRamp = 0.020;
+  if (age_s <= kHold) return live.render_force;
+  if (age_s <= kHold + kRamp) return (1.0 - (age_s - kHold) / kRamp) * live.render_force;
+  return {};
+}
 
 void draw_status(std::FILE* out, Live& live, uint64_t& last_count, int64_t& last_ns,
                  uint32_t tool_id) {
   const int64_t now = monotonic_ns();
-  char line[320];
+  char line[480];
   {
     std::lock_guard lock(live.mutex);
     const FeedbackStats& f = live.feedback;
@@ -61,6 +123,16 @@ void draw_status(std::FILE* out, Live& live, uint64_t& last_count, int64_t& last
                     static_cast<double>(f.last_latency_ns()) * 1e-3, live.ours ? "" : "  [not owner]",
                     fb.flags ? "  " : "", flag_string(fb.flags).c_str());
     }
+    if (live.bodies.seen) {
+      const auto len = std::strlen(line);
+      std::snprintf(line + len, sizeof line - len, "  | yielded %llu broken %llu pieces %llu%s%s",
+                    static_cast<unsigned long long>(live.bodies.yielded),
+                    static_cast<unsigned long long>(live.bodies.broken),
+                    static_cast<unsigned long long>(live.bodies.fragments),
+                    live.last_event.empty() ? "" : "  ", live.last_event.c_str());
+    }
+    for (const std::string& e : live.events) std::fprintf(out, "\r\033[K%s\n", e.c_str());
+    live.events.clear();
   }
   std::fprintf(out, "\r%s\033[K", line);
   std::fflush(out);
@@ -97,20 +169,55 @@ RunSummary run_tool(const kd::Participant& participant, const ToolOptions& opt,
   std::atomic<uint64_t> last_sent_seq{0};
   std::atomic<bool> stop_threads{false};
 
+  // BodyState of the other bodies (yield, breaks, fragments for the status line and summary).
+  std::optional<kd::Topic<kudaku_BodyState>> state_topic;
+  std::optional<kd::Reader<kudaku_BodyState>> state_reader;
+  if (opt.watch_bodies) {
+    state_topic.emplace(participant);
+    state_reader.emplace(*state_topic, 256);
+  }
+
   std::thread receiver([&] {
+    std::map<uint32_t, BodyCount> per_body;
     while (!stop_threads.load()) {
       if (reader.wait(DDS_MSECS(50)) < 0) break;
-      if (reader.take_latest_per_key() <= 0) continue;
+      bool bodies_changed = false;
+      if (state_reader && state_reader->take_latest_per_key() > 0) {
+        for (const kudaku_BodyState& b : state_reader->latest()) {
+          if (b.body_id == opt.tool_id) continue;
+          BodyCount c;
+          for (uint32_t i = 0; i < b.spring_state._length; ++i) {
+            if (b.spring_state._buffer[i] == kudaku_SPRING_YIELDED) ++c.yielded;
+            if (b.spring_state._buffer[i] == kudaku_SPRING_BROKEN) ++c.broken;
+          }
+          c.fragments = b.fragment_count;
+          per_body[b.body_id] = c;
+          bodies_changed = true;
+        }
+      }
+      if (reader.take_latest_per_key() <= 0) {
+        if (bodies_changed) {
+          std::lock_guard lock(live.mutex);
+          update_bodies(live, per_body);
+        }
+        continue;
+      }
       const int64_t now = monotonic_ns();  // after the take: never before the sample arrived
       dds_requested_deadline_missed_status_t dm{};
       reader.requested_deadline_missed(dm);
       std::lock_guard lock(live.mutex);
       live.deadline_missed += dm.total_count_change;
+      if (bodies_changed) update_bodies(live, per_body);
       for (const kudaku_ToolFeedback& fb : reader.latest()) {
         if (fb.tool_id != opt.tool_id) continue;
         const bool ours = client::owns(fb, my_guid);
         live.feedback.add(fb, now, last_sent_seq.load(), ours);
         live.ours = ours;
+        const uint32_t contacts = ours ? fb.contact_count : 0;
+        if (contacts > 0 && live.last_contacts == 0) add_event(live, "contact");
+        live.last_contacts = contacts;
+        live.render_force = ours ? Vec3{fb.force[0], fb.force[1], fb.force[2]} : Vec3{};
+        live.render_ns = now;
       }
     }
   });
@@ -160,6 +267,28 @@ RunSummary run_tool(const kd::Participant& participant, const ToolOptions& opt,
   };
 
   const auto period_ns = static_cast<int64_t>(std::llround(1e9 / opt.rate_hz));
+  const double period_s = static_cast<double>(period_ns) * 1e-9;
+  // The hand model starts at rest where the motion starts.
+  std::optional<hand::HandModel> hand_model;
+  if (opt.hand) {
+    const SourceSample s0 = source.next(0.0, monotonic_ns());
+    if (source.is_stdin() || !s0.valid)
+      throw std::invalid_argument("--hand needs a scripted motion (poke, press, circle, sweep, hold), not stdin");
+    hand_model.emplace(*opt.hand, s0.position);
+  }
+  const bool record_trace =
+      hand_model || !opt.trace_csv.empty() || !opt.trace_plot.empty() || !opt.force_depth_plot.empty();
+  hand::Trace trace;
+  hand::TraceRow trace_row;
+  bool trace_truncated = false;
+  if (record_trace) trace.reserve(std::min<std::size_t>(opt.max_trace_rows, 120000));
+  auto record = [&](const hand::TraceRow& row) {
+    if (trace.size() < opt.max_trace_rows) {
+      trace.push_back(row);
+    } else {
+      trace_truncated = true;
+    }
+  };
   const int64_t t0 = monotonic_ns();
   client::PeriodicSchedule schedule(t0, period_ns);
   std::string end_reason;
@@ -179,7 +308,53 @@ RunSummary run_tool(const kd::Participant& participant, const ToolOptions& opt,
       end_reason = "duration reached";
       break;
     }
-    const SourceSample s = source.next(t, now);
+    SourceSample s = source.next(t, now);
+    if (hand_model && s.valid) {
+      // The handle's pose now is what the device reports; then the force the driver renders
+      // acts on it over the coming period, the hand pulling toward the script's next pose.
+      const Vec3 aim = s.position;
+      s.position = hand_model->position_m();
+      Vec3 f{};
+      {
+        std::lock_guard lock(live.mutex);
+        f = s.engaged && opt.engaged && t < opt.disengage_after_s ? safe_force(live, now) : Vec3{};
+        trace_row.contacts = live.last_contacts;
+        trace_row.flags = live.feedback.received() ? live.feedback.last().flags : 0;
+        if (live.bodies.seen) {
+          trace_row.yielded = static_cast<int64_t>(live.bodies.yielded);
+          trace_row.broken = static_cast<int64_t>(live.bodies.broken);
+          trace_row.fragments = static_cast<int64_t>(live.bodies.fragments);
+        }
+      }
+      trace_row.t_s = t;
+      trace_row.reference_m = aim;
+      trace_row.position_m = s.position;
+      trace_row.velocity_m_per_s = hand_model->velocity_m_per_s();
+      trace_row.force_n = f;
+      trace_row.energy_j = hand_model->energy_delivered_j();
+      const SourceSample next_aim = source.next(t + period_s, now + period_ns);
+      hand_model->step(next_aim.valid ? next_aim.position : aim, f, period_s);
+      record(trace_row);
+    } else if (s.valid && record_trace) {
+      std::lock_guard lock(live.mutex);
+      trace_row.t_s = t;
+      trace_row.reference_m = s.position;
+      trace_row.position_m = s.position;
+      trace_row.force_n = live.ours ? live.render_force : Vec3{};
+      trace_row.contacts = live.last_contacts;
+      trace_row.flags = live.feedback.received() ? live.feedback.last().flags : 0;
+      if (live.bodies.seen) {
+        trace_row.yielded = static_cast<int64_t>(live.bodies.yielded);
+        trace_row.broken = static_cast<int64_t>(live.bodies.broken);
+        trace_row.fragments = static_cast<int64_t>(live.bodies.fragments);
+      }
+      if (!trace.empty()) {
+        const hand::TraceRow& prev = trace.back();
+        trace_row.velocity_m_per_s = (1.0 / period_s) * (s.position - prev.position_m);
+        trace_row.energy_j = prev.energy_j + client::dot(prev.force_n, s.position - prev.position_m);
+      }
+      record(trace_row);
+    }
     if (s.done) {
       end_reason = source.is_stdin() ? "end of input" : "motion finished";
       if (s.valid) {
@@ -225,6 +400,41 @@ RunSummary run_tool(const kd::Participant& participant, const ToolOptions& opt,
   receiver.join();
   if (status.joinable()) status.join();
   source.stop();
+
+  summary.bodies = live.bodies;
+  summary.hand.trace_rows = trace.size();
+  summary.hand.trace_truncated = trace_truncated;
+  if (hand_model) {
+    const hand::TraceFigures fig = hand::figures(trace);
+    HandSummary& h = summary.hand;
+    h.on = true;
+    h.grip = opt.hand->grip.name;
+    h.moving_mass_kg = opt.hand->device_mass_kg + opt.hand->grip.mass_kg;
+    h.energy_delivered_j = hand_model->energy_delivered_j();
+    h.energy_in_j = hand_model->energy_in_j();
+    h.peak_force_n = fig.peak_force_n;
+    h.largest_drop_n = fig.largest_drop_n;
+    h.largest_drop_share = fig.largest_drop_share;
+    h.largest_drop_t_s = fig.largest_drop_t_s;
+  }
+  // The files: an error is reported in the summary's place, never lost silently.
+  auto try_write = [&](const std::string& path, std::string& field, auto&& write) {
+    if (path.empty()) return;
+    try {
+      write();
+      field = path;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "kudaku-tool: %s\n", e.what());
+      field = "(not written: " + std::string(e.what()) + ")";
+    }
+  };
+  try_write(opt.trace_csv, summary.hand.csv, [&] { hand::write_csv(trace, opt.trace_csv); });
+  try_write(opt.trace_plot, summary.hand.plot,
+            [&] { hand::plot_time(trace, source.describe(), opt.trace_plot); });
+  try_write(opt.force_depth_plot, summary.hand.force_depth_plot, [&] {
+    hand::plot_force_depth(hand::first_contact_episode(trace), "force against depth, tool " + std::to_string(opt.tool_id),
+                           opt.force_depth_plot);
+  });
 
   summary.end_reason = end_reason;
   summary.feedback = live.feedback;

@@ -7,9 +7,12 @@
 #include "tool/summary.hpp"
 
 #include "dds/kudaku_dds.hpp"
+#include "hand/hand_model.hpp"
 
 #include <cstdint>
 #include <cstdio>
+#include <optional>
+#include <string>
 #include <stdexcept>
 
 namespace kudaku::tool {
@@ -23,6 +26,14 @@ struct ToolOptions {
   double wait_server_s = 10.0;          // wait this long for a ToolCommand reader; 0: do not wait
   double drain_s = 0.1;                 // after the final command, keep receiving this long [s]
   std::FILE* status = nullptr;          // live status line (~10 Hz) here; nullptr: none
+  /// The closed-loop hand model (docs/haptics.md): the motion is the hand's aim, the pose sent is
+  /// the simulated handle's, and the rendered force acts on it. nullopt: the pose is the motion.
+  std::optional<hand::HandParams> hand;
+  std::string trace_csv;                 // write the per-tick trace as CSV here ("" none)
+  std::string trace_plot;                // PNG over time ("" none)
+  std::string force_depth_plot;          // PNG of |F| against depth, first contact episode
+  std::size_t max_trace_rows = 600000;   // 10 min at 1 kHz; later ticks are not recorded
+  bool watch_bodies = true;              // read BodyState: yield, breaks, fragments in the status
 };
 
 /// No kudaku-server (no reader of kudaku/ToolCommand) matched within wait_server_s.
