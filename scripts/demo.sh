@@ -1,9 +1,13 @@
 #!/usr/bin/env bash
-# README command (1): set up and build, then the live demo: kudaku-server steps the default scene
-# (config/scenes/poke.yaml: a capsule tool above a block on the floor) at 1 kHz, and kudaku-tool
-# plays a haptic device poking the block, with a live status line (commanded position, force,
-# contacts, feedback rate, latency). Ctrl-C ends both cleanly; then the tool's summary and the
-# server's loop statistics are printed. Arguments go to kudaku-server (e.g. --priority 80 --mlock).
+# README command (1): set up and build, then the live demo: kudaku-server steps the demo scene
+# (config/scenes/demo.yaml: a capsule tool above a firm, brittle block clamped to the table) at
+# 1 kHz, and kudaku-tool plays a hand holding a Touch (--hand stiff: the closed-loop hand model of
+# docs/haptics.md) that pokes the block until it dents, cracks and breaks (about 1.2 N, then a
+# drop of about 90 % within 20 ms); the scene is reset between pokes. The live status line shows
+# the force, contacts, latency and names the events (contact, dent, crack, broken pieces).
+# Ctrl-C ends both cleanly; then the tool's summary (ending with the force-depth PNG of the
+# first poke, build/demo-force-depth.png) and the server's loop statistics are printed.
+# Arguments go to kudaku-server (e.g. --priority 80 --mlock).
 #
 #   bash scripts/demo.sh --secure   the same over DDS Security (docs/safety.md): identities made
 #                                   in build/security on first use, config/cyclonedds-secure.xml,
@@ -38,13 +42,16 @@ fi
 export CYCLONEDDS_URI="file://$dds_config"
 
 echo "kudaku demo: kudaku-server on DDS domain $domain, $mode (log: $log); Ctrl-C to stop"
-"${server_env[@]}" "$build/server/app/kudaku-server" --domain "$domain" --dds-config "$dds_config" "$@" \
+"${server_env[@]}" "$build/server/app/kudaku-server" --domain "$domain" --dds-config "$dds_config" \
+  --scene "$root/config/scenes/demo.yaml" "$@" \
   > "$log" 2>&1 &
 server=$!
-# The tool: tool_id 1 is the tool body of poke.yaml; its tip is 21 mm above the block.
+# The tool: tool_id 1 is the tool body of demo.yaml, 3 mm above the block's contact. The hand aims
+# 15 mm past that at 1 cm/s; the grip's spring and the block's resistance decide how deep it gets.
 "${tool_env[@]}" "$build/client_examples/tool/kudaku-tool" --domain "$domain" --tool-id 1 --wait-server 20 \
-  poke --start 0.0021 -0.0013 0.07 --target 0.0021 -0.0013 0.049 --depth 0.005 --speed 0.02 \
-  --dwell 0.5 --pause 0.3 --repeat 1000000 &
+  --hand stiff --reset-between --force-depth "$build/demo-force-depth.png" \
+  poke --start 0.0021 -0.0013 0.062 --target 0.0021 -0.0013 0.059 --depth 0.015 --speed 0.01 \
+  --dwell 0.3 --pause 1.0 --repeat 1000000 &
 tool=$!
 
 stopped=0

@@ -128,6 +128,9 @@ int main(int argc, char** argv) {
   app.add_option("--force-depth", topt.force_depth_plot,
                  "draw |F| against the depth below the first contact (the first contact episode) "
                  "as a PNG");
+  app.add_flag("--reset-between", topt.reset_between,
+               "ask the server to reset its scene whenever the motion pauses between two pokes "
+               "(CONTROL_RESET from a helper thread): every poke meets the scene as it started");
   app.add_flag("!--no-bodies", topt.watch_bodies,
                "do not read kudaku/BodyState (no yield / crack / fragment events)");
   client::add_dds_options(app, dds_opt);

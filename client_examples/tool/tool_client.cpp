@@ -1,6 +1,7 @@
 #include "tool/tool_client.hpp"
 
 #include "kudaku_client/clock.hpp"
+#include "kudaku_client/control.hpp"
 #include "kudaku_client/ownership.hpp"
 #include "kudaku_client/signals.hpp"
 
@@ -79,7 +80,6 @@ void update_bodies(Live& live, const std::map<uint32_t, BodyCount>& per_body) {
       add_event(live, "broken: " + std::to_string(now.fragments) + " pieces (" +
                           std::to_string(now.broken) + " springs broken)");
   }
-  now.yielded = std::max(now.yielded, was.yielded);
   live.bodies = now;
 }
 
@@ -240,6 +240,40 @@ RunSummary run_tool(const kd::Participant& participant, const ToolOptions& opt,
     });
   }
 
+  // --reset-between: a helper thread sends RESET when the motion enters a pause (never the loop).
+  std::optional<client::ControlClient> control;
+  if (opt.reset_between) control.emplace(participant, client::unique_client_id("tool"));
+  std::mutex reset_mutex;
+  std::condition_variable reset_cv;
+  bool reset_wanted = false;
+  std::thread resetter;
+  if (control) {
+    resetter = std::thread([&] {
+      std::unique_lock lock(reset_mutex);
+      while (!stop_threads.load()) {
+        reset_cv.wait_for(lock, std::chrono::milliseconds(100));
+        if (!reset_wanted || stop_threads.load()) continue;
+        reset_wanted = false;
+        lock.unlock();
+        std::string what;
+        try {
+          const client::ControlReply r = control->request(kudaku_CONTROL_RESET, {}, {}, 5.0);
+          what = r.ok ? "scene reset (generation " + std::to_string(r.generation) + ")"
+                      : "reset refused: " + r.message;
+        } catch (const std::exception& e) {
+          what = std::string("reset failed: ") + e.what();
+        }
+        {
+          std::lock_guard live_lock(live.mutex);
+          add_event(live, what);
+          live.bodies = BodyCounters{};
+        }
+        lock.lock();
+      }
+    });
+  }
+  const char* last_phase = "";
+
   RunSummary summary;
   summary.tool_id = opt.tool_id;
   summary.motion = source.describe();
@@ -379,6 +413,11 @@ RunSummary run_tool(const kd::Participant& participant, const ToolOptions& opt,
       live.commanded = s.position;
       live.engaged = engaged;
     }
+    if (control && std::strcmp(s.phase, "pause") == 0 && std::strcmp(last_phase, "pause") != 0) {
+      std::lock_guard lock(reset_mutex);
+      reset_wanted = true;  // the helper thread sees it within 100 ms; the loop never waits
+    }
+    last_phase = s.phase;
     std::lock_guard lock(live.mutex);
     live.phase = s.phase;
     live.t = t;
@@ -399,6 +438,8 @@ RunSummary run_tool(const kd::Participant& participant, const ToolOptions& opt,
   status_cv.notify_all();
   receiver.join();
   if (status.joinable()) status.join();
+  reset_cv.notify_all();
+  if (resetter.joinable()) resetter.join();
   source.stop();
 
   summary.bodies = live.bodies;

@@ -34,6 +34,10 @@ struct ToolOptions {
   std::string force_depth_plot;          // PNG of |F| against depth, first contact episode
   std::size_t max_trace_rows = 600000;   // 10 min at 1 kHz; later ticks are not recorded
   bool watch_bodies = true;              // read BodyState: yield, breaks, fragments in the status
+  /// Ask the server to reset its scene (CONTROL_RESET) each time the motion enters its "pause"
+  /// phase (the tool retracted, between two pokes), from a helper thread: every poke meets the
+  /// scene as it started. The server re-anchors the tool after the reset (zero force, ENGAGING).
+  bool reset_between = false;
 };
 
 /// No kudaku-server (no reader of kudaku/ToolCommand) matched within wait_server_s.

@@ -2,6 +2,11 @@
 # its bottom layer, and the haptic tool 3 mm above it. Pressed a few millimetres it dents, cracks
 # and breaks, and the force the device renders drops when it does.
 name: demo
+contact:
+  # Stiffer tool contact springs than the default 500 N/m: with 500 the tool slips through the
+  # firm block's surface lattice at about 1.75 N without breaking anything; with 2000 at about 3.2 N
+  # (docs/haptics.md, "Tunnelling").
+  tool_stiffness: 2000
 dt: 0.001
 duration: 10.0
 floor: {enabled: true, height: 0.0}

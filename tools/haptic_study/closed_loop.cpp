@@ -58,6 +58,7 @@ LoopResult run_closed_loop(const LoopSetup& s, const tool::Motion& motion) {
   const auto ticks = static_cast<std::size_t>(std::llround(duration / dt));
   LoopResult r;
   r.trace.reserve(ticks);
+  r.kinetic_j.reserve(ticks);
   r.substeps = m.substeps;
   std::deque<client::Vec3> in_flight;  // forces computed, not yet rendered
   double energy_open_j = 0;
@@ -71,12 +72,17 @@ LoopResult run_closed_loop(const LoopSetup& s, const tool::Motion& motion) {
     const core::StepProfile& p = world.profile();
     step_sum_us += p.total_us;
     r.max_step_us = std::max(r.max_step_us, p.total_us);
-    yielded += p.springs_yielded;
-    broken += p.springs_broken;
-    if (p.springs_broken > 0 || fragments < 0) {
+    // The bodies' counts change only in a step that yielded or broke a spring.
+    if (p.springs_yielded > 0 || p.springs_broken > 0 || fragments < 0) {
+      yielded = broken = 0;
       fragments = 0;
-      for (std::size_t b = 0; b < m.bodies.size(); ++b)
-        if (!is_tool_body[b]) fragments += world.body_stats(static_cast<core::Index>(b)).fragments;
+      for (std::size_t b = 0; b < m.bodies.size(); ++b) {
+        if (is_tool_body[b]) continue;
+        const core::BodyStats st = world.body_stats(static_cast<core::Index>(b));
+        yielded += st.yielded;
+        broken += st.broken;
+        fragments += st.fragments;
+      }
     }
     const core::ToolWrench& w = world.tool_wrench(0);
     const haptics::ShapedOutput out = shaper.shape(
@@ -87,7 +93,8 @@ LoopResult run_closed_loop(const LoopSetup& s, const tool::Motion& motion) {
       render = in_flight.front();
       in_flight.pop_front();
     }
-    r.body_kinetic_max_j = std::max(r.body_kinetic_max_j, world.kinetic_energy_j());
+    r.kinetic_j.push_back(world.kinetic_energy_j());
+    r.body_kinetic_max_j = std::max(r.body_kinetic_max_j, r.kinetic_j.back());
     // The device over the period that follows.
     const double t1 = static_cast<double>(k + 1) * dt;
     const tool::MotionSample aim = motion.at(t1);

@@ -39,6 +39,7 @@ struct LoopResult {
   double mean_step_us = 0;
   core::Index springs = 0, yielded = 0, broken = 0, fragments = 0;  ///< non-tool bodies at the end
   core::Index tool_yielded = 0, tool_broken = 0;  ///< of the tool body at the end
+  std::vector<double> kinetic_j;            ///< the world's kinetic energy after each tick
   double body_kinetic_max_j = 0;             ///< largest kinetic energy of the world over the run
   bool finite = true;                        ///< the world stayed finite
 };

@@ -91,7 +91,16 @@ std::string describe(const LoopResult& r) {
                 f.max_energy_delivered_j * 1e3, f.rms_force_n, f.contact_ticks, r.trace.size(),
                 r.springs, r.yielded, r.broken, r.fragments, r.tool_yielded, r.tool_broken, r.finite ? "yes" : "NO",
                 r.body_kinetic_max_j, r.substeps, r.mean_step_us, r.max_step_us);
-  return buf;
+  std::string out = buf;
+  // The world's kinetic energy, mean per second of the run: energy pumped in shows as growth.
+  out += "\nkinetic energy per second [uJ]:";
+  for (std::size_t b = 0; b + 1000 <= r.kinetic_j.size(); b += 1000) {
+    double sum = 0;
+    for (std::size_t i = b; i < b + 1000; ++i) sum += r.kinetic_j[i];
+    std::snprintf(buf, sizeof buf, " %.3g", sum / 1000 * 1e6);
+    out += buf;
+  }
+  return out;
 }
 
 double tail_peak_to_peak_n(const hand::Trace& trace, std::size_t window) {
