@@ -12,7 +12,10 @@ duration: 10.0
 floor: {enabled: true, height: 0.0}
 materials:
   brittle: {mass: 1.0e-3, k1: 800, k2: 8, gamma: 0.1, yield_ratio: 1.01, break_ratio: 1.02}
-  stylus: {mass: 1.0e-3, k1: 5000, k2: 500, gamma: 0.1, yield_ratio: 1.5, break_ratio: 2.0}
+  # The tool: stiff enough not to bend at the device's 3.3 N, light enough (0.3 g a mass, about
+  # 9 g in all) that moving it in free space is hardly felt: 0.030 N RMS at 0.3 m/s, where a
+  # 1 g-a-mass stylus gave 0.094 N (docs/haptics.md, "Free-space drag").
+  stylus: {mass: 3.0e-4, k1: 3000, k2: 300, gamma: 0.1, yield_ratio: 1.5, break_ratio: 2.0}
 bodies:
   - name: block
     material: brittle

@@ -115,11 +115,312 @@ double tail_peak_to_peak_n(const hand::Trace& trace, std::size_t window) {
   return hi - lo;
 }
 
+namespace {
+
+namespace fs = std::filesystem;
+
+// The study's materials, as overrides of config/scenes/demo.yaml's block material "brittle"
+// (the block stays clamped by its bottom layer, so it cannot slide away on the frictionless floor).
+struct StudyMaterial {
+  const char* name;
+  const char* what;
+  std::vector<std::string> overrides;
+};
+
+std::vector<StudyMaterial> study_materials() {
+  auto mat = [](double mass, double k1, double k2, double gamma, double y, double b) {
+    char buf[5][96];
+    std::snprintf(buf[0], sizeof buf[0], "materials.brittle.mass=%g", mass);
+    std::snprintf(buf[1], sizeof buf[1], "materials.brittle.k1=%g", k1);
+    std::snprintf(buf[2], sizeof buf[2], "materials.brittle.k2=%g", k2);
+    std::snprintf(buf[3], sizeof buf[3], "materials.brittle.gamma=%g", gamma);
+    std::snprintf(buf[4], sizeof buf[4], "materials.brittle.yield_ratio=%g", y);
+    std::vector<std::string> o(std::begin(buf), std::end(buf));
+    char bb[96];
+    std::snprintf(bb, sizeof bb, "materials.brittle.break_ratio=%g", b);
+    o.insert(o.begin() + 4, bb);  // break before yield: the loader checks yield < break at the end
+    return o;
+  };
+  return {
+      {"paper", "the paper's: mass 0.1 g, k1 45 N/m, k2 0.45 N/m, gamma 0.01 N s/m, yield 1.05, break 1.10",
+       mat(1e-4, 45, 0.45, 0.01, 1.05, 1.10)},
+      {"rubber", "rubber-like: mass 1 g, k1 800 N/m, k2 80 N/m, gamma 0.1 N s/m, yield 1.3, break 1.6",
+       mat(1e-3, 800, 80, 0.1, 1.3, 1.6)},
+      {"brittle", "brittle (demo.yaml): mass 1 g, k1 800 N/m, k2 8 N/m, gamma 0.1 N s/m, yield 1.01, break 1.02",
+       mat(1e-3, 800, 8, 0.1, 1.01, 1.02)},
+  };
+}
+
+double tick_norm(const hand::TraceRow& r) { return client::norm(r.force_n); }
+
+// RMS |F| over the ticks whose reference velocity has been constant (to 1 %) for the 50 ticks
+// before: the steady part of a sweep, without its start and turnarounds.
+double steady_rms_n(const hand::Trace& t, std::size_t* ticks) {
+  double sum = 0;
+  std::size_t n = 0, steady = 0;
+  for (std::size_t i = 1; i < t.size(); ++i) {
+    const client::Vec3 v = t[i].reference_m - t[i - 1].reference_m;
+    const client::Vec3 w = i >= 2 ? t[i - 1].reference_m - t[i - 2].reference_m : client::Vec3{};
+    const double dv = client::norm(v - w), sv = client::norm(v);
+    steady = sv > 0 && dv <= 0.01 * sv ? steady + 1 : 0;
+    if (steady >= 50) {
+      sum += tick_norm(t[i]) * tick_norm(t[i]);
+      ++n;
+    }
+  }
+  if (ticks) *ticks = n;
+  return n ? std::sqrt(sum / static_cast<double>(n)) : 0.0;
+}
+
+std::string fmt(const char* f, double a) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, a);
+  return buf;
+}
+
+}  // namespace
+
 bool run_study(const RunOptions& base, const std::string& out_dir, std::ostream& log) {
-  (void)base;
-  (void)out_dir;
-  log << "not yet\n";
-  return false;
+  fs::create_directories(out_dir);
+  std::ostringstream md;
+  bool finite = true;
+  const std::string demo = base.source_dir + "/config/scenes/demo.yaml";
+  const std::string poke = base.source_dir + "/config/scenes/poke.yaml";
+  const client::Vec3 top{0.0021, -0.0013, 0.062}, surface{0.0021, -0.0013, 0.059};
+  auto note = [&](const LoopResult& r) { finite = finite && r.finite; };
+  md << "# kudaku-haptics study\n\nEvery run: the server's tick in one process (scene loaded for the "
+        "device profile, World::step, OutputShaper), the hand model of client_examples/hand, 1 ms "
+        "ticks, the force rendered one tick after the pose it answers (--delay 1) unless noted.\n\n";
+
+  // 1. Force against depth: a slow poke (5 mm/s, 15 mm past the contact height), open loop.
+  md << "## Force against depth (slow poke, 5 mm/s, position-commanded)\n\n"
+        "| material | profile | peak N | at depth mm | largest drop in 20 ms | broken springs | pieces | energy to hand mJ |\n"
+        "|---|---|---|---|---|---|---|---|\n";
+  for (const StudyMaterial& mat : study_materials()) {
+    chart::LineChart c;
+    c.title = std::string("force against depth: ") + mat.name + " block, slow poke";
+    c.x.label = "depth below first contact [mm]";
+    c.panels = {chart::Panel{.y = {.label = "|F| [N]"}, .legend = chart::Legend::kTopLeft}};
+    for (const char* profile : {"touch", "falcon"}) {
+      RunOptions o = base;
+      o.scene = demo;
+      o.overrides = mat.overrides;
+      o.profile = profile;
+      o.grip = "open";
+      o.motion = "poke";
+      o.start = top;
+      o.target = surface;
+      o.depth_m = 0.015;
+      o.speed_m_per_s = 0.005;
+      o.hold_s = 0.2;
+      o.csv = out_dir + "/force-depth-" + mat.name + "-" + profile + ".csv";
+      const LoopResult r = run_once(o);
+      note(r);
+      const hand::Trace ep = hand::first_contact_episode(r.trace);
+      const std::vector<double> d = hand::depth_below_first_contact_m(ep);
+      chart::Series sr{.name = profile};
+      for (std::size_t i = 0; i < ep.size(); ++i) {
+        if (i > 0 && d[i] < d[i - 1] - 1e-9) break;  // pressing in only
+        sr.x.push_back(d[i] * 1e3);
+        sr.y.push_back(tick_norm(ep[i]));
+      }
+      c.series.push_back(sr);
+      const hand::TraceFigures& f = r.figures;
+      md << "| " << mat.name << " | " << profile << " | " << fmt("%.3f", f.peak_force_n) << " | "
+         << fmt("%.1f", f.peak_depth_m * 1e3) << " | " << fmt("%.0f %%", 100 * f.largest_drop_share)
+         << " | " << r.broken << " of " << r.springs << " | " << r.fragments << " | "
+         << fmt("%.3f", f.energy_delivered_j * 1e3) << " |\n";
+    }
+    chart::write_png(c, out_dir + "/force-depth-" + mat.name + ".png");
+  }
+  md << "\nMaterials (overrides of demo.yaml's block):\n";
+  for (const StudyMaterial& mat : study_materials()) md << "- " << mat.name << ": " << mat.what << "\n";
+
+  // 2. Free-space drag: a sweep 0.12 m above the floor (far from the block), 10 cm each way.
+  md << "\n## Free-space drag (sweep 10 cm each way, z = 0.12 m)\n\n"
+        "| profile | grip | speed m/s | RMS abs(F) steady N | max abs(F) N (turnarounds included) | steady ticks |\n"
+        "|---|---|---|---|---|---|\n";
+  {
+    chart::LineChart c;
+    c.title = "free-space drag: |F| during a sweep, Touch, open loop";
+    c.x.label = "time [s]";
+    c.panels = {chart::Panel{.y = {.label = "|F| [N]"}}};
+    for (const char* profile : {"touch", "falcon"}) {
+      for (const char* grip : {"open", "relaxed"}) {
+        for (double v : {0.1, 0.3, 0.5}) {
+          RunOptions o = base;
+          o.scene = demo;
+          o.profile = profile;
+          o.grip = grip;
+          o.motion = "sweep";
+          o.start = {-0.05, 0.0, 0.12};
+          o.target = {0.05, 0.0, 0.12};
+          o.speed_m_per_s = v;
+          const LoopResult r = run_once(o);
+          note(r);
+          std::size_t n = 0;
+          const double rms = steady_rms_n(r.trace, &n);
+          md << "| " << profile << " | " << grip << " | " << v << " | " << fmt("%.4f", rms) << " | "
+             << fmt("%.3f", r.figures.peak_force_n) << " | " << n << " |\n";
+          if (std::string(profile) == "touch" && std::string(grip) == "open") {
+            chart::Series sr{.name = fmt("%.1f m/s", v)};
+            for (const hand::TraceRow& row : r.trace) {
+              sr.x.push_back(row.t_s);
+              sr.y.push_back(tick_norm(row));
+            }
+            c.series.push_back(sr);
+          }
+        }
+      }
+    }
+    chart::write_png(c, out_dir + "/drag.png");
+  }
+
+  // 3. Z-width: the largest coupling stiffness whose held contact does not oscillate.
+  md << "\n## Z-width: largest coupling stiffness without sustained oscillation\n\n"
+        "Press 4 mm past the contact height into the rubber block at 1 cm/s, hold 3 s; "
+        "oscillating = peak-to-peak of abs(F) over the last second > 0.02 N. Bisection on a log scale "
+        "over [100, 30000] N/m, the coupling damping left at the profile's.\n\n"
+        "| profile | grip | delay ticks | largest stable N/m | smallest oscillating N/m | p2p there N | rendered stiffness at the stable one N/m |\n"
+        "|---|---|---|---|---|---|---|\n";
+  const int iters = base.quick ? 3 : 7;
+  hand::Trace osc_trace, stable_trace;
+  for (const char* profile : {"touch", "falcon"}) {
+    for (const char* grip : {"relaxed", "stiff"}) {
+      for (int delay : {1, 2}) {
+        RunOptions o = base;
+        o.scene = demo;
+        o.overrides = study_materials()[1].overrides;
+        o.profile = profile;
+        o.grip = grip;
+        o.delay_ticks = delay;
+        o.motion = "press";
+        o.start = top;
+        o.target = surface;
+        o.depth_m = 0.004;
+        o.speed_m_per_s = 0.01;
+        o.hold_s = 3.0;
+        o.duration_s = 0.7 + 3.0;  // approach and hold; no retract
+        auto trial = [&](double k, double* p2p, double* stiff, hand::Trace* keep) {
+          o.coupling_stiffness = k;
+          const LoopResult r = run_once(o);
+          note(r);
+          *p2p = tail_peak_to_peak_n(r.trace, 1000);
+          const std::vector<double> d = hand::depth_below_first_contact_m(r.trace);
+          *stiff = d.back() > 0 ? tick_norm(r.trace.back()) / d.back() : 0.0;
+          if (keep) *keep = r.trace;
+          return *p2p <= 0.02 && r.finite;
+        };
+        double lo = 100, hi = 30000, p2p = 0, stiff = 0, hi_p2p = 0, lo_stiff = 0;
+        if (!trial(lo, &p2p, &stiff, nullptr)) {
+          md << "| " << profile << " | " << grip << " | " << delay << " | below 100 | 100 | "
+             << fmt("%.3f", p2p) << " | |\n";
+          continue;
+        }
+        lo_stiff = stiff;
+        if (trial(hi, &p2p, &stiff, nullptr)) {
+          md << "| " << profile << " | " << grip << " | " << delay << " | >= 30000 | none | | "
+             << fmt("%.0f", stiff) << " |\n";
+          continue;
+        }
+        hi_p2p = p2p;
+        for (int it = 0; it < iters; ++it) {
+          const double mid = std::sqrt(lo * hi);
+          if (trial(mid, &p2p, &stiff, nullptr)) {
+            lo = mid;
+            lo_stiff = stiff;
+          } else {
+            hi = mid;
+            hi_p2p = p2p;
+          }
+        }
+        md << "| " << profile << " | " << grip << " | " << delay << " | " << fmt("%.0f", lo) << " | "
+           << fmt("%.0f", hi) << " | " << fmt("%.3f", hi_p2p) << " | " << fmt("%.0f", lo_stiff) << " |\n";
+        if (std::string(profile) == "touch" && std::string(grip) == "relaxed" && delay == 1) {
+          double a, b;
+          trial(hi * 1.5, &a, &b, &osc_trace);
+          trial(lo, &a, &b, &stable_trace);
+          hand::plot_time(osc_trace, fmt("Touch, relaxed grip, coupling %.0f N/m: oscillates", hi * 1.5),
+                          out_dir + "/zwidth-oscillating.png");
+          hand::plot_time(stable_trace, fmt("Touch, relaxed grip, coupling %.0f N/m: steady", lo),
+                          out_dir + "/zwidth-stable.png");
+        }
+      }
+    }
+  }
+
+  // 4. Passivity: the energy the rendering delivers to the hand.
+  md << "\n## Passivity: energy delivered to the hand (integral of F.v over the handle's motion)\n\n"
+        "| run | grip | energy delivered mJ | largest running value mJ | peak N | world kinetic energy, 2nd s and last s of the hold uJ |\n"
+        "|---|---|---|---|---|---|\n";
+  const double press_s = base.quick ? 5.0 : 30.0;
+  struct PressCase {
+    const char* name;
+    std::string scene;
+    std::vector<std::string> overrides;
+    client::Vec3 start, target;
+    double depth;
+  };
+  const std::vector<PressCase> presses = {
+      {"poke.yaml: paper block on the floor, 20 mm past contact", poke, {}, {0, 0, 0.07}, {0, 0, 0.059}, 0.020},
+      {"demo.yaml, rubber block: 6 mm past contact", demo, study_materials()[1].overrides, {0, 0, 0.062}, {0, 0, 0.059}, 0.006},
+  };
+  for (const PressCase& pc : presses) {
+    for (const char* grip : {"relaxed", "stiff", "open"}) {
+      RunOptions o = base;
+      o.scene = pc.scene;
+      o.overrides = pc.overrides;
+      o.grip = grip;
+      o.motion = "press";
+      o.start = pc.start;
+      o.target = pc.target;
+      o.depth_m = pc.depth;
+      o.speed_m_per_s = 0.01;
+      o.hold_s = press_s;
+      const bool plot = std::string(grip) == "stiff" && &pc == &presses[0];
+      if (plot) o.plot_prefix = out_dir + "/press";
+      const LoopResult r = run_once(o);
+      note(r);
+      const double approach_s = (client::norm(pc.target - pc.start) + pc.depth) / 0.01;
+      auto ke = [&](double t0) {
+        const auto b = static_cast<std::size_t>(t0 * 1000);
+        double sum = 0;
+        std::size_t n = 0;
+        for (std::size_t i = b; i < b + 1000 && i < r.kinetic_j.size(); ++i, ++n) sum += r.kinetic_j[i];
+        return n ? sum / static_cast<double>(n) * 1e6 : 0.0;
+      };
+      md << "| " << pc.name << ", " << fmt("%.0f s", press_s) << " press | " << grip << " | "
+         << fmt("%.4f", r.figures.energy_delivered_j * 1e3) << " | "
+         << fmt("%.4f", r.figures.max_energy_delivered_j * 1e3) << " | " << fmt("%.3f", r.figures.peak_force_n)
+         << " | " << fmt("%.3g", ke(approach_s + 1.0)) << " -> " << fmt("%.3g", ke(approach_s + press_s - 1.0)) << " |\n";
+    }
+  }
+  for (const char* profile : {"touch", "falcon"}) {
+    for (const char* grip : {"relaxed", "stiff"}) {
+      RunOptions o = base;
+      o.scene = demo;
+      o.profile = profile;
+      o.grip = grip;
+      o.motion = "poke";
+      o.start = top;
+      o.target = surface;
+      o.depth_m = 0.015;
+      o.speed_m_per_s = 0.01;
+      o.hold_s = 0.3;
+      if (std::string(profile) == "touch" && std::string(grip) == "stiff") o.plot_prefix = out_dir + "/demo-poke";
+      const LoopResult r = run_once(o);
+      note(r);
+      md << "| demo poke (" << profile << "), breaks: " << r.broken << " springs, " << r.fragments
+         << " pieces; drop " << fmt("%.0f %% in 20 ms", 100 * r.figures.largest_drop_share) << " | " << grip << " | "
+         << fmt("%.4f", r.figures.energy_delivered_j * 1e3) << " | "
+         << fmt("%.4f", r.figures.max_energy_delivered_j * 1e3) << " | " << fmt("%.3f", r.figures.peak_force_n)
+         << " | |\n";
+    }
+  }
+  md << "\nEvery run's world stayed finite: " << (finite ? "yes" : "NO") << "\n";
+  std::ofstream(out_dir + "/summary.md") << md.str();
+  log << md.str();
+  return finite;
 }
 
 }  // namespace kudaku::haptics_study
