@@ -26,13 +26,16 @@ target_link_libraries(kudaku_chart PUBLIC PkgConfig::TOOLS_CAIRO)
 add_executable(kudaku-trace kudaku_trace.cpp)
 target_link_libraries(kudaku-trace PRIVATE kudaku_core kudaku_config kudaku_chart CLI11::CLI11)
 
-# kudaku_haptic_study: the closed loop of docs/haptics.md in one process (the server's scene
-# loading, World and OutputShaper with the hand model), deterministic; kudaku-haptics runs the
-# measurements of docs/haptics.md with it (CSV, PNG, a Markdown summary).
-add_library(kudaku_haptic_study STATIC haptic_study/closed_loop.cpp haptic_study/study.cpp)
-target_include_directories(kudaku_haptic_study PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(kudaku_haptic_study PUBLIC kudaku_server_loop kudaku_hand kudaku_tool_lib kudaku_chart)
-target_compile_definitions(kudaku_haptic_study PUBLIC KUDAKU_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-add_executable(kudaku-haptics haptic_study/kudaku_haptics.cpp)
-target_link_libraries(kudaku-haptics PRIVATE kudaku_haptic_study kudaku_chart CLI11::CLI11)
-target_compile_definitions(kudaku-haptics PRIVATE KUDAKU_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# kudaku_haptic_study needs the client libraries (client_examples/hand, client_examples/tool).
+if(KUDAKU_BUILD_CLIENTS)
+  # kudaku_haptic_study: the closed loop of docs/haptics.md in one process (the server's scene
+  # loading, World and OutputShaper with the hand model), deterministic; kudaku-haptics runs the
+  # measurements of docs/haptics.md with it (CSV, PNG, a Markdown summary).
+  add_library(kudaku_haptic_study STATIC haptic_study/closed_loop.cpp haptic_study/study.cpp)
+  target_include_directories(kudaku_haptic_study PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(kudaku_haptic_study PUBLIC kudaku_server_loop kudaku_hand kudaku_tool_lib kudaku_chart)
+  target_compile_definitions(kudaku_haptic_study PUBLIC KUDAKU_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_executable(kudaku-haptics haptic_study/kudaku_haptics.cpp)
+  target_link_libraries(kudaku-haptics PRIVATE kudaku_haptic_study kudaku_chart CLI11::CLI11)
+  target_compile_definitions(kudaku-haptics PRIVATE KUDAKU_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()

@@ -153,8 +153,8 @@ std::vector<StudyMaterial> study_materials() {
 
 double tick_norm(const hand::TraceRow& r) { return client::norm(r.force_n); }
 
-// RMS |F| over the ticks whose reference velocity has been constant (to 1 %) for the 50 ticks
-// before: the steady part of a sweep, without its start and turnarounds.
+}  // namespace
+
 double steady_rms_n(const hand::Trace& t, std::size_t* ticks) {
   double sum = 0;
   std::size_t n = 0, steady = 0;
@@ -171,6 +171,8 @@ double steady_rms_n(const hand::Trace& t, std::size_t* ticks) {
   if (ticks) *ticks = n;
   return n ? std::sqrt(sum / static_cast<double>(n)) : 0.0;
 }
+
+namespace {
 
 std::string fmt(const char* f, double a) {
   char buf[64];

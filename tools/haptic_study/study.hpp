@@ -43,6 +43,10 @@ std::string describe(const LoopResult& r);
 /// transient: the window is the end of a long hold).
 double tail_peak_to_peak_n(const hand::Trace& trace, std::size_t window_ticks);
 
+/// RMS |F| over the ticks whose reference velocity has been constant (to 1 %) for at least 50
+/// ticks: the steady part of a sweep, without its start and turnarounds; `ticks` gets how many.
+double steady_rms_n(const hand::Trace& trace, std::size_t* ticks = nullptr);
+
 /// Every figure of docs/haptics.md into `out_dir`; the summary as Markdown to `log` and to
 /// out_dir/summary.md. Returns whether every run stayed finite.
 bool run_study(const RunOptions& base, const std::string& out_dir, std::ostream& log);
