@@ -144,6 +144,15 @@ RunSummary run_tool(const kd::Participant& participant, const ToolOptions& opt,
                     PoseSource& source) {
   if (!(opt.rate_hz > 0) || opt.rate_hz > 10000)
     throw std::invalid_argument("--rate must be in (0, 10000] Hz");
+  // The hand model starts at rest where the motion starts (checked before anything runs).
+  std::optional<hand::HandModel> hand_model;
+  if (opt.hand) {
+    if (source.is_stdin())
+      throw std::invalid_argument("--hand needs a scripted motion (poke, press, circle, sweep, hold), not stdin");
+    const SourceSample s0 = source.next(0.0, monotonic_ns());
+    if (!s0.valid) throw std::invalid_argument("--hand: the motion has no pose at its start");
+    hand_model.emplace(*opt.hand, s0.position);
+  }
   const kd::Topic<kudaku_ToolCommand> command_topic(participant);
   const kd::Topic<kudaku_ToolFeedback> feedback_topic(participant);
   // Preset "command": best-effort keep-last-1, offers the 20 ms deadline the server requests.
@@ -302,14 +311,6 @@ RunSummary run_tool(const kd::Participant& participant, const ToolOptions& opt,
 
   const auto period_ns = static_cast<int64_t>(std::llround(1e9 / opt.rate_hz));
   const double period_s = static_cast<double>(period_ns) * 1e-9;
-  // The hand model starts at rest where the motion starts.
-  std::optional<hand::HandModel> hand_model;
-  if (opt.hand) {
-    const SourceSample s0 = source.next(0.0, monotonic_ns());
-    if (source.is_stdin() || !s0.valid)
-      throw std::invalid_argument("--hand needs a scripted motion (poke, press, circle, sweep, hold), not stdin");
-    hand_model.emplace(*opt.hand, s0.position);
-  }
   const bool record_trace =
       hand_model || !opt.trace_csv.empty() || !opt.trace_plot.empty() || !opt.force_depth_plot.empty();
   hand::Trace trace;

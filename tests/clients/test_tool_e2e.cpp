@@ -134,6 +134,74 @@ TEST(ToolEndToEnd, PokeInProcess) {
   EXPECT_DOUBLE_EQ(j["force_N"]["max"].get<double>(), f.force().max());
 }
 
+// --hand: the closed loop over DDS. The fake server's wall (500 N/m at z = 0) pushes the
+// simulated handle back: the stiff grip (800 N/m) aiming 4 mm into it settles about 2.5 mm in,
+// at about 1.2 N. Domain 190 (docs/haptics.md's tests use 190..199).
+TEST(ToolEndToEnd, HandModelIsHeldBackByTheRenderedForce) {
+  reset_stop();
+  kd::Domain domain(190, kd::loopback_config());
+  kd::Participant server_participant(domain), tool_participant(domain);
+  FakeServer server(server_participant);
+  tool::PokeParams p;
+  p.start = {0, 0, 0.01};
+  p.target = {0, 0, 0};
+  p.depth = 0.004;
+  p.speed = 0.02;
+  p.dwell = 0.5;
+  p.repeat = 1;
+  tool::MotionSource source(tool::make_poke(p));
+  ToolOptions o;
+  o.tool_id = 5;
+  o.wait_server_s = 20;
+  o.drain_s = 0.2;
+  o.watch_bodies = false;
+  kudaku::hand::HandParams hp;
+  hp.grip = *kudaku::hand::builtin_grip("stiff");
+  hp.device_mass_kg = *kudaku::hand::device_mass_kg("touch");
+  o.hand = hp;
+  const std::string csv = ::testing::TempDir() + "kudaku_hand_trace.csv";
+  o.trace_csv = csv;
+  const tool::RunSummary s = tool::run_tool(tool_participant, o, source);
+
+  ASSERT_TRUE(s.hand.on);
+  EXPECT_EQ(s.hand.grip, "stiff");
+  EXPECT_EQ(s.hand.csv, csv);
+  EXPECT_EQ(s.hand.trace_rows + 1, s.commands.sent);  // every engaged command, not the final one
+  const std::vector<kudaku_ToolCommand> cmds = server.commands();
+  ASSERT_FALSE(cmds.empty());
+  double zmin = 1;
+  for (const kudaku_ToolCommand& c : cmds) zmin = std::min(zmin, c.position[2]);
+  // Held back by the wall: well short of the aim (-4 mm), but into the wall.
+  EXPECT_GT(zmin, -0.0035);
+  EXPECT_LT(zmin, -0.0015);
+  EXPECT_GT(s.hand.peak_force_n, 0.8);
+  EXPECT_LT(s.hand.peak_force_n, 2.0);
+  EXPECT_TRUE(std::isfinite(s.hand.energy_delivered_j));
+  std::ifstream in(csv);
+  std::size_t lines = 0;
+  for (std::string line; std::getline(in, line);) ++lines;
+  EXPECT_EQ(lines, s.hand.trace_rows + 1);  // the header
+  std::remove(csv.c_str());
+}
+
+TEST(ToolEndToEnd, HandModelNeedsAScriptedMotion) {
+  reset_stop();
+  kd::Domain domain(191, kd::loopback_config());
+  kd::Participant participant(domain);
+  tool::StdinOptions so;
+  int fds[2];
+  ASSERT_EQ(pipe(fds), 0);
+  tool::StdinSource source(fds[0], so);
+  ToolOptions o;
+  o.tool_id = 5;
+  o.wait_server_s = 0;
+  o.hand = kudaku::hand::HandParams{.device_mass_kg = 0.045, .grip = *kudaku::hand::builtin_grip("relaxed")};
+  EXPECT_THROW(tool::run_tool(participant, o, source), std::invalid_argument);
+  close(fds[1]);
+  source.stop();
+  close(fds[0]);
+}
+
 TEST(ToolEndToEnd, StdinLinesInProcess) {
   reset_stop();
   InProcess dds(TestDomain::kStdinInProcess);
