@@ -40,6 +40,7 @@ struct Live {
   // The bodies touched (BodyState of every body but the tool) and the events for the status.
   BodyCounters bodies;
   uint32_t last_contacts = 0;
+  int64_t last_contact_ns = 0;      // the newest feedback with contact
   std::vector<std::string> events;  // printed above the status line, then cleared
   std::string last_event;
 };
@@ -223,7 +224,11 @@ RunSummary run_tool(const kd::Participant& participant, const ToolOptions& opt,
         live.feedback.add(fb, now, last_sent_seq.load(), ours);
         live.ours = ours;
         const uint32_t contacts = ours ? fb.contact_count : 0;
-        if (contacts > 0 && live.last_contacts == 0) add_event(live, "contact");
+        // "contact" once per touch: not again while contact flickers (200 ms without any first).
+        if (contacts > 0) {
+          if (live.last_contact_ns == 0 || now - live.last_contact_ns > 200'000'000) add_event(live, "contact");
+          live.last_contact_ns = now;
+        }
         live.last_contacts = contacts;
         live.render_force = ours ? Vec3{fb.force[0], fb.force[1], fb.force[2]} : Vec3{};
         live.render_ns = now;

@@ -278,14 +278,21 @@ bool run_study(const RunOptions& base, const std::string& out_dir, std::ostream&
     chart::write_png(c, out_dir + "/drag.png");
   }
 
-  // 3. Z-width: the largest coupling stiffness whose held contact does not oscillate.
-  md << "\n## Z-width: largest coupling stiffness without sustained oscillation\n\n"
-        "Press 4 mm past the contact height into the rubber block at 1 cm/s, hold 3 s; "
-        "oscillating = peak-to-peak of abs(F) over the last second > 0.02 N. Bisection on a log scale "
-        "over [100, 30000] N/m, the coupling damping left at the profile's.\n\n"
-        "| profile | grip | delay ticks | largest stable N/m | smallest oscillating N/m | p2p there N | rendered stiffness at the stable one N/m |\n"
-        "|---|---|---|---|---|---|---|\n";
-  const int iters = base.quick ? 3 : 7;
+  // 3. Z-width: the coupling stiffnesses whose held contact does not oscillate, on a grid (the
+  // outcome is not monotonic in the stiffness, so no bisection).
+  const std::vector<double> grid = base.quick ? std::vector<double>{300, 1000, 3000, 10000}
+                                              : std::vector<double>{300, 600, 1000, 1500, 2000, 3000, 5000,
+                                                                    7000, 10000, 15000, 20000, 30000};
+  md << "\n## Z-width: coupling stiffness against sustained oscillation\n\n"
+        "Press 4 mm past the contact height into the rubber block at 1 cm/s, hold 3 s; the cell is "
+        "the peak-to-peak of abs(F) over the last second of the hold [N], marked * when it is above "
+        "0.02 N (sustained oscillation). The coupling damping is the profile's; the rendered "
+        "stiffness is the held force over the handle's depth below the first contact.\n\n"
+        "| profile | grip | delay | largest steady N/m (all below steady) | rendered stiffness there N/m |";
+  for (double k : grid) md << " " << fmt("%.0f", k) << " |";
+  md << "\n|---|---|---|---|---|";
+  for (std::size_t g = 0; g < grid.size(); ++g) md << "---|";
+  md << "\n";
   hand::Trace osc_trace, stable_trace;
   for (const char* profile : {"touch", "falcon"}) {
     for (const char* grip : {"relaxed", "stiff"}) {
@@ -303,53 +310,40 @@ bool run_study(const RunOptions& base, const std::string& out_dir, std::ostream&
         o.speed_m_per_s = 0.01;
         o.hold_s = 3.0;
         o.duration_s = 0.7 + 3.0;  // approach and hold; no retract
-        auto trial = [&](double k, double* p2p, double* stiff, hand::Trace* keep) {
+        std::string cells;
+        double largest = 0, rendered = 0;
+        bool all_steady = true;
+        for (double k : grid) {
           o.coupling_stiffness = k;
           const LoopResult r = run_once(o);
           note(r);
-          *p2p = tail_peak_to_peak_n(r.trace, 1000);
-          const std::vector<double> d = hand::depth_below_first_contact_m(r.trace);
-          *stiff = d.back() > 0 ? tick_norm(r.trace.back()) / d.back() : 0.0;
-          if (keep) *keep = r.trace;
-          return *p2p <= 0.02 && r.finite;
-        };
-        double lo = 100, hi = 30000, p2p = 0, stiff = 0, hi_p2p = 0, lo_stiff = 0;
-        if (!trial(lo, &p2p, &stiff, nullptr)) {
-          md << "| " << profile << " | " << grip << " | " << delay << " | below 100 | 100 | "
-             << fmt("%.3f", p2p) << " | |\n";
-          continue;
-        }
-        lo_stiff = stiff;
-        if (trial(hi, &p2p, &stiff, nullptr)) {
-          md << "| " << profile << " | " << grip << " | " << delay << " | >= 30000 | none | | "
-             << fmt("%.0f", stiff) << " |\n";
-          continue;
-        }
-        hi_p2p = p2p;
-        for (int it = 0; it < iters; ++it) {
-          const double mid = std::sqrt(lo * hi);
-          if (trial(mid, &p2p, &stiff, nullptr)) {
-            lo = mid;
-            lo_stiff = stiff;
-          } else {
-            hi = mid;
-            hi_p2p = p2p;
+          const double p2p = tail_peak_to_peak_n(r.trace, 1000);
+          const bool steady = p2p <= 0.02 && r.finite;
+          cells += " " + fmt("%.3f", p2p) + (steady ? "" : "*") + " |";
+          if (steady && all_steady) {
+            largest = k;
+            const std::vector<double> d = hand::depth_below_first_contact_m(r.trace);
+            rendered = d.back() > 0 ? tick_norm(r.trace.back()) / d.back() : 0.0;
+          }
+          all_steady = all_steady && steady;
+          if (std::string(profile) == "touch" && std::string(grip) == "relaxed" && delay == 1) {
+            if (k == 300) stable_trace = r.trace;
+            if (!steady && osc_trace.empty()) {
+              osc_trace = r.trace;
+              hand::plot_time(osc_trace, fmt("Touch, relaxed grip, coupling %.0f N/m: oscillates", k),
+                              out_dir + "/zwidth-oscillating.png");
+            }
           }
         }
-        md << "| " << profile << " | " << grip << " | " << delay << " | " << fmt("%.0f", lo) << " | "
-           << fmt("%.0f", hi) << " | " << fmt("%.3f", hi_p2p) << " | " << fmt("%.0f", lo_stiff) << " |\n";
-        if (std::string(profile) == "touch" && std::string(grip) == "relaxed" && delay == 1) {
-          double a, b;
-          trial(hi * 1.5, &a, &b, &osc_trace);
-          trial(lo, &a, &b, &stable_trace);
-          hand::plot_time(osc_trace, fmt("Touch, relaxed grip, coupling %.0f N/m: oscillates", hi * 1.5),
-                          out_dir + "/zwidth-oscillating.png");
-          hand::plot_time(stable_trace, fmt("Touch, relaxed grip, coupling %.0f N/m: steady", lo),
-                          out_dir + "/zwidth-stable.png");
-        }
+        md << "| " << profile << " | " << grip << " | " << delay << " | "
+           << (largest > 0 ? fmt("%.0f", largest) : std::string("none")) << " | " << fmt("%.0f", rendered)
+           << " |" << cells << "\n";
       }
     }
   }
+  if (!stable_trace.empty())
+    hand::plot_time(stable_trace, "Touch, relaxed grip, the shipped coupling (300 N/m): steady",
+                    out_dir + "/zwidth-stable.png");
 
   // 4. Passivity: the energy the rendering delivers to the hand.
   md << "\n## Passivity: energy delivered to the hand (integral of F.v over the handle's motion)\n\n"
