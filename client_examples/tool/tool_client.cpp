@@ -54,6 +54,7 @@ struct BodyCount {
 void add_event(Live& live, const std::string& what) {
   char buf[160];
   std::snprintf(buf, sizeof buf, "t %7.2f s  %s", live.t, what.c_str());
+  if (live.events.size() >= 64) live.events.erase(live.events.begin());  // no status thread
   live.events.emplace_back(buf);
   live.last_event = what;
 }
