@@ -40,7 +40,7 @@ TEST_P(ShippedScene, RunsFiveSimulatedSecondsWithoutNaN) {
 
 INSTANTIATE_TEST_SUITE_P(All, ShippedScene,
                          ::testing::Values("drop.yaml", "pattern_a.yaml", "pattern_b.yaml",
-                                           "pattern_c.yaml", "pattern_d.yaml", "poke.yaml",
+                                           "pattern_c.yaml", "pattern_d.yaml", "poke.yaml", "demo.yaml",
                                            "classes/stability.yaml", "classes/crack.yaml",
                                            "classes/crush.yaml", "classes/disunion.yaml",
                                            "classes/smash.yaml", "classes/dent.yaml"),
@@ -58,7 +58,7 @@ TEST(ShippedScenes, EveryFileIsInTheList) {
   for (const auto& e : std::filesystem::recursive_directory_iterator(kScenes)) {
     if (e.path().extension() == ".yaml") ++count;
   }
-  EXPECT_EQ(count, 12);
+  EXPECT_EQ(count, 13);
 }
 
 class ClassScene : public ::testing::TestWithParam<std::string> {};

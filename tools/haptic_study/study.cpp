@@ -69,8 +69,11 @@ LoopResult run_once(const RunOptions& o) {
   LoopResult r = run_closed_loop(make_setup(o), *motion);
   if (!o.csv.empty()) hand::write_csv(r.trace, o.csv);
   if (!o.plot_prefix.empty()) {
-    hand::plot_time(r.trace, motion->describe(), o.plot_prefix + "-time.png");
-    hand::plot_force_depth(r.trace, motion->describe(), o.plot_prefix + "-force-depth.png");
+    const std::string title = o.motion + ", " + std::filesystem::path(o.scene).filename().string() + ", " +
+                              o.profile + ", " + (o.grip == "open" ? std::string("position-commanded") : o.grip + " grip");
+    hand::plot_time(r.trace, title, o.plot_prefix + "-time.png");
+    hand::plot_force_depth(hand::first_contact_episode(r.trace), "force against depth: " + title,
+                           o.plot_prefix + "-force-depth.png");
   }
   return r;
 }
