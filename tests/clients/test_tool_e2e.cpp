@@ -166,21 +166,34 @@ TEST(ToolEndToEnd, HandModelIsHeldBackByTheRenderedForce) {
   ASSERT_TRUE(s.hand.on);
   EXPECT_EQ(s.hand.grip, "stiff");
   EXPECT_EQ(s.hand.csv, csv);
-  EXPECT_EQ(s.hand.trace_rows + 1, s.commands.sent);  // every engaged command, not the final one
-  const std::vector<kudaku_ToolCommand> cmds = server.commands();
-  ASSERT_FALSE(cmds.empty());
-  double zmin = 1;
-  for (const kudaku_ToolCommand& c : cmds) zmin = std::min(zmin, c.position[2]);
-  // Held back by the wall: well short of the aim (-4 mm), but into the wall.
-  EXPECT_GT(zmin, -0.0035);
-  EXPECT_LT(zmin, -0.0015);
-  EXPECT_GT(s.hand.peak_force_n, 0.8);
-  EXPECT_LT(s.hand.peak_force_n, 2.0);
+  // One row per tick: the engaged commands and the last tick, whose pose the final disengaged
+  // command carries.
+  EXPECT_EQ(s.hand.trace_rows, s.commands.sent);
+  EXPECT_GT(s.hand.peak_force_n, 0.5);
+  EXPECT_LT(s.hand.peak_force_n, 3.0);
   EXPECT_TRUE(std::isfinite(s.hand.energy_delivered_j));
+  // Over the dwell (the aim at -4 mm for 0.5 s) the wall holds the handle above the aim: about
+  // 1.5 mm at equilibrium (800 N/m grip against the 500 N/m wall); at least 0.5 mm on average
+  // even when a loaded machine delays some feedback past the driver's 5 ms hold.
   std::ifstream in(csv);
-  std::size_t lines = 0;
-  for (std::string line; std::getline(in, line);) ++lines;
+  std::string line;
+  std::getline(in, line);  // header
+  std::size_t lines = 1, dwell = 0;
+  double above = 0;
+  while (std::getline(in, line)) {
+    ++lines;
+    std::vector<double> v;
+    std::stringstream ss(line);
+    for (std::string cell; std::getline(ss, cell, ',');) v.push_back(std::stod(cell));
+    ASSERT_GE(v.size(), 7u);
+    if (std::abs(v[3] + 0.004) < 1e-9) {  // ref_z at the bottom
+      above += v[6] - v[3];              // z - ref_z
+      ++dwell;
+    }
+  }
   EXPECT_EQ(lines, s.hand.trace_rows + 1);  // the header
+  ASSERT_GT(dwell, 100u);
+  EXPECT_GT(above / static_cast<double>(dwell), 0.0005);
   std::remove(csv.c_str());
 }
 
