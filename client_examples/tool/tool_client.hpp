@@ -32,7 +32,7 @@ struct ToolOptions {
   std::string trace_csv;                 // write the per-tick trace as CSV here ("" none)
   std::string trace_plot;                // PNG over time ("" none)
   std::string force_depth_plot;          // PNG of |F| against depth, first contact episode
-  std::size_t max_trace_rows = 600000;   // 10 min at 1 kHz; later ticks are not recorded
+  std::size_t max_trace_rows = 300000;   // 5 min at 1 kHz (about 55 MB); later ticks are not recorded
   bool watch_bodies = true;              // read BodyState: yield, breaks, fragments in the status
   /// Ask the server to reset its scene (CONTROL_RESET) each time the motion enters its "pause"
   /// phase (the tool retracted, between two pokes), from a helper thread: every poke meets the
