@@ -134,6 +134,87 @@ TEST(ToolEndToEnd, PokeInProcess) {
   EXPECT_DOUBLE_EQ(j["force_N"]["max"].get<double>(), f.force().max());
 }
 
+// --hand: the closed loop over DDS. The fake server's wall (500 N/m at z = 0) pushes the
+// simulated handle back: the stiff grip (800 N/m) aiming 4 mm into it settles about 2.5 mm in,
+// at about 1.2 N. Domain 190 (docs/haptics.md's tests use 190..199).
+TEST(ToolEndToEnd, HandModelIsHeldBackByTheRenderedForce) {
+  reset_stop();
+  kd::Domain domain(190, kd::loopback_config());
+  kd::Participant server_participant(domain), tool_participant(domain);
+  FakeServer server(server_participant);
+  tool::PokeParams p;
+  p.start = {0, 0, 0.01};
+  p.target = {0, 0, 0};
+  p.depth = 0.004;
+  p.speed = 0.02;
+  p.dwell = 0.5;
+  p.repeat = 1;
+  tool::MotionSource source(tool::make_poke(p));
+  ToolOptions o;
+  o.tool_id = 5;
+  o.wait_server_s = 20;
+  o.drain_s = 0.2;
+  o.watch_bodies = false;
+  kudaku::hand::HandParams hp;
+  hp.grip = *kudaku::hand::builtin_grip("stiff");
+  hp.device_mass_kg = *kudaku::hand::device_mass_kg("touch");
+  o.hand = hp;
+  const std::string csv = ::testing::TempDir() + "kudaku_hand_trace.csv";
+  o.trace_csv = csv;
+  const tool::RunSummary s = tool::run_tool(tool_participant, o, source);
+
+  ASSERT_TRUE(s.hand.on);
+  EXPECT_EQ(s.hand.grip, "stiff");
+  EXPECT_EQ(s.hand.csv, csv);
+  // One row per tick: the engaged commands and the last tick, whose pose the final disengaged
+  // command carries.
+  EXPECT_EQ(s.hand.trace_rows, s.commands.sent);
+  EXPECT_GT(s.hand.peak_force_n, 0.5);
+  EXPECT_LT(s.hand.peak_force_n, 3.0);
+  EXPECT_TRUE(std::isfinite(s.hand.energy_delivered_j));
+  // Over the dwell (the aim at -4 mm for 0.5 s) the wall holds the handle above the aim: about
+  // 1.5 mm at equilibrium (800 N/m grip against the 500 N/m wall); at least 0.5 mm on average
+  // even when a loaded machine delays some feedback past the driver's 5 ms hold.
+  std::ifstream in(csv);
+  std::string line;
+  std::getline(in, line);  // header
+  std::size_t lines = 1, dwell = 0;
+  double above = 0;
+  while (std::getline(in, line)) {
+    ++lines;
+    std::vector<double> v;
+    std::stringstream ss(line);
+    for (std::string cell; std::getline(ss, cell, ',');) v.push_back(std::stod(cell));
+    ASSERT_GE(v.size(), 7u);
+    if (std::abs(v[3] + 0.004) < 1e-9) {  // ref_z at the bottom
+      above += v[6] - v[3];              // z - ref_z
+      ++dwell;
+    }
+  }
+  EXPECT_EQ(lines, s.hand.trace_rows + 1);  // the header
+  ASSERT_GT(dwell, 100u);
+  EXPECT_GT(above / static_cast<double>(dwell), 0.0005);
+  std::remove(csv.c_str());
+}
+
+TEST(ToolEndToEnd, HandModelNeedsAScriptedMotion) {
+  reset_stop();
+  kd::Domain domain(191, kd::loopback_config());
+  kd::Participant participant(domain);
+  tool::StdinOptions so;
+  int fds[2];
+  ASSERT_EQ(pipe(fds), 0);
+  tool::StdinSource source(fds[0], so);
+  ToolOptions o;
+  o.tool_id = 5;
+  o.wait_server_s = 0;
+  o.hand = kudaku::hand::HandParams{.device_mass_kg = 0.045, .grip = *kudaku::hand::builtin_grip("relaxed")};
+  EXPECT_THROW(tool::run_tool(participant, o, source), std::invalid_argument);
+  close(fds[1]);
+  source.stop();
+  close(fds[0]);
+}
+
 TEST(ToolEndToEnd, StdinLinesInProcess) {
   reset_stop();
   InProcess dds(TestDomain::kStdinInProcess);

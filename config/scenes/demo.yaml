@@ -1,0 +1,31 @@
+# The demo scene (scripts/demo.sh, docs/haptics.md): a firm, brittle block clamped to the table by
+# its bottom layer, and the haptic tool 3 mm above it. Pressed a few millimetres it dents, cracks
+# and breaks, and the force the device renders drops when it does.
+name: demo
+contact:
+  # Stiffer tool contact springs than the default 500 N/m: with 500 the tool slips through the
+  # firm block's surface lattice at about 1.75 N without breaking anything; with 2000 at about 3.2 N
+  # (docs/haptics.md, "Tunnelling").
+  tool_stiffness: 2000
+dt: 0.001
+duration: 10.0
+floor: {enabled: true, height: 0.0}
+materials:
+  brittle: {mass: 1.0e-3, k1: 800, k2: 8, gamma: 0.1, yield_ratio: 1.01, break_ratio: 1.02}
+  # The tool: stiff enough not to bend at the device's 3.3 N, light enough (0.3 g a mass, about
+  # 9 g in all) that moving it in free space is hardly felt: 0.030 N RMS at 0.3 m/s, where a
+  # 1 g-a-mass stylus gave 0.094 N (docs/haptics.md, "Free-space drag").
+  stylus: {mass: 3.0e-4, k1: 3000, k2: 300, gamma: 0.1, yield_ratio: 1.5, break_ratio: 2.0}
+bodies:
+  - name: block
+    material: brittle
+    spacing: 0.01
+    shape: {box: {masses: [6, 6, 4]}}
+    position: [0, 0, 0.0081650]
+    drive: {hold: handle, handle_fraction: 0.25}
+  - name: tool
+    material: stylus
+    spacing: 0.01
+    shape: {capsule: {radius: 0.01, length: 0.04}}
+    position: [0.0021, -0.0013, 0.062]
+    tool: {handle_fraction: 0.3, stiffness: 300, damping: 1.0}
