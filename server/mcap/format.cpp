@@ -26,3 +26,18 @@ std::uint32_t crc32(std::span<const std::uint8_t> data, std::uint32_t crc) noexc
 }
 
 }  // namespace kudaku::mcap
+
+namespace kudaku::mcap {
+
+std::string split_part_path(const std::string& base, unsigned part) {
+  const std::size_t slash = base.find_last_of('/');
+  const std::size_t dot = base.find_last_of('.');
+  const bool has_ext = dot != std::string::npos && (slash == std::string::npos || dot > slash + 1);
+  const std::string stem = has_ext ? base.substr(0, dot) : base;
+  const std::string ext = has_ext ? base.substr(dot) : std::string(".mcap");
+  std::string n = std::to_string(part);
+  if (n.size() < 4) n.insert(0, 4 - n.size(), '0');
+  return stem + "-" + n + ext;
+}
+
+}  // namespace kudaku::mcap
