@@ -6,9 +6,13 @@
 #include "kudaku_client/signals.hpp"
 #include "recorder/recorder.hpp"
 
+#include "mcap/compression.hpp"
+
 #include <CLI/CLI.hpp>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cstdio>
 #include <ctime>
 #include <exception>
@@ -56,10 +60,58 @@ void draw_progress(const std::vector<TopicStats>& topics, double seconds, uint64
   lines_drawn = lines;
 }
 
-void print_summary(const std::string& path, const std::vector<TopicStats>& topics, double seconds,
-                   uint64_t file_bytes) {
-  std::printf("recorded %.2f s into %s (%s)\n", seconds, path.c_str(),
-              human_bytes(file_bytes).c_str());
+// "500M", "2G", "1.5GiB", "1048576": bytes, with K, M, G or T as powers of 1024.
+std::string parse_size(const std::string& text, uint64_t& bytes) {
+  std::size_t used = 0;
+  double v = 0;
+  try {
+    v = std::stod(text, &used);
+  } catch (const std::exception&) {
+    return "'" + text + "' is not a size (bytes, or a number with K, M, G or T)";
+  }
+  std::string unit = text.substr(used);
+  for (auto& c : unit) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  if (unit.size() > 1 && unit.back() == 'B') unit.pop_back();
+  if (unit.size() > 1 && unit.back() == 'I') unit.pop_back();
+  double scale = 1;
+  if (unit == "K") scale = 1024.0;
+  else if (unit == "M") scale = 1024.0 * 1024;
+  else if (unit == "G") scale = 1024.0 * 1024 * 1024;
+  else if (unit == "T") scale = 1024.0 * 1024 * 1024 * 1024;
+  else if (!unit.empty() && unit != "B")
+    return "'" + text + "': unknown unit (K, M, G or T, powers of 1024)";
+  const double b = v * scale;
+  if (!(b >= 1024.0 * 1024) || b > 1e18) return "'" + text + "': at least 1M (and at most 1e18 bytes)";
+  bytes = static_cast<uint64_t>(b);
+  return {};
+}
+
+void print_summary(const kudaku::recorder::Recorder& recorder,
+                   const std::vector<TopicStats>& topics, double seconds) {
+  const auto files = recorder.files();
+  uint64_t file_bytes = 0;
+  for (const auto& f : files) {
+    std::error_code ec;
+    const auto size = std::filesystem::file_size(f.path, ec);
+    file_bytes += ec ? f.bytes : size;
+  }
+  if (files.size() == 1)
+    std::printf("recorded %.2f s into %s (%s)\n", seconds, files.front().path.c_str(),
+                human_bytes(file_bytes).c_str());
+  else
+    std::printf("recorded %.2f s into %zu files %s ... %s (%s)\n", seconds, files.size(),
+                files.front().path.c_str(), files.back().path.c_str(),
+                human_bytes(file_bytes).c_str());
+  if (recorder.uncompressed_bytes() > 0)
+    std::printf("chunks: %s of records in %s of file (%.2fx)\n",
+                human_bytes(recorder.uncompressed_bytes()).c_str(),
+                human_bytes(file_bytes).c_str(),
+                static_cast<double>(recorder.uncompressed_bytes()) /
+                    static_cast<double>(std::max<uint64_t>(file_bytes, 1)));
+  if (files.size() > 1)
+    for (const auto& f : files)
+      std::printf("  part %s: %llu messages, %s\n", f.path.c_str(),
+                  static_cast<unsigned long long>(f.messages), human_bytes(f.bytes).c_str());
   std::printf("  %-26s %10s %10s %12s %8s %8s\n", "topic", "messages", "rate/s", "bytes", "lost",
               "rejected");
   uint64_t total = 0, drops = 0;
@@ -88,8 +140,9 @@ void print_scene_summary(const kudaku::recorder::Recorder& recorder, double seco
                 human_bytes(c.bytes).c_str(), c.type.c_str());
 }
 
-int recover(const std::vector<std::string>& files) {
-  const auto r = kudaku::recorder::mcap::recover_mcap(files[0], files[1]);
+int recover(const std::vector<std::string>& files,
+            const kudaku::recorder::mcap::WriterOptions& options) {
+  const auto r = kudaku::recorder::mcap::recover_mcap(files[0], files[1], options);
   std::printf("recovered %s -> %s: %llu messages, %llu channels, %llu schemas from %llu chunks; "
               "%llu of %llu bytes were complete records%s\n",
               files[0].c_str(), files[1].c_str(), static_cast<unsigned long long>(r.messages),
@@ -148,11 +201,28 @@ int main(int argc, char** argv) {
   double reset_wait = 10.0;
   std::vector<std::string> recover_files;
   kudaku::recorder::SceneRecording scene;
+  kudaku::recorder::mcap::WriterOptions writer;
+  std::string compression = "zstd", split_size;
+  double split_duration = 0;
+  int level = -1000;
   kudaku::client::DdsOptions dds;
   app.add_option("--topics", patterns,
                  "Record only topics matching this glob, on the full name (kudaku/Tool*) or the "
                  "name without kudaku/ (Sim*). Repeatable. Default: every kudaku topic");
-  app.add_option("-o,--output", output, "MCAP file to write (default kudaku-<date>-<time>.mcap)");
+  app.add_option("-o,--output", output,
+                 "MCAP file to write (default kudaku-<date>-<time>.mcap); with --split-size or "
+                 "--split-duration the name the parts are numbered from (NAME-0000.mcap, ...)");
+  app.add_option("--compression", compression,
+                 "Chunk compression: zstd (default), lz4 (faster, larger) or none")
+      ->check(CLI::IsMember({"zstd", "lz4", "none"}));
+  app.add_option("--compression-level", level,
+                 "Compression level (zstd 1-19, default 3; lz4 0-12, default 0)");
+  app.add_option("--split-size", split_size,
+                 "Start a new numbered file once one holds this much: bytes, or with K, M, G, T "
+                 "(powers of 1024), at least 1M; each file is a complete MCAP file");
+  app.add_option("--split-duration", split_duration,
+                 "Start a new numbered file once one spans this many seconds")
+      ->check(CLI::PositiveNumber);
   app.add_option("--duration", duration, "Stop after this many seconds (0: until Ctrl-C)")
       ->check(CLI::NonNegativeNumber);
   app.add_flag("-q,--quiet", quiet, "No live display");
@@ -187,17 +257,36 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   scene.enabled = !no_scene;
   scene.options.masses = !no_masses;
+  writer.compression = *kudaku::mcap::parse_compression(compression);
+  if (level != -1000) {
+    const auto [lo, hi] = kudaku::mcap::level_range(writer.compression);
+    if (level < lo || level > hi) {
+      std::fprintf(stderr, "kudaku-record: --compression-level %d: %s takes %d to %d\n", level,
+                   compression.c_str(), lo, hi);
+      return 2;
+    }
+    writer.compression_level = level;
+  }
+  if (!split_size.empty()) {
+    const std::string bad = parse_size(split_size, writer.split_bytes);
+    if (!bad.empty()) {
+      std::fprintf(stderr, "kudaku-record: --split-size %s\n", bad.c_str());
+      return 2;
+    }
+  }
+  writer.split_duration_ns = static_cast<uint64_t>(split_duration * 1e9);
 
   try {
-    if (!recover_files.empty()) return recover(recover_files);
+    if (!recover_files.empty()) return recover(recover_files, writer);
     if (output.empty()) output = default_output();
 
     kudaku::client::install_stop_handlers();
     auto session = kudaku::client::open_dds(dds);
-    kudaku::recorder::Recorder recorder(session->participant->handle(), patterns, output, {},
+    kudaku::recorder::Recorder recorder(session->participant->handle(), patterns, output, writer,
                                         scene);
-    std::fprintf(stderr, "kudaku-record: domain %d (%s), writing %s\n", dds.domain_id,
-                 session->config_source.c_str(), output.c_str());
+    std::fprintf(stderr, "kudaku-record: domain %d (%s), writing %s (%s chunks)\n",
+                 dds.domain_id, session->config_source.c_str(),
+                 recorder.files().front().path.c_str(), compression.c_str());
     if (scene.enabled && !recorder.scene_enabled())
       std::fprintf(stderr,
                    "kudaku-record: no derived scene channels: they need kudaku/BodyTopology and "
@@ -225,9 +314,7 @@ int main(int argc, char** argv) {
     recorder.close();
     auto stats = recorder.stats();
     if (live) draw_progress(stats, seconds, recorder.file_bytes(), lines);
-    std::error_code ec;
-    const auto size = std::filesystem::file_size(output, ec);
-    print_summary(output, stats, seconds, ec ? recorder.file_bytes() : size);
+    print_summary(recorder, stats, seconds);
     if (recorder.scene_enabled()) print_scene_summary(recorder, seconds);
     return 0;
   } catch (const std::exception& e) {

@@ -1,27 +1,38 @@
 #include "recorder/mcap_writer.hpp"
 
-#include <array>
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
-#include <fstream>
-#include <iterator>
+#include <random>
 #include <stdexcept>
+
+#include "mcap/reader.hpp"
 
 namespace kudaku::recorder::mcap {
 
 
-Writer::Writer(const std::string& path, WriterOptions options) : options_(std::move(options)) {
-  file_ = std::fopen(path.c_str(), "wb");
-  if (file_ == nullptr)
-    throw std::runtime_error("cannot create '" + path + "': " + std::strerror(errno));
-  Buffer b;
-  b.raw(kMagic, sizeof kMagic);
-  put(b);
-  Buffer h;
-  h.str(options_.profile);
-  h.str(options_.library);
-  put_record(kHeader, h);
-  flush();
+namespace {
+
+// A session id for the parts of one split recording: random, as hex.
+std::string new_session_id() {
+  std::random_device rd;
+  char s[40];
+  std::snprintf(s, sizeof s, "%08x%08x%08x%08x", rd(), rd(), rd(), rd());
+  return s;
+}
+
+}  // namespace
+
+Writer::Writer(const std::string& path, WriterOptions options)
+    : options_(std::move(options)),
+      path_(path),
+      compressor_(options_.compression, options_.compression_level) {
+  if (options_.split_bytes > 0 || options_.split_duration_ns > 0) {
+    split_session_ = new_session_id();
+    metadata_.push_back({std::string(::kudaku::mcap::kSplitMetadata),
+                         {{"session", split_session_}, {"part", "0"}, {"base", path_}}});
+  }
+  open_part();
 }
 
 Writer::~Writer() {
@@ -34,19 +45,80 @@ Writer::~Writer() {
   if (file_ != nullptr) std::fclose(file_);
 }
 
-void Writer::put(const Buffer& b) {
-  if (b.size() == 0) return;
+void Writer::put(std::span<const uint8_t> b) {
+  if (b.empty()) return;
   if (std::fwrite(b.data(), 1, b.size(), file_) != b.size())
     throw std::runtime_error(std::string("MCAP write failed: ") + std::strerror(errno));
-  if (!in_summary_) data_crc_ = crc32(b.span(), data_crc_);
+  if (!in_summary_) data_crc_ = crc32(b, data_crc_);
   offset_ += b.size();
-  stats_.file_bytes = offset_;
+  stats_.file_bytes = closed_bytes_ + offset_;
+  files_.back().bytes = offset_;
 }
+
+void Writer::put(const Buffer& b) { put(b.span()); }
 
 void Writer::put_record(uint8_t op, const Buffer& content) {
   scratch_.clear();
   scratch_.record(op, content);
   put(scratch_);
+}
+
+void Writer::open_part() {
+  const bool split = !split_session_.empty();
+  const std::string path = split ? ::kudaku::mcap::split_part_path(path_, part_) : path_;
+  file_ = std::fopen(path.c_str(), "wb");
+  if (file_ == nullptr)
+    throw std::runtime_error("cannot create '" + path + "': " + std::strerror(errno));
+  files_.push_back({path, 0, 0});
+  offset_ = 0;
+  data_crc_ = 0;
+  in_summary_ = false;
+  chunk_indexes_.clear();
+  metadata_indexes_.clear();
+  part_counts_.clear();
+  part_messages_ = start_time_ = end_time_ = 0;
+
+  Buffer b;
+  b.raw(kMagic, sizeof kMagic);
+  put(b);
+  Buffer h;
+  h.str(options_.profile);
+  h.str(options_.library);
+  put_record(kHeader, h);
+  if (split) metadata_.front().entries["part"] = std::to_string(part_);
+  for (const auto& m : metadata_) write_metadata(m);
+  for (const auto& s : schemas_) {
+    Buffer c;
+    schema_content(c, s);
+    put_record(kSchema, c);
+  }
+  for (const auto& ch : channels_) {
+    Buffer c;
+    channel_content(c, ch);
+    put_record(kChannel, c);
+  }
+  flush();
+}
+
+void Writer::write_metadata(const MetadataInfo& m) {
+  Buffer b;
+  b.str(m.name);
+  Buffer e;
+  for (const auto& [k, v] : m.entries) {
+    e.str(k);
+    e.str(v);
+  }
+  b.u32(static_cast<uint32_t>(e.size()));
+  b.raw(e.data(), e.size());
+  const uint64_t at = offset_;
+  put_record(kMetadata, b);
+  metadata_indexes_.push_back({at, offset_ - at, m.name});
+}
+
+void Writer::add_metadata(std::string_view name,
+                          const std::map<std::string, std::string>& metadata) {
+  metadata_.push_back({std::string(name), metadata});
+  write_metadata(metadata_.back());
 }
 
 void Writer::schema_content(Buffer& b, const SchemaInfo& s) {
@@ -115,30 +187,52 @@ void Writer::write_message(uint16_t channel_id, uint32_t sequence, uint64_t log_
 
   if (first_in_chunk || log_time < chunk_start_) chunk_start_ = log_time;
   if (first_in_chunk || log_time > chunk_end_) chunk_end_ = log_time;
-  if (stats_.messages == 0 || log_time < start_time_) start_time_ = log_time;
-  if (stats_.messages == 0 || log_time > end_time_) end_time_ = log_time;
+  if (part_messages_ == 0 || log_time < start_time_) start_time_ = log_time;
+  if (part_messages_ == 0 || log_time > end_time_) end_time_ = log_time;
+  ++part_messages_;
+  ++part_counts_[channel_id];
   ++stats_.messages;
   ++channel_counts_[channel_id];
-  if (chunk_.size() >= options_.chunk_size) write_chunk();
+  files_.back().messages = part_messages_;
+  if (chunk_.size() >= options_.chunk_size) {
+    write_chunk();
+    if (split_due()) {
+      finish_part();
+      ++part_;
+      open_part();
+    }
+  }
+}
+
+bool Writer::split_due() const {
+  if (split_session_.empty() || part_messages_ == 0) return false;
+  if (options_.split_bytes > 0 && offset_ >= options_.split_bytes) return true;
+  return options_.split_duration_ns > 0 && end_time_ - start_time_ >= options_.split_duration_ns;
 }
 
 void Writer::write_chunk() {
   if (chunk_.size() == 0) return;
-  ChunkIndexInfo ci{chunk_start_, chunk_end_, offset_, 0, {}, 0, chunk_.size()};
+  const std::string_view compression = ::kudaku::mcap::record_name(options_.compression);
+  std::span<const uint8_t> records = chunk_.span();
+  if (options_.compression != Compression::kNone) {
+    compressor_.compress(chunk_.span(), compressed_);
+    records = compressed_;
+  }
+  ChunkIndexInfo ci{chunk_start_, chunk_end_, offset_, 0, {}, 0, records.size(), chunk_.size()};
   Buffer b;
   b.u64(chunk_start_);
   b.u64(chunk_end_);
   b.u64(chunk_.size());
   b.u32(crc32(chunk_.span()));
-  b.str("");  // uncompressed
-  b.u64(chunk_.size());
+  b.str(compression);
+  b.u64(records.size());
   // Header of the record by hand, so the records are not copied once more.
   Buffer head;
   head.u8(kChunk);
-  head.u64(b.size() + chunk_.size());
+  head.u64(b.size() + records.size());
   put(head);
   put(b);
-  put(chunk_);
+  put(records);
   ci.length = offset_ - ci.offset;
 
   const uint64_t index_start = offset_;
@@ -156,6 +250,7 @@ void Writer::write_chunk() {
   ci.index_length = offset_ - index_start;
   chunk_indexes_.push_back(std::move(ci));
   ++stats_.chunks;
+  stats_.uncompressed_bytes += chunk_.size();
   chunk_.clear();
   chunk_index_.clear();
 }
@@ -163,6 +258,12 @@ void Writer::write_chunk() {
 void Writer::flush() {
   if (file_ == nullptr) return;
   write_chunk();
+  if (split_due()) {
+    finish_part();
+    ++part_;
+    open_part();
+    return;  // open_part() flushed
+  }
   if (std::fflush(file_) != 0)
     throw std::runtime_error(std::string("MCAP flush failed: ") + std::strerror(errno));
 }
@@ -170,6 +271,10 @@ void Writer::flush() {
 void Writer::close() {
   if (file_ == nullptr) return;
   write_chunk();
+  finish_part();
+}
+
+void Writer::finish_part() {
   Buffer de;
   de.u32(data_crc_);
   put_record(kDataEnd, de);
@@ -207,23 +312,32 @@ void Writer::close() {
   begin_group(kStatistics);
   {
     Buffer b;
-    b.u64(stats_.messages);
+    b.u64(part_messages_);
     b.u16(static_cast<uint16_t>(schemas_.size()));
     b.u32(static_cast<uint32_t>(channels_.size()));
     b.u32(0);  // attachments
-    b.u32(0);  // metadata
+    b.u32(static_cast<uint32_t>(metadata_indexes_.size()));
     b.u32(static_cast<uint32_t>(chunk_indexes_.size()));
-    b.u64(stats_.messages ? start_time_ : 0);
-    b.u64(stats_.messages ? end_time_ : 0);
+    b.u64(part_messages_ ? start_time_ : 0);
+    b.u64(part_messages_ ? end_time_ : 0);
     Buffer m;
     for (const auto& c : channels_) {
       m.u16(c.id);
-      auto it = channel_counts_.find(c.id);
-      m.u64(it == channel_counts_.end() ? 0 : it->second);
+      auto it = part_counts_.find(c.id);
+      m.u64(it == part_counts_.end() ? 0 : it->second);
     }
     b.u32(static_cast<uint32_t>(m.size()));
     b.raw(m.data(), m.size());
     out.record(kStatistics, b);
+  }
+  end_group();
+  begin_group(kMetadataIndex);
+  for (const auto& mi : metadata_indexes_) {
+    Buffer b;
+    b.u64(mi.offset);
+    b.u64(mi.length);
+    b.str(mi.name);
+    out.record(kMetadataIndex, b);
   }
   end_group();
   begin_group(kChunkIndex);
@@ -241,8 +355,8 @@ void Writer::close() {
     b.u32(static_cast<uint32_t>(m.size()));
     b.raw(m.data(), m.size());
     b.u64(ci.index_length);
-    b.str("");
-    b.u64(ci.uncompressed_size);  // compressed_size: uncompressed chunks
+    b.str(::kudaku::mcap::record_name(options_.compression));
+    b.u64(ci.compressed_size);
     b.u64(ci.uncompressed_size);
     out.record(kChunkIndex, b);
   }
@@ -268,6 +382,8 @@ void Writer::close() {
 
   std::FILE* f = file_;
   file_ = nullptr;
+  closed_bytes_ += offset_;
+  offset_ = 0;
   const bool flushed = std::fflush(f) == 0;
   const bool closed = std::fclose(f) == 0;
   if (!flushed || !closed)
@@ -276,153 +392,43 @@ void Writer::close() {
 
 // ---- recovery ------------------------------------------------------------------------------
 
-namespace {
-
-struct Cursor {
-  const uint8_t* p;
-  std::size_t n;
-  std::size_t pos = 0;
-  bool ok = true;
-
-  bool has(std::size_t k) const { return ok && n - pos >= k; }
-  uint64_t le(int bytes) {
-    if (!has(static_cast<std::size_t>(bytes))) {
-      ok = false;
-      return 0;
-    }
-    uint64_t v = 0;
-    for (int i = 0; i < bytes; ++i) v |= static_cast<uint64_t>(p[pos + i]) << (8 * i);
-    pos += static_cast<std::size_t>(bytes);
-    return v;
-  }
-  std::string_view bytes(std::size_t k) {
-    if (!has(k)) {
-      ok = false;
-      return {};
-    }
-    std::string_view v(reinterpret_cast<const char*>(p + pos), k);
-    pos += k;
-    return v;
-  }
-  std::string_view str() { return bytes(static_cast<std::size_t>(le(4))); }
-};
-
-std::span<const uint8_t> as_bytes(std::string_view s) {
-  return {reinterpret_cast<const uint8_t*>(s.data()), s.size()};
-}
-
-class Recovery {
- public:
-  Recovery(Writer& w, RecoverResult& r) : w_(w), r_(r) {}
-
-  // Handles one record; returns false at DataEnd.
-  bool record(uint8_t op, std::string_view content) {
-    Cursor c{reinterpret_cast<const uint8_t*>(content.data()), content.size()};
-    switch (op) {
-      case kSchema: {
-        const auto id = static_cast<uint16_t>(c.le(2));
-        auto name = c.str();
-        auto enc = c.str();
-        auto data = c.bytes(static_cast<std::size_t>(c.le(4)));
-        if (!c.ok || id == 0 || schemas_.count(id)) break;
-        schemas_[id] = w_.add_schema(name, enc, as_bytes(data));
-        ++r_.schemas;
-        break;
-      }
-      case kChannel: {
-        const auto id = static_cast<uint16_t>(c.le(2));
-        const auto schema = static_cast<uint16_t>(c.le(2));
-        auto topic = c.str();
-        auto enc = c.str();
-        std::map<std::string, std::string> meta;
-        auto mb = c.bytes(static_cast<std::size_t>(c.le(4)));
-        Cursor m{reinterpret_cast<const uint8_t*>(mb.data()), mb.size()};
-        while (m.ok && m.pos < m.n) {
-          auto k = m.str();
-          auto v = m.str();
-          if (m.ok) meta.emplace(k, v);
-        }
-        if (!c.ok || channels_.count(id)) break;
-        uint16_t new_schema = 0;
-        if (schema != 0) {
-          auto it = schemas_.find(schema);
-          if (it == schemas_.end()) break;  // schema lost: the channel cannot be decoded
-          new_schema = it->second;
-        }
-        channels_[id] = w_.add_channel(new_schema, topic, enc, meta);
-        ++r_.channels;
-        break;
-      }
-      case kMessage: {
-        const auto ch = static_cast<uint16_t>(c.le(2));
-        const auto seq = static_cast<uint32_t>(c.le(4));
-        const uint64_t log = c.le(8);
-        const uint64_t pub = c.le(8);
-        if (!c.ok) break;
-        auto it = channels_.find(ch);
-        if (it == channels_.end()) break;
-        w_.write_message(it->second, seq, log, pub, {c.p + c.pos, c.n - c.pos});
-        ++r_.messages;
-        break;
-      }
-      case kChunk: {
-        c.le(8);
-        c.le(8);
-        const uint64_t usize = c.le(8);
-        c.le(4);
-        auto compression = c.str();
-        const uint64_t len = c.le(8);
-        auto records = c.bytes(static_cast<std::size_t>(len));
-        if (!c.ok || !compression.empty() || usize != len) break;  // compressed: not supported
-        ++r_.chunks;
-        walk(records);
-        break;
-      }
-      case kDataEnd:
-        return false;
-      default:
-        break;  // indexes and summary are rebuilt by the writer
-    }
-    return true;
-  }
-
-  // Walks a sequence of records; returns the bytes of complete records consumed, and whether
-  // it stopped at DataEnd.
-  std::pair<std::size_t, bool> walk(std::string_view data) {
-    std::size_t pos = 0;
-    while (data.size() - pos >= 9) {
-      Cursor c{reinterpret_cast<const uint8_t*>(data.data()) + pos, data.size() - pos};
-      const auto op = static_cast<uint8_t>(c.le(1));
-      const uint64_t len = c.le(8);
-      if (len > c.n - c.pos) break;  // truncated record
-      if (!record(op, data.substr(pos + 9, static_cast<std::size_t>(len))))
-        return {pos + 9 + static_cast<std::size_t>(len), true};
-      pos += 9 + static_cast<std::size_t>(len);
-    }
-    return {pos, false};
-  }
-
- private:
-  Writer& w_;
-  RecoverResult& r_;
-  std::map<uint16_t, uint16_t> schemas_, channels_;
-};
-
-}  // namespace
-
-RecoverResult recover_mcap(const std::string& in, const std::string& out) {
-  std::ifstream f(in, std::ios::binary);
-  if (!f) throw std::runtime_error("cannot open '" + in + "'");
-  std::string data((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-  if (data.size() < sizeof kMagic || std::memcmp(data.data(), kMagic, sizeof kMagic) != 0)
-    throw std::runtime_error("'" + in + "' is not an MCAP file (no magic)");
+RecoverResult recover_mcap(const std::string& in, const std::string& out,
+                           WriterOptions options) {
+  ::kudaku::mcap::Reader reader(in);  // one file: the parts of a split recording one by one
+  const ::kudaku::mcap::FileInfo& info = reader.files().front();
   RecoverResult r;
-  r.input_bytes = data.size();
-  Writer w(out);
-  Recovery rec(w, r);
-  auto [used, complete] = rec.walk(std::string_view(data).substr(sizeof kMagic));
-  r.used_bytes = sizeof kMagic + used;
-  r.was_complete = complete;
+  r.input_bytes = info.size;
+  r.used_bytes = info.complete_bytes;
+  r.was_complete = !info.truncated;
+  r.chunks = info.chunks;
+  options.split_bytes = options.split_duration_ns = 0;  // the recovered file is one file
+  Writer w(out, std::move(options));
+  if (info.split_part >= 0)
+    w.add_metadata(::kudaku::mcap::kSplitMetadata, {{"session", info.split_session},
+                                                    {"part", std::to_string(info.split_part)},
+                                                    {"base", info.split_base}});
+  std::map<uint16_t, uint16_t> schemas, channels;
+  auto add_schema = [&](uint16_t id) {
+    const auto it = schemas.find(id);
+    if (it != schemas.end()) return it->second;
+    const auto& s = reader.schemas().at(id);
+    ++r.schemas;
+    return schemas[id] = w.add_schema(s.name, s.encoding, s.data);
+  };
+  auto add_channel = [&](uint16_t id) {
+    const auto it = channels.find(id);
+    if (it != channels.end()) return it->second;
+    const auto& c = reader.channel(id);
+    const uint16_t schema = c.schema_id == 0 ? 0 : add_schema(c.schema_id);
+    ++r.channels;
+    return channels[id] = w.add_channel(schema, c.topic, c.message_encoding, c.metadata);
+  };
+  for (const auto& [id, c] : reader.channels()) add_channel(id);
+  ::kudaku::mcap::MessageView m;
+  while (reader.next(m)) {
+    w.write_message(add_channel(m.channel_id), m.sequence, m.log_time, m.publish_time, m.data);
+    ++r.messages;
+  }
   w.close();
   return r;
 }

@@ -157,6 +157,8 @@ void Recorder::close() {
   w->close();
   closed_bytes_ = w->stats().file_bytes;
   closed_messages_ = w->stats().messages;
+  closed_uncompressed_ = w->stats().uncompressed_bytes;
+  closed_files_ = w->files();
 }
 
 std::vector<TopicStats> Recorder::stats() {
@@ -185,6 +187,12 @@ uint64_t Recorder::messages() const noexcept {
 }
 uint64_t Recorder::file_bytes() const noexcept {
   return writer_ ? writer_->stats().file_bytes : closed_bytes_;
+}
+uint64_t Recorder::uncompressed_bytes() const noexcept {
+  return writer_ ? writer_->stats().uncompressed_bytes : closed_uncompressed_;
+}
+std::vector<mcap::WrittenFile> Recorder::files() const {
+  return writer_ ? writer_->files() : closed_files_;
 }
 
 }  // namespace kudaku::recorder

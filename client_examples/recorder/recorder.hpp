@@ -68,6 +68,10 @@ class Recorder {
   bool scene_enabled() const noexcept { return scene_ != nullptr || !closed_scene_.empty(); }
   uint64_t messages() const noexcept;
   uint64_t file_bytes() const noexcept;
+  /// The chunks' records before compression (file_bytes() beside it gives the ratio).
+  uint64_t uncompressed_bytes() const noexcept;
+  /// The files written (one, or the parts of a split recording).
+  std::vector<mcap::WrittenFile> files() const;
 
   dds_duration_t flush_interval = DDS_MSECS(250);
 
@@ -79,7 +83,8 @@ class Recorder {
   std::unique_ptr<SceneChannels> scene_;  // after writer_: it refers to it
   std::vector<uint8_t> buffer_;
   dds_time_t last_flush_ = 0;
-  uint64_t closed_bytes_ = 0, closed_messages_ = 0;
+  uint64_t closed_bytes_ = 0, closed_messages_ = 0, closed_uncompressed_ = 0;
+  std::vector<mcap::WrittenFile> closed_files_;
   std::vector<SceneChannelStats> closed_scene_;
 };
 
