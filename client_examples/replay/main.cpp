@@ -49,12 +49,15 @@ struct TopicCount {
 int main(int argc, char** argv) {
   CLI::App app{"kudaku-replay: republishes an MCAP recording of kudaku-record on DDS with its "
                "original timing (docs/recording.md)"};
-  std::string file_path;
+  std::vector<std::string> file_args;
   double rate = 1.0, from = 0.0, wait_readers_s = 0.0;
   std::vector<std::string> patterns;
   bool loop = false, quiet = false;
   kudaku::client::DdsOptions dds;
-  app.add_option("FILE", file_path, "MCAP file written by kudaku-record")->required();
+  app.add_option("FILE", file_args,
+                 "MCAP file written by kudaku-record; several, or the -o name of a split "
+                 "recording (NAME-0000.mcap, ...), replay the parts as one session")
+      ->required();
   app.add_option("--rate", rate, "Speed factor: 2 plays twice as fast, 0.5 at half speed")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
@@ -74,11 +77,17 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   try {
-    const auto file = kudaku::mcap::read_file(file_path);
-    const auto plan = kudaku::replay::make_plan(file, patterns, from);
-    if (file.truncated)
-      std::fprintf(stderr, "kudaku-replay: %s has no summary (killed recorder?); replaying its "
-                   "complete records (kudaku-record --recover finishes it)\n", file_path.c_str());
+    kudaku::mcap::Reader reader(kudaku::mcap::session_files(file_args));
+    const std::string file_path = reader.files().size() == 1
+                                      ? reader.files().front().path
+                                      : reader.files().front().path + " ... " +
+                                            reader.files().back().path;
+    const auto plan = kudaku::replay::select_topics(reader, patterns, from);
+    for (const auto& f : reader.files())
+      if (f.truncated)
+        std::fprintf(stderr, "kudaku-replay: %s has no summary (killed recorder?); replaying its "
+                     "complete records (kudaku-record --recover finishes it)\n", f.path.c_str());
+    for (const auto& w : reader.warnings()) std::fprintf(stderr, "kudaku-replay: %s\n", w.c_str());
     if (plan.topics.empty()) {
       std::fprintf(stderr, "kudaku-replay: no recorded message of a kudaku topic matches --topics / --from\n");
       return 1;
@@ -90,10 +99,10 @@ int main(int argc, char** argv) {
     for (const auto& t : plan.topics)
       writers.push_back(
           std::make_unique<kudaku::replay::CdrWriter>(session->participant->handle(), t));
-    std::fprintf(stderr, "kudaku-replay: domain %d (%s), %s: %zu messages of %zu topics, "
-                 "%.3f s recorded, from %.3f s, rate %g%s\n",
+    std::fprintf(stderr, "kudaku-replay: domain %d (%s), %s: %llu messages of %zu topics "
+                 "recorded, %.3f s recorded, from %.3f s, rate %g%s\n",
                  dds.domain_id, session->config_source.c_str(), file_path.c_str(),
-                 plan.steps.size(), plan.topics.size(),
+                 static_cast<unsigned long long>(plan.messages), plan.topics.size(),
                  static_cast<double>(plan.file_end - plan.file_start) * 1e-9, from, rate,
                  loop ? ", looped" : "");
 
@@ -115,12 +124,14 @@ int main(int argc, char** argv) {
 
     const bool live = !quiet && isatty(STDERR_FILENO) == 1;
     std::vector<TopicCount> counts(writers.size());
-    const uint64_t first = plan.steps.empty() ? plan.file_start : plan.steps.front().log_time;
-    const uint64_t last = plan.steps.empty() ? first : plan.steps.back().log_time;
-    const double span_s = static_cast<double>(last - first) * 1e-9 / rate;
+    // Timing starts at the first replayed message (found on the first pass).
+    uint64_t first = 0;
+    bool have_first = false;
+    const double span_s =
+        static_cast<double>(plan.file_end - std::min(plan.file_end, plan.from_time)) * 1e-9 / rate;
     const int64_t run_start = monotonic_ns();
     int64_t next_draw = run_start, paused_total = 0, max_late = 0;
-    uint64_t loops = 0, published = 0;
+    uint64_t loops = 0, published = 0, skipped_other_channels = 0;
     bool paused_shown = false;
     auto draw = [&](int64_t base, bool paused) {
       const double pos = static_cast<double>(monotonic_ns() - base) * 1e-9;
@@ -130,11 +141,25 @@ int main(int argc, char** argv) {
                    static_cast<unsigned long long>(published));
     };
 
+    kudaku::mcap::MessageView m;
     while (!kudaku::client::stop_requested()) {
       int64_t base = monotonic_ns();  // when `first` is due
-      for (const auto& step : plan.steps) {
-        const int64_t offset =
-            static_cast<int64_t>(static_cast<double>(step.log_time - first) / rate);
+      uint64_t pass_published = 0;
+      reader.seek(plan.from_time);
+      while (reader.next(m)) {
+        const auto selected = plan.writer_of.find(m.channel_id);
+        if (selected == plan.writer_of.end()) {
+          if (loops == 0) ++skipped_other_channels;
+          continue;
+        }
+        if (!have_first) {
+          first = m.log_time;
+          have_first = true;
+          base = monotonic_ns();
+        }
+        const std::size_t writer = selected->second;
+        const int64_t offset = static_cast<int64_t>(
+            static_cast<double>(m.log_time - std::min(m.log_time, first)) / rate);
         for (;;) {  // wait for the due time; pauses shift the schedule
           if (kudaku::client::stop_requested()) break;
           const int64_t now = monotonic_ns();
@@ -159,12 +184,11 @@ int main(int argc, char** argv) {
           kudaku::client::sleep_until_ns(std::min(due, now + 50'000'000));
         }
         if (kudaku::client::stop_requested()) break;
-        const auto& m = file.messages[step.message];
-        const auto data = file.data(m);
-        auto& c = counts[step.writer];
-        if (writers[step.writer]->write(data) == DDS_RETCODE_OK) {
+        auto& c = counts[writer];
+        ++pass_published;
+        if (writers[writer]->write(m.data) == DDS_RETCODE_OK) {
           ++c.messages;
-          c.bytes += data.size();
+          c.bytes += m.data.size();
           ++published;
         } else {
           ++c.errors;
@@ -179,7 +203,7 @@ int main(int argc, char** argv) {
       }
       if (kudaku::client::stop_requested()) break;
       ++loops;
-      if (!loop || plan.steps.empty()) break;
+      if (!loop || pass_published == 0) break;
     }
     for (const auto& w : writers) w->wait_for_acks(DDS_SECS(5));
     const double wall = static_cast<double>(monotonic_ns() - run_start) * 1e-9;
@@ -201,9 +225,9 @@ int main(int argc, char** argv) {
                   writers[i]->matched_readers());
       errors += counts[i].errors;
     }
-    if (plan.skipped_other_channels > 0)
+    if (skipped_other_channels > 0)
       std::printf("  %llu messages of other topics not replayed\n",
-                  static_cast<unsigned long long>(plan.skipped_other_channels));
+                  static_cast<unsigned long long>(skipped_other_channels));
     return errors > 0 ? 2 : 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "kudaku-replay: %s\n", e.what());

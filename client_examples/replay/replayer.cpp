@@ -7,8 +7,6 @@
 
 #include <unistd.h>
 
-#include <algorithm>
-#include <array>
 #include <chrono>
 #include <cstring>
 #include <map>
@@ -108,51 +106,29 @@ void CdrWriter::wait_for_acks(dds_duration_t timeout) const {
   if (reliable_) (void)dds_wait_for_acks(writer_.get(), timeout);
 }
 
-Plan make_plan(const mcap::File& file, const std::vector<std::string>& patterns,
-               double from_seconds) {
-  Plan plan;
-  std::map<uint16_t, std::size_t> writer_of;  // channel id -> writer index
-  for (const auto& [id, ch] : file.channels) {
+Selection select_topics(const mcap::Reader& reader, const std::vector<std::string>& patterns,
+                        double from_seconds) {
+  Selection sel;
+  sel.file_start = reader.start_time();
+  sel.file_end = reader.end_time();
+  sel.from_time = sel.file_start + static_cast<uint64_t>(from_seconds * 1e9);
+  for (const auto& [id, ch] : reader.channels()) {
     if (ch.message_encoding != "cdr" || find_spec(ch.topic) == nullptr) continue;
     if (!recorder::topic_selected(patterns, ch.topic)) continue;
-    std::size_t w = plan.topics.size();
-    for (std::size_t i = 0; i < plan.topics.size(); ++i)
-      if (plan.topics[i] == ch.topic) w = i;
-    if (w == plan.topics.size()) plan.topics.push_back(ch.topic);
-    writer_of[id] = w;
+    const uint64_t last = reader.channel_last_time(id);
+    const auto count = reader.message_counts().find(id);
+    const bool has_messages =
+        !reader.message_counts_exact() ||
+        (count != reader.message_counts().end() && count->second > 0);
+    if (!has_messages || last < sel.from_time) continue;
+    std::size_t w = sel.topics.size();
+    for (std::size_t i = 0; i < sel.topics.size(); ++i)
+      if (sel.topics[i] == ch.topic) w = i;
+    if (w == sel.topics.size()) sel.topics.push_back(ch.topic);
+    sel.writer_of[id] = w;
+    if (count != reader.message_counts().end()) sel.messages += count->second;
   }
-  if (file.messages.empty()) return plan;
-  plan.file_start = file.messages.front().log_time;
-  plan.file_end = plan.file_start;
-  for (const auto& m : file.messages) {
-    plan.file_start = std::min(plan.file_start, m.log_time);
-    plan.file_end = std::max(plan.file_end, m.log_time);
-  }
-  const auto from = plan.file_start + static_cast<uint64_t>(from_seconds * 1e9);
-  for (std::size_t i = 0; i < file.messages.size(); ++i) {
-    const auto& m = file.messages[i];
-    const auto it = writer_of.find(m.channel_id);
-    if (it == writer_of.end()) {
-      ++plan.skipped_other_channels;
-      continue;
-    }
-    if (m.log_time < from) continue;
-    plan.steps.push_back({i, it->second, m.log_time});
-  }
-  std::stable_sort(plan.steps.begin(), plan.steps.end(),
-                   [](const Step& a, const Step& b) { return a.log_time < b.log_time; });
-  // Writers only for topics that have something to publish.
-  std::vector<std::size_t> renumber(plan.topics.size(), plan.topics.size());
-  std::vector<std::string> used;
-  for (auto& st : plan.steps) {
-    if (renumber[st.writer] == plan.topics.size()) {
-      renumber[st.writer] = used.size();
-      used.push_back(plan.topics[st.writer]);
-    }
-    st.writer = renumber[st.writer];
-  }
-  plan.topics = std::move(used);
-  return plan;
+  return sel;
 }
 
 }  // namespace kudaku::replay

@@ -9,6 +9,7 @@
 #include <dds/dds.h>
 
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <span>
 #include <string>
@@ -45,24 +46,19 @@ class CdrWriter {
   const ddsi_sertype* sertype_ = nullptr;
 };
 
-/// One message to publish: its index in File::messages and its writer.
-struct Step {
-  std::size_t message;
-  std::size_t writer;
-  uint64_t log_time;
+/// What a replay publishes: the messages of the selected kudaku `cdr` channels with log_time >=
+/// the session's first log time + from_seconds, read from an mcap::Reader in log-time order.
+struct Selection {
+  std::vector<std::string> topics;            // one writer each: the selected topics with messages
+  std::map<uint16_t, std::size_t> writer_of;  // the reader's channel id -> index in topics
+  uint64_t from_time = 0;                     // the first log time replayed
+  uint64_t file_start = 0, file_end = 0;      // the session's first and last log time
+  uint64_t messages = 0;  // recorded messages of the selected channels (the whole session)
 };
 
-/// The messages a replay publishes, in log_time order: those of the selected kudaku `cdr`
-/// channels with log_time >= first log_time of the file + from_seconds.
-struct Plan {
-  std::vector<std::string> topics;     // one writer each: the selected topics with messages
-  std::vector<Step> steps;
-  uint64_t file_start = 0;             // first log_time in the file
-  uint64_t file_end = 0;               // last log_time in the file
-  uint64_t skipped_other_channels = 0; // messages of unselected or non-kudaku channels
-};
-
-Plan make_plan(const mcap::File& file, const std::vector<std::string>& patterns,
-               double from_seconds);
+/// The selection of `reader`'s channels by `patterns` (recorder::topic_selected()); a topic
+/// whose messages all lie before `from_seconds` has no writer.
+Selection select_topics(const mcap::Reader& reader, const std::vector<std::string>& patterns,
+                        double from_seconds);
 
 }  // namespace kudaku::replay
