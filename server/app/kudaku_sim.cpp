@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "app/verify.hpp"
+#include "mcap/reader.hpp"
 #include "common/state_hash.hpp"
 #include "common/stats.hpp"
 #include "config/scene_loader.hpp"
@@ -40,7 +41,8 @@ struct Options {
   bool quiet = false;
   bool list_paths = false;
   std::string commands_path;
-  std::string verify_path;
+  std::string verify_path;                // what the user gave, for messages
+  std::vector<std::string> verify_paths;  // the file, or the parts of a split recording
   int threads = 1;
   long long verify_generation = -1;
   // --snapshot: PNG images of the run.
@@ -169,7 +171,7 @@ int run_verify(const Options& opt) {
   server::VerifyReport report;
   const auto start = std::chrono::steady_clock::now();
   try {
-    report = server::verify_recording(opt.verify_path, vo);
+    report = server::verify_recording(mcap::session_files(opt.verify_paths), vo);
   } catch (const std::exception& e) {
     if (show_progress) std::fputc('\n', stderr);
     std::cerr << "kudaku-sim: --verify: " << e.what() << '\n';
@@ -202,8 +204,11 @@ int run_verify(const Options& opt) {
     if (report.truncated_file)
       std::printf("  (the file was cut, as by a killed recorder: only its complete records were "
                   "read)\n");
-    std::printf("  %.2f s, %.0f ticks/s\n", seconds,
-                seconds > 0 ? static_cast<double>(simulated) / seconds : 0.0);
+    for (const std::string& w : report.warnings) std::printf("  warning: %s\n", w.c_str());
+    std::printf("  %.2f s, %.0f ticks/s; %llu messages from %zu file%s\n", seconds,
+                seconds > 0 ? static_cast<double>(simulated) / seconds : 0.0,
+                static_cast<unsigned long long>(report.messages_read), report.files,
+                report.files == 1 ? "" : "s");
   }
   if (!opt.json_path.empty()) {
     nlohmann::json gens = nlohmann::json::array();
@@ -230,7 +235,11 @@ int run_verify(const Options& opt) {
                         {"ticks_compared", compared},
                         {"generations", gens},
                         {"partial_generations", report.partial_generations},
-                        {"truncated_file", report.truncated_file}};
+                        {"truncated_file", report.truncated_file},
+                        {"files", report.files},
+                        {"messages_read", report.messages_read},
+                        {"reader_peak_bytes", report.reader_peak_bytes},
+                        {"seconds", seconds}};
     if (!report.message.empty()) j["message"] = report.message;
     if (const server::VerifyResult* f = report.first_failure()) {
       j["first_failure_generation"] = f->generation;
@@ -281,10 +290,12 @@ int main(int argc, char** argv) {
                  "feed the per-tick tool poses of a kudaku-server --log-commands FILE into the "
                  "world (with its scene overrides); the default duration is the file's ticks");
   auto* verify = app.add_option(
-                        "--verify", opt.verify_path,
+                        "--verify", opt.verify_paths,
                         "re-simulate a kudaku-record FILE.mcap: its scene (SceneInfo) from the "
                         "tool inputs the server applied (ToolInput), comparing every tick's state "
-                        "hash with the recorded SimStatus; reports the first tick that differs")
+                        "hash with the recorded SimStatus; reports the first tick that differs. "
+                        "The parts of a split recording (several files, or its -o name) are "
+                        "verified as one session")
                     ->group("Verification");
   app.add_option("--generation", opt.verify_generation,
                  "with --verify: the scene generation to verify (default: every one "
@@ -320,7 +331,9 @@ int main(int argc, char** argv) {
     for (const std::string& line : config::scene_paths_help()) std::cout << line << '\n';
     return 0;
   }
-  if (!opt.verify_path.empty()) {
+  for (const std::string& p : opt.verify_paths)
+    opt.verify_path += (opt.verify_path.empty() ? "" : " ") + p;
+  if (!opt.verify_paths.empty()) {
     if (!opt.scene_path.empty() || !opt.overrides.empty() || !opt.commands_path.empty()) {
       std::cerr << "kudaku-sim: --verify takes its scene and inputs from the recording; give no "
                    "scene file, --set or --commands with it\n";

@@ -1,8 +1,10 @@
 #include "app/verify.hpp"
 
+#include <algorithm>
 #include <cinttypes>
 #include <cstdio>
 #include <map>
+#include <memory>
 #include <stdexcept>
 #include <vector>
 
@@ -16,6 +18,13 @@ namespace kudaku::server {
 
 namespace {
 
+// How far (in ticks) the recorded streams of one generation may run apart in log-time order: a
+// tick's ToolInput and SimStatus arrive within this many ticks of each other, so a tick whose
+// input or status has not arrived by the time the streams are this far past it was lost. The
+// recorder takes samples within milliseconds of their tick; 10 s at 1 kHz leaves room for a
+// stalled recorder. It also bounds what the verifier holds per generation.
+constexpr std::uint64_t kSettleTicks = 10'000;
+
 struct RecordedScene {
   std::string path, yaml, server_version;
   std::vector<std::string> overrides;
@@ -27,30 +36,282 @@ struct Input {
   double orientation[4];
 };
 
-struct Generation {
-  std::optional<RecordedScene> scene;
-  std::map<std::uint64_t, std::map<std::uint32_t, Input>> inputs;  // tick -> tool_id -> pose
-  std::map<std::uint64_t, std::uint64_t> hashes;                   // tick -> state_hash
-  std::uint64_t conflicting_tick = 0;  // two statuses of one tick with different hashes
-};
-
 std::string hex(std::uint64_t v) {
   char b[24];
   std::snprintf(b, sizeof b, "%016" PRIx64, v);
   return b;
 }
 
-template <dds::TopicType T>
-void decode_or_throw(const mcap::File& f, const mcap::Message& m, dds::Sample<T>& s,
-                     const std::string& path) {
-  std::string error;
-  if (!dds::decode(f.data(m), s, error))
-    throw std::runtime_error(path + ": " + f.channel(m).topic + " message at log time " +
-                             std::to_string(m.log_time) + ": " + error);
-}
+// The verification of one scene generation, fed its messages in log-time order. It waits
+// (holding at most kSettleTicks of inputs and statuses) until it knows whether the generation
+// was recorded from tick 0, then steps a world tick by tick as the inputs arrive and compares
+// every tick's state hash with the recorded one, whichever of the two comes first.
+class GenerationRun {
+ public:
+  GenerationRun(std::uint32_t generation, const VerifyOptions& options, bool requested)
+      : options_(options), requested_(requested) {
+    r_.generation = generation;
+  }
 
-VerifyResult verify_generation(std::uint32_t generation, const Generation& g,
-                               const VerifyOptions& options);
+  bool finished() const { return phase_ == Phase::kFinished || phase_ == Phase::kPartial; }
+  bool partial() const { return phase_ == Phase::kPartial; }
+  const VerifyResult& result() const { return r_; }
+  std::uint64_t max_tick() const { return max_tick_; }
+  std::uint64_t ticks_simulated() const { return r_.ticks_simulated; }
+
+  void on_scene(RecordedScene s) {
+    if (!scene_) scene_ = std::move(s);
+    advance(false);
+  }
+  void on_input(std::uint64_t tick, std::uint32_t tool_id, const Input& in) {
+    see(tick);
+    const bool needed = phase_ == Phase::kWaiting || (phase_ == Phase::kRunning && tick > tick_);
+    if (needed) inputs_[tick][tool_id] = in;
+    advance(false);
+  }
+  void on_status(std::uint64_t tick, std::uint64_t hash) {
+    see(tick);
+    if (finished() || (phase_ == Phase::kStopped && tick > tick_)) {
+      advance(false);
+      return;
+    }
+    any_status_ = true;
+    max_status_tick_ = std::max(max_status_tick_, tick);
+    first_status_tick_ = std::min(first_status_tick_, tick);
+    auto [it, inserted] = statuses_.emplace(tick, Status{hash, false});
+    if (!inserted && it->second.recorded != hash && conflicting_tick_ == 0)
+      conflicting_tick_ = tick;
+    if (phase_ == Phase::kRunning && tick <= tick_) compare(tick);
+    advance(false);
+  }
+  /// No more messages of this generation will come.
+  void finish() { advance(true); }
+
+ private:
+  enum class Phase { kWaiting, kRunning, kStopped, kFinished, kPartial };
+  struct Status {
+    std::uint64_t recorded;
+    bool compared;
+  };
+
+  void see(std::uint64_t tick) { max_tick_ = std::max(max_tick_, tick); }
+
+  // Whether the streams are far enough past `tick` that anything of it would have arrived.
+  bool settled(std::uint64_t tick, bool end) const { return end || max_tick_ > tick + kSettleTicks; }
+
+  void advance(bool end) {
+    if (phase_ == Phase::kWaiting) decide(end);
+    if (phase_ == Phase::kRunning) run(end);
+    if (phase_ == Phase::kStopped && (end || settled(stop_tick_, false))) conclude();
+    if (phase_ == Phase::kRunning && end) conclude();
+  }
+
+  // Recorded from tick 0: the scene is known and (for a scene with tools) every tool's input of
+  // tick 1 arrived. Not recorded from tick 0: the streams settled past tick 1 without them
+  // (which also bounds what is held while waiting for a SceneInfo).
+  void decide(bool end) {
+    if (scene_ && !desc_) {
+      desc_ = std::make_unique<core::SceneDesc>(
+          config::load_scene_string(scene_->yaml, scene_->path, scene_->overrides));
+      for (const core::BodyDesc& b : desc_->bodies) tools_needed_ += b.tool.enabled ? 1 : 0;
+    }
+    if (desc_ && any_status_) {
+      const auto it = inputs_.find(1);
+      if (tools_needed_ == 0 || (it != inputs_.end() && it->second.size() >= tools_needed_)) {
+        start();
+        return;
+      }
+    }
+    if (!settled(1, end)) return;
+    if (requested_ && scene_) {  // --generation N: say why it cannot be verified
+      r_.scene_path = scene_->path;
+      r_.message = "generation " + std::to_string(r_.generation) +
+                   (any_status_ ? " is not recorded from its first tick (no tool input for tick 1)"
+                                : " has no SimStatus");
+      r_.outcome = VerifyOutcome::kIncomplete;
+      phase_ = Phase::kFinished;
+    } else {
+      phase_ = Phase::kPartial;
+    }
+    release();
+  }
+
+  void start() {
+    r_.scene_path = scene_->path;
+    if (desc_->dt_s != scene_->dt) {
+      r_.message = "the recorded scene loads with dt " + std::to_string(desc_->dt_s) +
+                   " s, but the server ran it with dt " + std::to_string(scene_->dt) + " s";
+      r_.outcome = VerifyOutcome::kIncomplete;
+      phase_ = Phase::kFinished;
+      release();
+      return;
+    }
+    core::WorldOptions wo;
+    wo.threads = options_.threads;
+    world_ = std::make_unique<core::World>(*desc_, wo);
+    const core::Model& model = world_->model();
+    // ToolInput.tool_id is the tool's body index.
+    for (core::Index k = 0; k < model.tools.size(); ++k)
+      tools_.emplace_back(static_cast<std::uint32_t>(model.tools[k].body), k);
+    tick_ = 0;
+    simulated_[0] = state_hash(world_->state());
+    phase_ = Phase::kRunning;
+    compare(0);
+  }
+
+  // Compares tick `t` (stepped already) when its status is here.
+  void compare(std::uint64_t t) {
+    const auto st = statuses_.find(t);
+    const auto sim = simulated_.find(t);
+    if (st == statuses_.end() || sim == simulated_.end() || st->second.compared) return;
+    st->second.compared = true;
+    ++r_.ticks_compared;
+    if (sim->second == st->second.recorded) return;
+    if (mismatch_tick_ == 0 || t < mismatch_tick_) {
+      mismatch_tick_ = t;
+      have_mismatch_ = true;
+      r_.recorded_hash = st->second.recorded;
+      r_.simulated_hash = sim->second;
+    }
+    if (phase_ == Phase::kRunning) {
+      phase_ = Phase::kStopped;  // later statuses of earlier ticks may still come
+      stop_tick_ = tick_;
+    }
+  }
+
+  void run(bool end) {
+    while (phase_ == Phase::kRunning) {
+      const std::uint64_t next = tick_ + 1;
+      if (next > max_status_tick_) break;  // nothing to compare beyond the last status (yet)
+      const auto it = inputs_.find(next);
+      bool complete = true;
+      for (const auto& [tool_id, k] : tools_)
+        if (it == inputs_.end() || it->second.count(tool_id) == 0) {
+          complete = false;
+          missing_tool_ = tool_id;
+          break;
+        }
+      if (!complete) {
+        if (!settled(next, end)) break;  // may still come
+        missing_input_ = true;
+        missing_tick_ = next;
+        phase_ = Phase::kStopped;
+        stop_tick_ = tick_;
+        return;
+      }
+      for (const auto& [tool_id, k] : tools_) {
+        const Input& in = it->second.at(tool_id);
+        world_->set_tool_target(
+            k, core::Vec3(in.position[0], in.position[1], in.position[2]),
+            core::Quat(in.orientation[0], in.orientation[1], in.orientation[2], in.orientation[3]));
+      }
+      if (it != inputs_.end()) inputs_.erase(it);
+      world_->step();
+      tick_ = next;
+      ++r_.ticks_simulated;
+      simulated_[tick_] = state_hash(world_->state());
+      compare(tick_);
+      prune();
+      if (options_.progress && tick_ % 1000 == 0) options_.progress(tick_, 0);
+    }
+  }
+
+  // Forgets what lies more than the settle window behind the world.
+  void prune() {
+    if (tick_ < kSettleTicks) return;
+    const std::uint64_t keep_from = tick_ - kSettleTicks;
+    while (!simulated_.empty() && simulated_.begin()->first < keep_from) {
+      count_missing(simulated_.begin()->first);
+      simulated_.erase(simulated_.begin());
+    }
+    while (!statuses_.empty() && statuses_.begin()->first < keep_from)
+      statuses_.erase(statuses_.begin());
+    while (!inputs_.empty() && inputs_.begin()->first < keep_from) inputs_.erase(inputs_.begin());
+  }
+
+  void count_missing(std::uint64_t t) {
+    const auto st = statuses_.find(t);
+    if ((st == statuses_.end() || !st->second.compared) && t >= first_status_tick_ &&
+        t <= max_status_tick_)
+      ++r_.statuses_missing;
+  }
+
+  void conclude() {
+    for (const auto& [t, h] : simulated_) count_missing(t);
+    if (have_mismatch_) {
+      r_.outcome = VerifyOutcome::kMismatch;
+      r_.first_difference_tick = mismatch_tick_;
+      // The compared ticks other than the difference all matched.
+      const std::uint64_t before = r_.ticks_compared > 0 ? r_.ticks_compared - 1 : 0;
+      r_.message = "first difference at tick " + std::to_string(mismatch_tick_) +
+                   ": recorded state hash " + hex(r_.recorded_hash) + ", re-simulated " +
+                   hex(r_.simulated_hash) + " (ticks before it match: " + std::to_string(before) +
+                   " compared)";
+      if (scene_->server_version != KUDAKU_VERSION)
+        r_.message += "; the recording's server is kudaku " + scene_->server_version + ", this is " +
+                      KUDAKU_VERSION + ": builds of different sources may compute different bits";
+    } else if (missing_input_) {
+      r_.outcome = VerifyOutcome::kIncomplete;
+      r_.message = "the recording has no tool input of tool " + std::to_string(missing_tool_) +
+                   " for tick " + std::to_string(missing_tick_) +
+                   " (lost in transport or cut); the " + std::to_string(r_.ticks_compared) +
+                   " ticks compared before it match";
+    } else if (conflicting_tick_ != 0) {
+      r_.outcome = VerifyOutcome::kMismatch;
+      r_.first_difference_tick = conflicting_tick_;
+      r_.message = "the recording holds two different state hashes for tick " +
+                   std::to_string(conflicting_tick_);
+    } else {
+      r_.outcome = VerifyOutcome::kMatch;
+      r_.message = "all " + std::to_string(r_.ticks_compared) + " recorded ticks match (" +
+                   std::to_string(r_.ticks_simulated) + " ticks re-simulated, generation " +
+                   std::to_string(r_.generation) + ", " + r_.scene_path + ")";
+      if (r_.statuses_missing != 0)
+        r_.message += "; " + std::to_string(r_.statuses_missing) +
+                      " ticks had no recorded SimStatus and were stepped without a comparison";
+    }
+    phase_ = Phase::kFinished;
+    release();
+  }
+
+  void release() {
+    world_.reset();
+    inputs_.clear();
+    statuses_.clear();
+    simulated_.clear();
+  }
+
+  const VerifyOptions& options_;
+  bool requested_;
+  Phase phase_ = Phase::kWaiting;
+  VerifyResult r_;
+  std::optional<RecordedScene> scene_;
+  std::unique_ptr<core::SceneDesc> desc_;
+  std::size_t tools_needed_ = 0;
+  std::unique_ptr<core::World> world_;
+  std::vector<std::pair<std::uint32_t, core::Index>> tools_;  // (tool_id, tool index)
+  std::map<std::uint64_t, std::map<std::uint32_t, Input>> inputs_;  // tick -> tool_id -> pose
+  std::map<std::uint64_t, Status> statuses_;                        // tick -> recorded hash
+  std::map<std::uint64_t, std::uint64_t> simulated_;                // tick -> simulated hash
+  std::uint64_t tick_ = 0;  // the world's tick
+  std::uint64_t max_tick_ = 0, max_status_tick_ = 0, first_status_tick_ = UINT64_MAX;
+  bool any_status_ = false;
+  std::uint64_t stop_tick_ = 0;
+  bool have_mismatch_ = false;
+  std::uint64_t mismatch_tick_ = 0;
+  bool missing_input_ = false;
+  std::uint32_t missing_tool_ = 0;
+  std::uint64_t missing_tick_ = 0;
+  std::uint64_t conflicting_tick_ = 0;
+};
+
+template <dds::TopicType T>
+void decode_or_throw(const mcap::Reader& r, const mcap::MessageView& m, dds::Sample<T>& s) {
+  std::string error;
+  if (!dds::decode(m.data, s, error))
+    throw std::runtime_error(r.files().front().path + ": " + r.channel(m.channel_id).topic +
+                             " message at log time " + std::to_string(m.log_time) + ": " + error);
+}
 
 }  // namespace
 
@@ -61,17 +322,80 @@ const VerifyResult* VerifyReport::first_failure() const {
 }
 
 VerifyReport verify_recording(const std::string& path, const VerifyOptions& options) {
-  const mcap::File f = mcap::read_file(path);
-  VerifyReport report;
-  report.truncated_file = f.truncated;
+  return verify_recording(mcap::session_files(path), options);
+}
 
-  std::map<std::uint32_t, Generation> gens;
+VerifyReport verify_recording(const std::vector<std::string>& paths, const VerifyOptions& options) {
+  mcap::Reader reader(paths);
+  VerifyReport report;
+  report.truncated_file = reader.truncated();
+  report.warnings = reader.warnings();
+  report.files = reader.files().size();
+
+  enum class Kind { kOther, kScene, kInput, kStatus };
+  std::map<std::uint16_t, Kind> kinds;
+  for (const auto& [id, ch] : reader.channels()) {
+    Kind k = Kind::kOther;
+    if (ch.message_encoding == "cdr") {
+      if (ch.topic == kudaku_TOPIC_SCENE_INFO) k = Kind::kScene;
+      if (ch.topic == kudaku_TOPIC_TOOL_INPUT) k = Kind::kInput;
+      if (ch.topic == kudaku_TOPIC_SIM_STATUS) k = Kind::kStatus;
+    }
+    kinds[id] = k;
+  }
+  std::uint64_t status_messages = 0;
+  for (const auto& [id, n] : reader.message_counts())
+    if (kinds[id] == Kind::kStatus) status_messages += n;
+
+  std::map<std::uint32_t, std::unique_ptr<GenerationRun>> runs;
+  std::map<std::uint32_t, VerifyResult> done;
+  std::vector<std::uint32_t> partial;
+  std::uint64_t simulated_before = 0;  // by generations already finished
+  VerifyOptions run_options = options;
+  if (options.progress)
+    run_options.progress = [&](std::uint64_t, std::uint64_t) {
+      std::uint64_t now = simulated_before;
+      for (const auto& [g, run] : runs) now += run->ticks_simulated();
+      options.progress(now, status_messages);
+    };
   bool any_scene = false, any_status = false;
-  for (const mcap::Message& m : f.messages) {
-    const std::string& topic = f.channel(m).topic;
-    if (topic == kudaku_TOPIC_SCENE_INFO) {
+  auto run_of = [&](std::uint32_t g) -> GenerationRun* {
+    if (options.generation && *options.generation != g) return nullptr;
+    if (done.count(g) || std::find(partial.begin(), partial.end(), g) != partial.end())
+      return nullptr;
+    auto& run = runs[g];
+    if (!run) run = std::make_unique<GenerationRun>(g, run_options, options.generation.has_value());
+    return run.get();
+  };
+  // Finished generations leave; a newer generation settled past its start ends the older ones.
+  auto collect = [&](std::uint32_t newest, bool end) {
+    for (auto it = runs.begin(); it != runs.end();) {
+      GenerationRun& run = *it->second;
+      const bool older_done =
+          it->first < newest && runs.count(newest) && runs[newest]->max_tick() > kSettleTicks;
+      if (!run.finished() && (end || older_done)) run.finish();
+      if (run.finished()) {
+        simulated_before += run.ticks_simulated();
+        if (run.partial())
+          partial.push_back(it->first);
+        else
+          done[it->first] = run.result();
+        it = runs.erase(it);
+      } else {
+        ++it;
+      }
+    }
+  };
+
+  mcap::MessageView m;
+  std::uint64_t messages = 0;
+  while (reader.next(m)) {
+    const Kind kind = kinds[m.channel_id];
+    if (kind == Kind::kOther) continue;
+    std::uint32_t generation = 0;
+    if (kind == Kind::kScene) {
       dds::Sample<kudaku_SceneInfo> s;
-      decode_or_throw(f, m, s, path);
+      decode_or_throw(reader, m, s);
       RecordedScene sc;
       sc.path = s->scene_path ? s->scene_path : "";
       sc.yaml = s->scene_yaml ? s->scene_yaml : "";
@@ -79,68 +403,52 @@ VerifyReport verify_recording(const std::string& path, const VerifyOptions& opti
         sc.overrides.emplace_back(s->overrides._buffer[i] ? s->overrides._buffer[i] : "");
       sc.dt = s->dt;
       sc.server_version = s->server_version ? s->server_version : "";
-      gens[s->generation].scene = std::move(sc);
+      generation = s->generation;
       any_scene = true;
-    } else if (topic == kudaku_TOPIC_TOOL_INPUT) {
+      if (GenerationRun* run = run_of(generation)) run->on_scene(std::move(sc));
+    } else if (kind == Kind::kInput) {
       dds::Sample<kudaku_ToolInput> s;
-      decode_or_throw(f, m, s, path);
+      decode_or_throw(reader, m, s);
       Input in;
       for (int i = 0; i < 3; ++i) in.position[i] = s->position[i];
       for (int i = 0; i < 4; ++i) in.orientation[i] = s->orientation[i];
-      gens[s->generation].inputs[s->tick][s->tool_id] = in;
-    } else if (topic == kudaku_TOPIC_SIM_STATUS) {
+      generation = s->generation;
+      if (GenerationRun* run = run_of(generation)) run->on_input(s->tick, s->tool_id, in);
+    } else {
       dds::Sample<kudaku_SimStatus> s;
-      decode_or_throw(f, m, s, path);
+      decode_or_throw(reader, m, s);
       if (s->run_state != kudaku_RUN_STATE_RUNNING && s->run_state != kudaku_RUN_STATE_PAUSED &&
           s->run_state != kudaku_RUN_STATE_STOPPING)
         continue;
       any_status = true;
-      Generation& g = gens[s->generation];
-      const auto [it, inserted] = g.hashes.emplace(s->tick, s->state_hash);
-      if (!inserted && it->second != s->state_hash && g.conflicting_tick == 0)
-        g.conflicting_tick = s->tick;
+      generation = s->generation;
+      if (GenerationRun* run = run_of(generation)) run->on_status(s->tick, s->state_hash);
     }
+    if (++messages % 256 == 0) collect(generation, false);
   }
+  collect(0, true);
+  report.reader_peak_bytes = reader.stats().peak_buffered_bytes;
+  report.messages_read = reader.stats().messages;
+
   if (!any_scene)
-    throw std::runtime_error(path + ": no kudaku/SceneInfo message: record every topic (the "
-                             "default of kudaku-record) or at least SceneInfo, ToolInput and "
+    throw std::runtime_error(paths.front() + ": no kudaku/SceneInfo message: record every topic "
+                             "(the default of kudaku-record) or at least SceneInfo, ToolInput and "
                              "SimStatus");
   if (!any_status)
-    throw std::runtime_error(path + ": no kudaku/SimStatus message: there is nothing to compare");
-
-  // Which generations: the requested one, or every one that starts at tick 0 in the recording.
-  // A tool scene starts there when the tool input of tick 1 was recorded; a scene without a
-  // tool needs no input, so any recorded generation will do.
-  auto starts_at_zero = [](const Generation& g) {
-    if (!g.scene || g.hashes.empty()) return false;
-    const core::SceneDesc d = config::load_scene_string(g.scene->yaml, g.scene->path,
-                                                        g.scene->overrides);
-    std::size_t tools = 0;
-    for (const core::BodyDesc& b : d.bodies) tools += b.tool.enabled ? 1 : 0;
-    if (tools == 0) return true;
-    const auto it = g.inputs.find(1);
-    return it != g.inputs.end() && it->second.size() >= tools;
-  };
-  if (options.generation) {
-    const auto it = gens.find(*options.generation);
-    if (it == gens.end() || !it->second.scene) {
-      report.message = "generation " + std::to_string(*options.generation) +
-                       " has no SceneInfo in the recording";
-      return report;
-    }
-    report.generations.push_back(verify_generation(it->first, it->second, options));
-  } else {
-    for (const auto& [gen, g] : gens) {
-      if (starts_at_zero(g))
-        report.generations.push_back(verify_generation(gen, g, options));
-      else
-        report.partial_generations.push_back(gen);
-    }
-    if (report.generations.empty()) {
-      report.message = "no scene generation is recorded from its first tick (the tool input of "
-                       "tick 1 is missing): start kudaku-record with --reset, or before the server";
-      return report;
-    }
+    throw std::runtime_error(paths.front() + ": no kudaku/SimStatus message: there is nothing to "
+                             "compare");
+  for (auto& [g, r] : done) report.generations.push_back(std::move(r));
+  std::sort(partial.begin(), partial.end());
+  if (!options.generation) report.partial_generations = partial;
+  if (options.generation && report.generations.empty()) {
+    report.message = "generation " + std::to_string(*options.generation) +
+                     " has no SceneInfo in the recording";
+    return report;
+  }
+  if (report.generations.empty()) {
+    report.message = "no scene generation is recorded from its first tick (the tool input of "
+                     "tick 1 is missing): start kudaku-record with --reset, or before the server";
+    return report;
   }
   report.outcome = VerifyOutcome::kMatch;
   for (const VerifyResult& r : report.generations) {
@@ -152,119 +460,5 @@ VerifyReport verify_recording(const std::string& path, const VerifyOptions& opti
   }
   return report;
 }
-
-namespace {
-
-VerifyResult verify_generation(std::uint32_t generation, const Generation& g,
-                               const VerifyOptions& options) {
-  VerifyResult r;
-  r.generation = generation;
-  r.scene_path = g.scene->path;
-
-  const core::SceneDesc desc = config::load_scene_string(g.scene->yaml, g.scene->path,
-                                                         g.scene->overrides);
-  if (desc.dt_s != g.scene->dt) {
-    r.message = "the recorded scene loads with dt " + std::to_string(desc.dt_s) +
-                " s, but the server ran it with dt " + std::to_string(g.scene->dt) + " s";
-    return r;
-  }
-  core::WorldOptions wo;
-  wo.threads = options.threads;
-  core::World world(desc, wo);
-  const core::Model& model = world.model();
-  // ToolInput.tool_id is the tool's body index.
-  std::vector<std::pair<std::uint32_t, core::Index>> tools;  // (tool_id, tool index)
-  for (core::Index k = 0; k < model.tools.size(); ++k)
-    tools.emplace_back(static_cast<std::uint32_t>(model.tools[k].body), k);
-
-  if (g.hashes.empty()) {
-    r.message = "generation " + std::to_string(r.generation) + " has no SimStatus";
-    return r;
-  }
-  const std::uint64_t last = g.hashes.rbegin()->first;
-  const std::uint64_t first_recorded = g.hashes.begin()->first;
-  if (!tools.empty()) {
-    const auto it = g.inputs.find(1);
-    if (it == g.inputs.end() || it->second.size() < tools.size()) {
-      r.message = "generation " + std::to_string(r.generation) +
-                  " is not recorded from its first tick (no tool input for tick 1)";
-      return r;
-    }
-  }
-
-  auto compare = [&](std::uint64_t tick) {
-    const auto it = g.hashes.find(tick);
-    if (it == g.hashes.end()) {
-      if (tick >= first_recorded) ++r.statuses_missing;
-      return true;
-    }
-    ++r.ticks_compared;
-    const std::uint64_t h = state_hash(world.state());
-    if (h == it->second) return true;
-    r.outcome = VerifyOutcome::kMismatch;
-    r.first_difference_tick = tick;
-    r.recorded_hash = it->second;
-    r.simulated_hash = h;
-    return false;
-  };
-  auto mismatch_message = [&] {
-    r.message = "first difference at tick " + std::to_string(r.first_difference_tick) +
-                ": recorded state hash " + hex(r.recorded_hash) + ", re-simulated " +
-                hex(r.simulated_hash) + " (ticks before it match: " +
-                std::to_string(r.ticks_compared - 1) + " compared)";
-    if (g.scene->server_version != KUDAKU_VERSION)
-      r.message += "; the recording's server is kudaku " + g.scene->server_version +
-                   ", this is " + KUDAKU_VERSION +
-                   ": builds of different sources may compute different bits";
-  };
-  if (!compare(0)) {
-    mismatch_message();
-    return r;
-  }
-  for (std::uint64_t tick = 1; tick <= last; ++tick) {
-    if (!tools.empty()) {
-      const auto it = g.inputs.find(tick);
-      for (const auto& [tool_id, k] : tools) {
-        const Input* in = nullptr;
-        if (it != g.inputs.end())
-          if (const auto jt = it->second.find(tool_id); jt != it->second.end()) in = &jt->second;
-        if (in == nullptr) {
-          r.message = "the recording has no tool input of tool " + std::to_string(tool_id) +
-                      " for tick " + std::to_string(tick) + " (lost in transport or cut); the " +
-                      std::to_string(r.ticks_compared) + " ticks compared before it match";
-          return r;
-        }
-        world.set_tool_target(
-            k, core::Vec3(in->position[0], in->position[1], in->position[2]),
-            core::Quat(in->orientation[0], in->orientation[1], in->orientation[2],
-                       in->orientation[3]));
-      }
-    }
-    world.step();
-    ++r.ticks_simulated;
-    if (!compare(tick)) {
-      mismatch_message();
-      return r;
-    }
-    if (options.progress && tick % 1000 == 0) options.progress(tick, last);
-  }
-  if (g.conflicting_tick != 0) {
-    r.outcome = VerifyOutcome::kMismatch;
-    r.first_difference_tick = g.conflicting_tick;
-    r.message = "the recording holds two different state hashes for tick " +
-                std::to_string(g.conflicting_tick);
-    return r;
-  }
-  r.outcome = VerifyOutcome::kMatch;
-  r.message = "all " + std::to_string(r.ticks_compared) + " recorded ticks match (" +
-              std::to_string(r.ticks_simulated) + " ticks re-simulated, generation " +
-              std::to_string(r.generation) + ", " + r.scene_path + ")";
-  if (r.statuses_missing != 0)
-    r.message += "; " + std::to_string(r.statuses_missing) +
-                 " ticks had no recorded SimStatus and were stepped without a comparison";
-  return r;
-}
-
-}  // namespace
 
 }  // namespace kudaku::server

@@ -17,7 +17,8 @@ struct VerifyOptions {
   /// Threads that step the re-simulation (core::WorldOptions::threads); any value gives the
   /// same bits, so a recording of a one-thread server verifies on two threads and back.
   int threads = 1;
-  /// Called about every 1000 ticks with (ticks done, ticks to do).
+  /// Called about every 1000 ticks with (ticks done, about how many to do: the recorded
+  /// SimStatus count).
   std::function<void(std::uint64_t, std::uint64_t)> progress;
 };
 
@@ -48,13 +49,22 @@ struct VerifyReport {
   std::vector<VerifyResult> generations;
   /// Generations in the file that are not recorded from their tick 0 (not verifiable).
   std::vector<std::uint32_t> partial_generations;
-  bool truncated_file = false;          ///< the file was cut (a killed recorder)
+  bool truncated_file = false;          ///< a file was cut (a killed recorder)
+  std::vector<std::string> warnings;    ///< from the reader (a part of a split set missing)
+  std::size_t files = 0;                ///< files read (the parts of a split recording)
+  std::uint64_t messages_read = 0;
+  std::uint64_t reader_peak_bytes = 0;  ///< the most chunk bytes the reader held at once
   /// The first generation that did not match, or nullptr.
   const VerifyResult* first_failure() const;
 };
 
-/// Verifies `path`. Throws std::runtime_error for a file that is not a readable MCAP recording
-/// of kudaku, and config::ConfigError when the recorded scene does not load.
+/// Verifies the recording `paths` (one file, or the parts of a split recording, read as one
+/// session in log-time order by mcap::Reader, in memory that does not grow with its length).
+/// Throws std::runtime_error for a file that is not a readable MCAP recording of kudaku, and
+/// config::ConfigError when the recorded scene does not load.
+VerifyReport verify_recording(const std::vector<std::string>& paths,
+                              const VerifyOptions& options = {});
+/// verify_recording(mcap::session_files(path)): a file, or the -o name of a split recording.
 VerifyReport verify_recording(const std::string& path, const VerifyOptions& options = {});
 
 }  // namespace kudaku::server
