@@ -3,8 +3,8 @@
 # constants, chunk compression (zstd, lz4; Debian libzstd-dev, liblz4-dev) and the streaming
 # reader. No DDS: the offline runner reads recordings without a participant.
 # Headers are included as "mcap/<name>.hpp".
-pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
-pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET GLOBAL libzstd)
+pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET GLOBAL liblz4)
 add_library(kudaku_mcap STATIC compression.cpp format.cpp reader.cpp)
 target_include_directories(kudaku_mcap PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(kudaku_mcap PRIVATE PkgConfig::ZSTD PkgConfig::LZ4)

@@ -11,8 +11,9 @@ find_program(KUDAKU_NPM npm REQUIRED)
 add_executable(test_recording
   test_mcap_writer.cpp
   test_record_e2e.cpp)
+# The tests' own MCAP reader calls zstd and lz4 directly, not kudaku_mcap's wrappers.
 target_link_libraries(test_recording PRIVATE kudaku_recorder_lib kudaku_dds
-                      nlohmann_json::nlohmann_json GTest::gtest_main)
+                      nlohmann_json::nlohmann_json GTest::gtest_main PkgConfig::ZSTD PkgConfig::LZ4)
 target_include_directories(test_recording PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 target_compile_definitions(test_recording PRIVATE
   KUDAKU_RECORD_BIN="$<TARGET_FILE:kudaku-record>"

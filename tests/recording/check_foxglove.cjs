@@ -19,6 +19,8 @@
 "use strict";
 const fs = require("fs");
 const { McapIndexedReader } = require("@mcap/core");
+// The MCAP tools' own chunk decompression (zstd, lz4, bz2 as WebAssembly builds).
+const { loadDecompressHandlers } = require("@mcap/support");
 const { parseIDL } = require("@foxglove/omgidl-parser");
 const { MessageReader } = require("@foxglove/omgidl-serialization");
 const { packageDefinitions, compareDefinitions, same } =
@@ -36,6 +38,7 @@ async function main() {
   const rate = Number(rateArg), forceScale = Number(scaleArg);
   const bytes = new Uint8Array(fs.readFileSync(file));
   const reader = await McapIndexedReader.Initialize({
+    decompressHandlers: await loadDecompressHandlers(),
     readable: {
       size: async () => BigInt(bytes.length),
       read: async (offset, size) => bytes.subarray(Number(offset), Number(offset + size)),

@@ -2,11 +2,14 @@
 // against expectations given as JSON on the command line:
 //   node check_mcap.cjs FILE.mcap '{"counts": {"kudaku/ToolCommand": 50, ...}, "exact": true}'
 // (counts: per topic, exact or at least; types: schema name per topic; channels: how many;
-// firstU32: the first uint32 of the first message per topic).
+// firstU32: the first uint32 of the first message per topic; compression: of every chunk, ""
+// "zstd" or "lz4"; the report lists the Metadata records too).
 // Prints a JSON report; exits 1 on the first mismatch.
 "use strict";
 const fs = require("fs");
 const { McapIndexedReader, McapStreamReader } = require("@mcap/core");
+// The MCAP tools' own chunk decompression (zstd, lz4, bz2 as WebAssembly builds).
+const { loadDecompressHandlers } = require("@mcap/support");
 
 function fail(msg) {
   console.error("check_mcap: " + msg);
@@ -19,7 +22,8 @@ async function main() {
   const bytes = new Uint8Array(fs.readFileSync(file));
 
   // 1. Linear read of every record, with CRC validation (chunks and data section).
-  const stream = new McapStreamReader({ validateCrcs: true });
+  const decompressHandlers = await loadDecompressHandlers();
+  const stream = new McapStreamReader({ validateCrcs: true, decompressHandlers });
   stream.append(bytes);
   const linearCounts = {};
   const channels = new Map();
@@ -40,7 +44,7 @@ async function main() {
     size: async () => BigInt(bytes.length),
     read: async (offset, size) => bytes.subarray(Number(offset), Number(offset + size)),
   };
-  const reader = await McapIndexedReader.Initialize({ readable });
+  const reader = await McapIndexedReader.Initialize({ readable, decompressHandlers });
   if (reader.header.profile !== "") fail("profile is not empty");
   const schemas = {};
   for (const s of reader.schemasById.values()) {
@@ -71,9 +75,19 @@ async function main() {
     statCounts[ch.topic] = Number(stats.channelMessageCounts.get(id) || 0n);
     channelInfo[ch.topic] = schemas[ch.schemaId];
   }
+  const compressions = [...new Set(reader.chunkIndexes.map((c) => c.compression))];
+  if (expect.compression !== undefined &&
+      (compressions.length !== 1 || compressions[0] !== expect.compression))
+    fail(`chunk compression ${JSON.stringify(compressions)}, expected ${expect.compression}`);
+  const metadata = [];
+  for await (const m of reader.readMetadata())
+    metadata.push({ name: m.name, metadata: Object.fromEntries(m.metadata) });
+  if (metadata.length !== Number(stats.metadataCount))
+    fail(`${metadata.length} metadata records, statistics say ${stats.metadataCount}`);
   const report = {
     messageCount: Number(stats.messageCount),
     chunks: reader.chunkIndexes.length,
+    compressions, metadata,
     linearCounts, indexedCounts, statCounts, channelInfo, firstBytes,
   };
   for (const [topic, n] of Object.entries(expect.counts || {})) {

@@ -1,6 +1,10 @@
 // A minimal MCAP reader written from the specification (https://mcap.dev/spec) for the tests:
-// deliberately independent of client_examples/recorder's code (its own CRC, its own parsing).
+// deliberately independent of client_examples/recorder's code (its own CRC, its own parsing,
+// the compression libraries called directly).
 #pragma once
+
+#include <lz4frame.h>
+#include <zstd.h>
 
 #include <cstdint>
 #include <cstring>
@@ -73,6 +77,33 @@ inline std::vector<Rec> split_records(const std::string& d, std::size_t from, st
     p += 9 + static_cast<std::size_t>(len);
   }
   return out;
+}
+
+// A chunk's records from its stored bytes: "" as they are, "zstd" a Zstandard frame, "lz4" an
+// LZ4 frame; exactly `size` bytes or an exception.
+inline std::string spec_decompress(const std::string& compression, const std::string& data,
+                                   uint64_t size) {
+  if (compression.empty()) {
+    if (data.size() != size) throw std::runtime_error("uncompressed chunk size mismatch");
+    return data;
+  }
+  std::string out(static_cast<std::size_t>(size), '\0');
+  if (compression == "zstd") {
+    const std::size_t n = ZSTD_decompress(out.data(), out.size(), data.data(), data.size());
+    if (ZSTD_isError(n) || n != size) throw std::runtime_error("zstd chunk does not decompress");
+    return out;
+  }
+  if (compression == "lz4") {
+    LZ4F_dctx* d = nullptr;
+    LZ4F_createDecompressionContext(&d, LZ4F_VERSION);
+    std::size_t out_n = out.size(), in_n = data.size();
+    const std::size_t r = LZ4F_decompress(d, out.data(), &out_n, data.data(), &in_n, nullptr);
+    LZ4F_freeDecompressionContext(d);
+    if (LZ4F_isError(r) || r != 0 || out_n != size || in_n != data.size())
+      throw std::runtime_error("lz4 chunk does not decompress");
+    return out;
+  }
+  throw std::runtime_error("unknown compression " + compression);
 }
 
 inline std::string read_file(const std::string& path) {

@@ -8,6 +8,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <set>
 
 namespace kudaku::recorder::test {
 namespace {
@@ -27,7 +28,25 @@ struct Parsed {
   uint64_t stats_messages = 0;
   uint32_t chunk_indexes = 0;
   std::vector<std::string> payloads;      // every message's data, in file order
+  std::vector<uint32_t> sequences;        // every message's sequence, in file order
+  std::vector<uint64_t> log_times;        // every message's log time, in file order
+  std::set<std::string> compressions;     // of the chunks
+  std::vector<std::map<std::string, std::string>> metadata;  // the Metadata records' maps
+  std::vector<std::string> metadata_names;
+  uint64_t uncompressed_bytes = 0;        // the chunks' records
+  uint64_t stored_bytes = 0;              // the same as stored (compressed)
+  uint64_t data_end = 0;                  // offset of the DataEnd record
 };
+
+std::map<std::string, std::string> string_map(Field& f) {
+  std::map<std::string, std::string> m;
+  const uint64_t n = f.le(4), end = f.p + n;
+  while (f.p < end) {
+    std::string k = f.str();
+    m[k] = f.str();
+  }
+  return m;
+}
 
 // Checks every structural rule of the spec the writer relies on; returns what it found.
 Parsed validate(const std::string& d) {
@@ -57,6 +76,7 @@ Parsed validate(const std::string& d) {
   for (std::size_t i = 0; i < recs.size(); ++i)
     if (recs[i].op == 0x0F) data_end = i;
   EXPECT_GT(data_end, 0u);
+  out.data_end = recs[data_end].offset;
   Field de{recs[data_end].body};
   EXPECT_EQ(de.le(4), spec_crc32(u, recs[data_end].offset));
   EXPECT_EQ(summary_start, recs[data_end + 1].offset);
@@ -67,7 +87,14 @@ Parsed validate(const std::string& d) {
   for (const auto& r : recs) by_offset[r.offset] = &r;
   for (std::size_t i = 1; i < data_end; ++i) {
     const Rec& r = recs[i];
-    EXPECT_TRUE(r.op == 0x03 || r.op == 0x04 || r.op == 0x06 || r.op == 0x07) << int(r.op);
+    EXPECT_TRUE(r.op == 0x03 || r.op == 0x04 || r.op == 0x06 || r.op == 0x07 || r.op == 0x0C)
+        << int(r.op);
+    if (r.op == 0x0C) {
+      Field m{r.body};
+      out.metadata_names.push_back(m.str());
+      out.metadata.push_back(string_map(m));
+      EXPECT_TRUE(m.done());
+    }
     if (r.op == 0x04) {
       Field c{r.body};
       const auto id = static_cast<uint16_t>(c.le(2));
@@ -81,11 +108,16 @@ Parsed validate(const std::string& d) {
       c.le(8);
       const uint64_t usize = c.le(8);
       const auto crc = static_cast<uint32_t>(c.le(4));
-      EXPECT_EQ(c.str(), "");
+      const std::string compression = c.str();
+      EXPECT_TRUE(compression.empty() || compression == "zstd" || compression == "lz4")
+          << compression;
+      out.compressions.insert(compression);
       const uint64_t len = c.le(8);
-      EXPECT_EQ(len, usize);
+      if (compression.empty()) EXPECT_EQ(len, usize);
       EXPECT_EQ(c.p + len, r.body.size());
-      const std::string records = r.body.substr(c.p);
+      const std::string records = spec_decompress(compression, r.body.substr(c.p), usize);
+      out.uncompressed_bytes += records.size();
+      out.stored_bytes += len;
       EXPECT_EQ(crc, spec_crc32(reinterpret_cast<const uint8_t*>(records.data()), records.size()));
       for (const auto& m : split_records(records, 0, records.size())) {
         EXPECT_EQ(m.op, 0x05);
@@ -93,6 +125,8 @@ Parsed validate(const std::string& d) {
         const auto ch = static_cast<uint16_t>(mf.le(2));
         EXPECT_TRUE(data_channels.count(ch)) << "message before its channel";
         ++out.messages[ch];
+        out.sequences.push_back(static_cast<uint32_t>(mf.le(4)));
+        out.log_times.push_back(mf.le(8));
         out.payloads.push_back(m.body.substr(2 + 4 + 8 + 8));
       }
     }
@@ -127,7 +161,7 @@ Parsed validate(const std::string& d) {
       s.le(2);
       EXPECT_EQ(s.le(4), data_channels.size());
       s.le(4);
-      s.le(4);
+      EXPECT_EQ(s.le(4), out.metadata.size()) << "metadata_count";
       s.le(4);
       s.le(8);
       s.le(8);
@@ -139,6 +173,15 @@ Parsed validate(const std::string& d) {
         counts[ch] = s.le(8);
       }
       for (const auto& [ch, c] : out.messages) EXPECT_EQ(counts[ch], c);
+    } else if (r.op == 0x0D) {
+      Field mi{r.body};
+      const uint64_t off = mi.le(8), len = mi.le(8);
+      EXPECT_TRUE(by_offset.count(off));
+      if (!by_offset.count(off)) continue;
+      EXPECT_EQ(by_offset[off]->op, 0x0C);
+      EXPECT_EQ(len, 9 + by_offset[off]->body.size());
+      Field named{by_offset[off]->body};
+      EXPECT_EQ(mi.str(), named.str());
     } else if (r.op == 0x08) {
       ++out.chunk_indexes;
       Field ci{r.body};
@@ -152,10 +195,13 @@ Parsed validate(const std::string& d) {
       EXPECT_EQ(chunk_len, 9 + chunk.body.size());
       const uint64_t n = ci.le(4);
       Field chunk_f{chunk.body};
-      chunk_f.le(8 * 3 + 4);
-      chunk_f.str();
-      chunk_f.le(8);
-      const std::string records = chunk.body.substr(chunk_f.p);
+      chunk_f.le(8 * 2);
+      const uint64_t usize = chunk_f.le(8);
+      chunk_f.le(4);
+      const std::string compression = chunk_f.str();
+      const uint64_t stored = chunk_f.le(8);
+      const std::string records =
+          spec_decompress(compression, chunk.body.substr(chunk_f.p), usize);
       for (uint64_t k = 0; k < n / 10; ++k) {
         const auto ch = static_cast<uint16_t>(ci.le(2));
         const uint64_t idx_off = ci.le(8);
@@ -179,7 +225,9 @@ Parsed validate(const std::string& d) {
            it != by_offset.end() && it->second->op == 0x07; ++it)
         index_bytes += 9 + it->second->body.size();
       EXPECT_EQ(ci.le(8), index_bytes) << "message_index_length";
-      EXPECT_EQ(ci.str(), "");
+      EXPECT_EQ(ci.str(), compression);
+      EXPECT_EQ(ci.le(8), stored) << "compressed_size";
+      EXPECT_EQ(ci.le(8), usize) << "uncompressed_size";
     }
   }
   EXPECT_GT(first_offset_rec, 0u);
@@ -195,8 +243,8 @@ std::vector<uint8_t> payload(int i) {
   return p;
 }
 
-std::string write_sample_file(const std::string& path, int messages, std::size_t chunk_size) {
-  mcap::WriterOptions o;
+std::string write_sample_file(const std::string& path, int messages, std::size_t chunk_size,
+                              mcap::WriterOptions o = {}) {
   o.chunk_size = chunk_size;
   mcap::Writer w(path, o);
   const std::string idl(kudaku_idl_text());
@@ -226,8 +274,15 @@ TEST(McapWriter, EmptyFileIsValid) {
 }
 
 TEST(McapWriter, ChunkedFileFollowsTheSpec) {
-  const std::string d = write_sample_file(tmp_path("sample.mcap"), 1000, 4096);
+  for (const auto c : {mcap::Compression::kNone, mcap::Compression::kZstd, mcap::Compression::kLz4}) {
+  SCOPED_TRACE(std::string(::kudaku::mcap::option_name(c)));
+  mcap::WriterOptions o;
+  o.compression = c;
+  const std::string d = write_sample_file(tmp_path("sample.mcap"), 1000, 4096, o);
   const Parsed p = validate(d);
+  EXPECT_EQ(p.compressions, std::set<std::string>{std::string(::kudaku::mcap::record_name(c))});
+  if (c != mcap::Compression::kNone)
+    EXPECT_LT(p.stored_bytes * 2, p.uncompressed_bytes) << "compressed";
   EXPECT_EQ(p.stats_messages, 1000u);
   EXPECT_GT(p.chunk_indexes, 5u);
   EXPECT_EQ(p.messages.at(1), 334u);
@@ -239,6 +294,74 @@ TEST(McapWriter, ChunkedFileFollowsTheSpec) {
     const auto want = payload(i);
     EXPECT_EQ(p.payloads[static_cast<std::size_t>(i)], std::string(want.begin(), want.end()));
   }
+  }
+}
+
+// Split by size: numbered files, each valid on its own (summary, index, CRCs), with the same
+// schemas and channels, the kudaku.split metadata (one session, parts 0, 1, ...), and together
+// every message once, in order, sequences going on across parts.
+TEST(McapWriter, SplitBySizeWritesCompleteNumberedFiles) {
+  const std::string base = tmp_path("split-size.mcap");
+  for (unsigned k = 0; k < 64; ++k) fs::remove(::kudaku::mcap::split_part_path(base, k));
+  mcap::WriterOptions o;
+  o.compression = mcap::Compression::kNone;
+  o.split_bytes = 96 << 10;
+  write_sample_file(base, 6000, 2048, o);
+  EXPECT_FALSE(fs::exists(base));
+  std::vector<std::string> payloads;
+  std::vector<uint32_t> sequences;
+  std::string session;
+  unsigned parts = 0;
+  for (;; ++parts) {
+    const std::string part = ::kudaku::mcap::split_part_path(base, parts);
+    if (!fs::exists(part)) break;
+    SCOPED_TRACE(part);
+    const std::string d = read_file(part);
+    const Parsed p = validate(d);
+    EXPECT_EQ(p.topics.size(), 3u);
+    ASSERT_EQ(p.metadata.size(), 1u);
+    EXPECT_EQ(p.metadata_names[0], "kudaku.split");
+    EXPECT_EQ(p.metadata[0].at("part"), std::to_string(parts));
+    EXPECT_EQ(p.metadata[0].at("base"), base);
+    if (parts == 0) session = p.metadata[0].at("session");
+    EXPECT_EQ(p.metadata[0].at("session"), session);
+    EXPECT_GE(session.size(), 16u);
+    EXPECT_EQ(p.stats_messages, p.payloads.size());
+    // A part ends at the first chunk boundary past the size: its data section is less than a
+    // chunk and its message indexes beyond it.
+    EXPECT_LT(p.data_end, (96u << 10) + 2048 + 1024) << p.data_end;
+    payloads.insert(payloads.end(), p.payloads.begin(), p.payloads.end());
+    sequences.insert(sequences.end(), p.sequences.begin(), p.sequences.end());
+  }
+  EXPECT_GE(parts, 4u);
+  ASSERT_EQ(payloads.size(), 6000u);
+  for (int i = 0; i < 6000; ++i) {
+    const auto want = payload(i);
+    EXPECT_EQ(payloads[static_cast<std::size_t>(i)], std::string(want.begin(), want.end()));
+    EXPECT_EQ(sequences[static_cast<std::size_t>(i)], static_cast<uint32_t>(i));
+  }
+}
+
+// Split by duration: each part spans less than the duration (plus one chunk) of log time.
+TEST(McapWriter, SplitByDurationWritesCompleteNumberedFiles) {
+  const std::string base = tmp_path("split-time.mcap");
+  for (unsigned k = 0; k < 64; ++k) fs::remove(::kudaku::mcap::split_part_path(base, k));
+  mcap::WriterOptions o;
+  o.split_duration_ns = 200;  // log times of the sample advance 1 per message
+  o.chunk_size = 512;
+  write_sample_file(base, 1000, 512, o);
+  unsigned parts = 0;
+  uint64_t messages = 0;
+  for (;; ++parts) {
+    const std::string part = ::kudaku::mcap::split_part_path(base, parts);
+    if (!fs::exists(part)) break;
+    const Parsed p = validate(read_file(part));
+    ASSERT_FALSE(p.log_times.empty());
+    EXPECT_LT(p.log_times.back() - p.log_times.front(), 200u + 20u) << part;
+    messages += p.payloads.size();
+  }
+  EXPECT_GE(parts, 4u);
+  EXPECT_EQ(messages, 1000u);
 }
 
 TEST(McapWriter, EmbeddedIdlIsTheContract) {
@@ -294,6 +417,40 @@ TEST(McapRecover, TruncatedFilesKeepEveryCompleteChunk) {
     if (cut > chunk_ends[0]) {
       EXPECT_EQ(p.topics.size(), 3u);
     }
+  }
+}
+
+// The same for compressed chunks, and a part of a split recording stays one.
+TEST(McapRecover, CompressedAndSplitFilesRecover) {
+  const std::string base = tmp_path("recover-split.mcap");
+  for (unsigned k = 0; k < 64; ++k) fs::remove(::kudaku::mcap::split_part_path(base, k));
+  mcap::WriterOptions o;
+  o.compression = mcap::Compression::kZstd;
+  o.split_bytes = 1 << 20;
+  write_sample_file(base, 1000, 1 << 20, o);
+  const std::string part = ::kudaku::mcap::split_part_path(base, 0);
+  const std::string d = read_file(part);
+  const auto recs = split_records(d, 8, d.size() - 8);
+  std::vector<uint64_t> chunk_ends;
+  for (const auto& r : recs)
+    if (r.op == 0x06) chunk_ends.push_back(r.offset + 9 + r.body.size());
+  ASSERT_EQ(chunk_ends.size(), 4u);
+  for (uint64_t cut : {chunk_ends[1] + 5, chunk_ends[3] - 7, static_cast<uint64_t>(d.size())}) {
+    SCOPED_TRACE("cut at " + std::to_string(cut));
+    const std::string cut_path = tmp_path("cut-z.mcap"), out_path = tmp_path("recovered-z.mcap");
+    std::ofstream(cut_path, std::ios::binary).write(d.data(), static_cast<std::streamsize>(cut));
+    const auto r = mcap::recover_mcap(cut_path, out_path);
+    uint64_t want = 0;
+    for (uint64_t e : chunk_ends)
+      if (e <= cut) want += 250;
+    EXPECT_EQ(r.messages, want);
+    EXPECT_EQ(r.was_complete, cut == d.size());
+    const Parsed p = validate(read_file(out_path));
+    EXPECT_EQ(p.stats_messages, want);
+    EXPECT_EQ(p.compressions, std::set<std::string>{"zstd"});
+    ASSERT_EQ(p.metadata.size(), 1u);
+    EXPECT_EQ(p.metadata[0].at("part"), "0");
+    EXPECT_EQ(p.metadata[0].at("base"), base);
   }
 }
 
