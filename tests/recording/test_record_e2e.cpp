@@ -4,6 +4,7 @@
 // tools' OMG IDL decoder (@foxglove/omgidl-serialization).
 #include "child_process.hpp"
 #include "dds/kudaku_dds.hpp"
+#include "mcap/reader.hpp"
 #include "node_packages.hpp"
 
 #include <gtest/gtest.h>
@@ -34,6 +35,8 @@ namespace fs = std::filesystem;
 enum class TestDomain : dds_domainid_t { kSigint = 220, kKill9 = 221, kLive = 222 };
 // The derived scene channels' test (docs/foxglove.md): 170 (of 170..179).
 constexpr int kSceneDomain = 170;
+// Compression and splitting: 180..182 (of 180..189).
+enum class LongDomain : dds_domainid_t { kCompression = 180, kSplit = 181, kSplitKill9 = 182 };
 
 constexpr int kSamples = 200;
 
@@ -49,7 +52,8 @@ void ensure_mcap_core() {
                                        {{"@mcap/core", "2.2.2"},
                                         {"@foxglove/omgidl-parser", "1.1.0"},
                                         {"@foxglove/omgidl-serialization", "1.0.3"},
-                                        {"@foxglove/schemas", "2.1.0"}});
+                                        {"@foxglove/schemas", "2.1.0"},
+                                        {"@mcap/support", "1.1.0"}});
 }
 
 int check_with_node(const std::string& file, const std::string& expect_json, std::string& out) {
@@ -59,11 +63,13 @@ int check_with_node(const std::string& file, const std::string& expect_json, std
              out);
 }
 
-pid_t start_recorder(dds_domainid_t domain, const std::string& output) {
+pid_t start_recorder(dds_domainid_t domain, const std::string& output,
+                     const std::vector<std::string>& extra = {}) {
   std::vector<std::string> args = {KUDAKU_RECORD_BIN, "--domain", std::to_string(domain),
                                    "--dds-config", dds::loopback_config(), "-o", output, "-q",
                                    "--topics", "Tool*", "--topics", "kudaku/SimStatus",
                                    "--topics", "SimControlRequest"};
+  args.insert(args.end(), extra.begin(), extra.end());
   const pid_t pid = ::fork();
   if (pid == 0) {
     std::vector<char*> argv;
@@ -75,17 +81,19 @@ pid_t start_recorder(dds_domainid_t domain, const std::string& output) {
   return pid;
 }
 
-// Publishes kSamples of ToolCommand, SimStatus and SimControlRequest once the recorder matched.
-void publish_known_samples(const dds::Participant& participant) {
+// Publishes kSamples of ToolCommand, SimStatus and SimControlRequest once `readers` recorders
+// matched, `spacing_us` apart.
+void publish_known_samples(const dds::Participant& participant, uint32_t readers = 1,
+                           int spacing_us = 1000) {
   dds::Topic<kudaku_ToolCommand> cmd_topic(participant);
   dds::Topic<kudaku_SimStatus> status_topic(participant);
   dds::Topic<kudaku_SimControlRequest> req_topic(participant);
   dds::Writer<kudaku_ToolCommand> cmd(cmd_topic);
   dds::Writer<kudaku_SimStatus> status(status_topic);
   dds::Writer<kudaku_SimControlRequest> req(req_topic);
-  ASSERT_TRUE(cmd.wait_for_readers(1, DDS_SECS(30)));
-  ASSERT_TRUE(status.wait_for_readers(1, DDS_SECS(30)));
-  ASSERT_TRUE(req.wait_for_readers(1, DDS_SECS(30)));
+  ASSERT_TRUE(cmd.wait_for_readers(readers, DDS_SECS(30)));
+  ASSERT_TRUE(status.wait_for_readers(readers, DDS_SECS(30)));
+  ASSERT_TRUE(req.wait_for_readers(readers, DDS_SECS(30)));
   std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the recorder's side matches too
   for (int i = 0; i < kSamples; ++i) {
     kudaku_ToolCommand c{};
@@ -103,13 +111,13 @@ void publish_known_samples(const dds::Participant& participant) {
     r.request_id = static_cast<uint64_t>(i + 1);
     r.command = kudaku_CONTROL_PAUSE;
     ASSERT_EQ(req.write(r), DDS_RETCODE_OK);
-    std::this_thread::sleep_for(std::chrono::microseconds(1000));
+    std::this_thread::sleep_for(std::chrono::microseconds(spacing_us));
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(1000));  // delivered and flushed
 }
 
 const std::string kExpect =
-    "{\"exact\": true, \"counts\": {\"kudaku/ToolCommand\": " + std::to_string(kSamples) +
+    "{\"exact\": true, \"compression\": \"zstd\", \"counts\": {\"kudaku/ToolCommand\": " + std::to_string(kSamples) +
     ", \"kudaku/SimStatus\": " + std::to_string(kSamples) +
     ", \"kudaku/SimControlRequest\": " + std::to_string(kSamples) +
     ", \"kudaku/ToolFeedback\": 0}, \"types\": {\"kudaku/ToolCommand\": \"kudaku::ToolCommand\", "
@@ -171,6 +179,163 @@ TEST(RecordE2e, Kill9RecordingIsRecovered) {
   std::printf("%s", out.c_str());
   out.clear();
   EXPECT_EQ(check_with_node(fixed, kExpect, out), 0) << out;
+}
+
+int stop(pid_t pid, int sig) {
+  ::kill(pid, sig);
+  int st = 0;
+  ::waitpid(pid, &st, 0);
+  return st;
+}
+
+// --compression lz4 and none write what @mcap/core reads, every message with its bytes (the
+// firstU32 checks), and zstd (the default) is smaller than none for the same messages.
+TEST(RecordE2e, Lz4AndNoCompressionAreSelectable) {
+  ensure_mcap_core();
+  if (HasFatalFailure()) return;
+  const auto domain = static_cast<dds_domainid_t>(LongDomain::kCompression);
+  dds::Domain dom(domain, dds::loopback_config());
+  dds::Participant participant(dom);
+  const std::map<std::string, std::string> files = {
+      {"lz4", tmp_path("lz4.mcap")}, {"none", tmp_path("none.mcap")}, {"zstd", tmp_path("zstd.mcap")}};
+  std::map<std::string, pid_t> pids;
+  for (const auto& [c, f] : files) {
+    fs::remove(f);
+    pids[c] = start_recorder(domain, f, {"--compression", c});
+    ASSERT_GT(pids[c], 0);
+  }
+  publish_known_samples(participant, 3);
+  for (const auto& [c, pid] : pids) {
+    const int st = stop(pid, SIGINT);
+    ASSERT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0) << c;
+    std::string expect = kExpect;
+    expect.replace(expect.find("\"zstd\""), 6, "\"" + (c == "none" ? std::string() : c) + "\"");
+    std::string out;
+    EXPECT_EQ(check_with_node(files.at(c), expect, out), 0) << c << ": " << out;
+  }
+  EXPECT_LT(fs::file_size(files.at("zstd")), fs::file_size(files.at("none")));
+  // A level outside the compression's range is refused before anything is recorded.
+  std::string out;
+  EXPECT_EQ(run(std::string(KUDAKU_RECORD_BIN) + " --compression zstd --compression-level 40 -o " +
+                    sh_quote(tmp_path("never.mcap")),
+                out),
+            2)
+      << out;
+  EXPECT_NE(out.find("--compression-level"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(tmp_path("never.mcap")));
+}
+
+// The parts of a split recording that exist, in order.
+std::vector<std::string> parts_of(const std::string& base) {
+  std::vector<std::string> parts;
+  for (unsigned k = 0; fs::exists(::kudaku::mcap::split_part_path(base, k)); ++k)
+    parts.push_back(::kudaku::mcap::split_part_path(base, k));
+  return parts;
+}
+
+void remove_parts(const std::string& base) {
+  for (unsigned k = 0; k < 100; ++k) fs::remove(::kudaku::mcap::split_part_path(base, k));
+}
+
+// Every message of the session once, in order: per topic sequences 1..kSamples.
+void expect_one_session(::kudaku::mcap::Reader& r, bool all) {
+  std::map<std::string, uint32_t> last;
+  ::kudaku::mcap::MessageView m;
+  while (r.next(m)) {
+    uint32_t& seq = last[r.channel(m.channel_id).topic];
+    ASSERT_EQ(m.sequence, seq + 1) << r.channel(m.channel_id).topic;
+    seq = m.sequence;
+  }
+  for (const char* t : {"kudaku/ToolCommand", "kudaku/SimStatus", "kudaku/SimControlRequest"}) {
+    if (all)
+      EXPECT_EQ(last[t], static_cast<uint32_t>(kSamples)) << t;
+    else
+      EXPECT_GT(last[t], 0u) << t;
+  }
+}
+
+// --split-duration: numbered files, each one a complete MCAP file for @mcap/core (summary,
+// index, the kudaku.split metadata of its part), which kudaku's reader reads as one session.
+TEST(RecordE2e, SplitRecordingIsCompleteFilesReadAsOneSession) {
+  ensure_mcap_core();
+  if (HasFatalFailure()) return;
+  const auto domain = static_cast<dds_domainid_t>(LongDomain::kSplit);
+  dds::Domain dom(domain, dds::loopback_config());
+  dds::Participant participant(dom);
+  const std::string base = tmp_path("split.mcap");
+  remove_parts(base);
+  const pid_t pid = start_recorder(domain, base, {"--split-duration", "0.4"});
+  ASSERT_GT(pid, 0);
+  publish_known_samples(participant, 1, 8000);  // 1.6 s
+  const int st = stop(pid, SIGINT);
+  ASSERT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0);
+  const auto parts = parts_of(base);
+  ASSERT_GE(parts.size(), 3u);
+  EXPECT_FALSE(fs::exists(base));
+  std::string session;
+  for (std::size_t k = 0; k < parts.size(); ++k) {
+    std::string out;
+    ASSERT_EQ(check_with_node(parts[k], "{\"compression\": \"zstd\", \"channels\": 5}", out), 0)
+        << parts[k] << ": " << out;
+    const auto report = nlohmann::json::parse(out.substr(out.find('{')));
+    ASSERT_EQ(report["metadata"].size(), 1u) << out;
+    const auto& meta = report["metadata"][0];
+    EXPECT_EQ(meta.value("name", ""), "kudaku.split");
+    EXPECT_EQ(meta["metadata"].value("part", ""), std::to_string(k));
+    if (k == 0) session = meta["metadata"].value("session", "");
+    EXPECT_EQ(meta["metadata"].value("session", "x"), session);
+  }
+  ::kudaku::mcap::Reader r(::kudaku::mcap::session_files(base));
+  EXPECT_EQ(r.files().size(), parts.size());
+  EXPECT_TRUE(r.warnings().empty());
+  EXPECT_FALSE(r.truncated());
+  expect_one_session(r, true);
+}
+
+// kill -9 while splitting: the finished parts are complete files; the last one is cut, read up
+// to its last flush as part of the session, and --recover makes it complete again.
+TEST(RecordE2e, Kill9WhileSplittingKeepsThePartsAndRecoversTheLast) {
+  ensure_mcap_core();
+  if (HasFatalFailure()) return;
+  const auto domain = static_cast<dds_domainid_t>(LongDomain::kSplitKill9);
+  dds::Domain dom(domain, dds::loopback_config());
+  dds::Participant participant(dom);
+  const std::string base = tmp_path("split-killed.mcap"), fixed = tmp_path("split-fixed.mcap");
+  remove_parts(base);
+  fs::remove(fixed);
+  const pid_t pid = start_recorder(domain, base, {"--split-duration", "0.4"});
+  ASSERT_GT(pid, 0);
+  publish_known_samples(participant, 1, 8000);
+  const int st = stop(pid, SIGKILL);
+  ASSERT_TRUE(WIFSIGNALED(st));
+  const auto parts = parts_of(base);
+  ASSERT_GE(parts.size(), 2u);
+  for (std::size_t k = 0; k + 1 < parts.size(); ++k) {
+    std::string out;
+    EXPECT_EQ(check_with_node(parts[k], "{}", out), 0) << parts[k] << ": " << out;
+  }
+  std::string out;
+  EXPECT_NE(check_with_node(parts.back(), "{}", out), 0) << "the last part has no footer";
+  {
+    ::kudaku::mcap::Reader r(parts);
+    EXPECT_TRUE(r.truncated());
+    EXPECT_TRUE(r.files().back().truncated);
+    expect_one_session(r, false);
+  }
+  out.clear();
+  ASSERT_EQ(run(std::string(KUDAKU_RECORD_BIN) + " --recover " + sh_quote(parts.back()) + " " +
+                    sh_quote(fixed),
+                out),
+            0)
+      << out;
+  out.clear();
+  EXPECT_EQ(check_with_node(fixed, "{\"compression\": \"zstd\"}", out), 0) << out;
+  std::vector<std::string> set(parts.begin(), parts.end() - 1);
+  set.push_back(fixed);
+  ::kudaku::mcap::Reader r(set);
+  EXPECT_FALSE(r.truncated());
+  EXPECT_TRUE(r.warnings().empty());
+  expect_one_session(r, false);
 }
 
 // A live session: kudaku-server (poke.yaml, BodyState every tick) with kudaku-tool poking the
