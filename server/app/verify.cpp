@@ -430,10 +430,12 @@ VerifyReport verify_recording(const std::vector<std::string>& paths, const Verif
   report.reader_peak_bytes = reader.stats().peak_buffered_bytes;
   report.messages_read = reader.stats().messages;
 
+  std::string missing_parts;  // a split set without its first part has no SceneInfo
+  for (const std::string& w : reader.warnings()) missing_parts += "; " + w;
   if (!any_scene)
     throw std::runtime_error(paths.front() + ": no kudaku/SceneInfo message: record every topic "
                              "(the default of kudaku-record) or at least SceneInfo, ToolInput and "
-                             "SimStatus");
+                             "SimStatus" + missing_parts);
   if (!any_status)
     throw std::runtime_error(paths.front() + ": no kudaku/SimStatus message: there is nothing to "
                              "compare");

@@ -60,9 +60,10 @@ VerifyRun run_verify(const std::string& dir, const std::string& file) {
 // Copies `in` to `out` through kudaku's MCAP writer, letting `alter` change message bytes.
 // Returns how many messages `alter` changed.
 int rewrite(const std::string& in, const std::string& out,
-            const std::function<bool(const std::string& topic, std::vector<uint8_t>&)>& alter) {
+            const std::function<bool(const std::string& topic, std::vector<uint8_t>&)>& alter,
+            kudaku::recorder::mcap::WriterOptions options = {}) {
   const kudaku::mcap::File f = kudaku::mcap::read_file(in);
-  kudaku::recorder::mcap::Writer w(out);
+  kudaku::recorder::mcap::Writer w(out, std::move(options));
   std::map<uint16_t, uint16_t> schema_ids, channel_ids;
   for (const auto& [id, s] : f.schemas) schema_ids[id] = w.add_schema(s.name, s.encoding, s.data);
   for (const auto& [id, c] : f.channels)
@@ -235,6 +236,41 @@ TEST_F(VerifyE2E, CutFileVerifiesItsCompleteRecords) {
   EXPECT_TRUE(r.json.value("truncated_file", false)) << r.output;
   EXPECT_GT(r.json.value("ticks_compared", 0), 0) << r.output;
   EXPECT_LT(r.json.value("ticks_compared", 0), full.json.value("ticks_compared", 0)) << r.output;
+}
+
+// The same session as the parts of a split recording (lz4 chunks, a part every 0.5 s of log
+// time): given by its -o name, or as the list of its parts, it verifies as one session, with the
+// same ticks compared; without its first part (which holds the SceneInfo) it is not a
+// verifiable recording, and the error says which part is missing.
+TEST_F(VerifyE2E, SplitRecordingVerifiesAsOneSession) {
+  const std::string base = dir_ + "/split.mcap";
+  kudaku::recorder::mcap::WriterOptions o;
+  o.compression = kudaku::mcap::Compression::kLz4;
+  o.split_duration_ns = 500'000'000;
+  o.chunk_size = 64 << 10;
+  rewrite(live_, base, [](const std::string&, std::vector<uint8_t>&) { return false; }, o);
+  const auto parts = kudaku::mcap::session_files(base);
+  ASSERT_GE(parts.size(), 4u);
+  const VerifyRun full = run_verify(dir_, live_);
+  const VerifyRun r = run_verify(dir_, base);
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(r.json.value("files", 0u), parts.size()) << r.output;
+  EXPECT_EQ(r.json.value("ticks_compared", 0), full.json.value("ticks_compared", -1)) << r.output;
+
+  std::vector<std::string> args = {KUDAKU_SIM_BIN, "--verify"};
+  args.insert(args.end(), parts.rbegin(), parts.rend());  // any order
+  args.insert(args.end(), {"--json", dir_ + "/parts.json"});
+  Child listed(args, dir_ + "/parts.out");
+  EXPECT_EQ(listed.wait(120), 0) << slurp(dir_ + "/parts.out");
+  const auto j = nlohmann::json::parse(slurp(dir_ + "/parts.json"), nullptr, false);
+  EXPECT_EQ(j.value("ticks_compared", 0), full.json.value("ticks_compared", -1));
+
+  args = {KUDAKU_SIM_BIN, "--verify"};
+  args.insert(args.end(), parts.begin() + 1, parts.end());
+  Child gap(args, dir_ + "/gap.out");
+  EXPECT_EQ(gap.wait(120), 2) << slurp(dir_ + "/gap.out");
+  EXPECT_NE(slurp(dir_ + "/gap.out").find("part 0 of the split recording"), std::string::npos)
+      << slurp(dir_ + "/gap.out");
 }
 
 TEST_F(VerifyE2E, RecordingStartedMidGenerationIsNotVerifiable) {
