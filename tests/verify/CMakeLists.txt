@@ -21,3 +21,11 @@ target_compile_definitions(test_verify PRIVATE
   KUDAKU_SIM_BIN="$<TARGET_FILE:kudaku-sim>")
 add_dependencies(test_verify kudaku-server kudaku-record kudaku-tool kudaku-sim)
 gtest_discover_tests(test_verify DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
+
+# scripts/long_session.sh 2: two minutes of a live session with BodyState every tick, recorded
+# and verified (docs/recording.md, "Long sessions"); fails unless the recording verifies
+# (match) with the verifier's peak resident memory at most 200 MiB. Domain 183.
+add_test(NAME LongSession.TwoMinutes
+         COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/long_session.sh 2)
+set_tests_properties(LongSession.TwoMinutes PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE
+  ENVIRONMENT "KUDAKU_BUILD_DIR=${PROJECT_BINARY_DIR};KUDAKU_DOMAIN=183;MAX_VERIFY_RSS_MIB=200")
