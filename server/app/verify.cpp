@@ -111,8 +111,13 @@ class GenerationRun {
   // (which also bounds what is held while waiting for a SceneInfo).
   void decide(bool end) {
     if (scene_ && !desc_) {
-      desc_ = std::make_unique<core::SceneDesc>(
-          config::load_scene_string(scene_->yaml, scene_->path, scene_->overrides));
+      try {
+        desc_ = std::make_unique<core::SceneDesc>(
+            config::load_scene_string(scene_->yaml, scene_->path, scene_->overrides));
+      } catch (const std::exception& e) {
+        does_not_run(e);
+        return;
+      }
       for (const core::BodyDesc& b : desc_->bodies) tools_needed_ += b.tool.enabled ? 1 : 0;
     }
     if (desc_ && any_status_) {
@@ -136,6 +141,22 @@ class GenerationRun {
     release();
   }
 
+  // A recording made by another build may hold a scene this build no longer loads or steps (a key
+  // removed, a value refused): then it no longer verifies, and the message says which build made it.
+  std::string build_note() const {
+    return scene_->server_version != KUDAKU_VERSION
+               ? "; the recording's server is kudaku " + scene_->server_version + ", this is " + KUDAKU_VERSION
+               : std::string();
+  }
+
+  void does_not_run(const std::exception& e) {
+    r_.scene_path = scene_->path;
+    r_.outcome = VerifyOutcome::kMismatch;
+    r_.message = std::string("the recorded scene does not run in this build: ") + e.what() + build_note();
+    phase_ = Phase::kFinished;
+    release();
+  }
+
   void start() {
     r_.scene_path = scene_->path;
     if (desc_->dt_s != scene_->dt) {
@@ -148,7 +169,12 @@ class GenerationRun {
     }
     core::WorldOptions wo;
     wo.threads = options_.threads;
-    world_ = std::make_unique<core::World>(*desc_, wo);
+    try {
+      world_ = std::make_unique<core::World>(*desc_, wo);
+    } catch (const std::exception& e) {
+      does_not_run(e);
+      return;
+    }
     const core::Model& model = world_->model();
     // ToolInput.tool_id is the tool's body index.
     for (core::Index k = 0; k < model.tools.size(); ++k)
@@ -247,9 +273,7 @@ class GenerationRun {
                    ": recorded state hash " + hex(r_.recorded_hash) + ", re-simulated " +
                    hex(r_.simulated_hash) + " (ticks before it match: " + std::to_string(before) +
                    " compared)";
-      if (scene_->server_version != KUDAKU_VERSION)
-        r_.message += "; the recording's server is kudaku " + scene_->server_version + ", this is " +
-                      KUDAKU_VERSION + ": builds of different sources may compute different bits";
+      if (!build_note().empty()) r_.message += build_note() + ": builds of different sources may compute different bits";
     } else if (missing_input_) {
       r_.outcome = VerifyOutcome::kIncomplete;
       r_.message = "the recording has no tool input of tool " + std::to_string(missing_tool_) +
