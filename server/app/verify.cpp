@@ -65,6 +65,7 @@ class GenerationRun {
   }
   void on_input(std::uint64_t tick, std::uint32_t tool_id, const Input& in) {
     see(tick);
+    max_input_tick_ = std::max(max_input_tick_, tick);
     const bool needed = phase_ == Phase::kWaiting || (phase_ == Phase::kRunning && tick > tick_);
     if (needed) inputs_[tick][tool_id] = in;
     advance(false);
@@ -219,6 +220,15 @@ class GenerationRun {
         }
       if (!complete) {
         if (!settled(next, end)) break;  // may still come
+        // The server writes a tick's ToolInput from its publisher thread, a moment after the
+        // tick's SimStatus: the last statuses of a recording (the end of a session, a cut file)
+        // may be ahead of its last inputs. They cannot be re-simulated and are not compared; a
+        // missing input before the last one recorded is still a gap.
+        if (end && next > max_input_tick_) {
+          phase_ = Phase::kStopped;
+          stop_tick_ = tick_;
+          return;
+        }
         missing_input_ = true;
         missing_tick_ = next;
         phase_ = Phase::kStopped;
@@ -318,7 +328,7 @@ class GenerationRun {
   std::map<std::uint64_t, Status> statuses_;                        // tick -> recorded hash
   std::map<std::uint64_t, std::uint64_t> simulated_;                // tick -> simulated hash
   std::uint64_t tick_ = 0;  // the world's tick
-  std::uint64_t max_tick_ = 0, max_status_tick_ = 0, first_status_tick_ = UINT64_MAX;
+  std::uint64_t max_tick_ = 0, max_input_tick_ = 0, max_status_tick_ = 0, first_status_tick_ = UINT64_MAX;
   bool any_status_ = false;
   std::uint64_t stop_tick_ = 0;
   bool have_mismatch_ = false;
