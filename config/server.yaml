@@ -5,6 +5,8 @@
 scene: scenes/poke.yaml        # relative to this file's directory
 period: 0.001                  # [s] tick period; simulated time is tick x the scene's dt
 state_every: 10                # BodyState every N ticks (100 Hz); 1: every tick
+snapshot_every: 10             # [s] of simulated time: a WorldSnapshot (the exact state, for
+                               # verifying from mid-session) this often; 0: only on request
 profile_every: 100             # SimProfile window [ticks] (10 Hz)
 log_level: info                # trace, debug, info, warn, error
 device:

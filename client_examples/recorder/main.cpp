@@ -155,10 +155,12 @@ int recover(const std::vector<std::string>& files,
   return 0;
 }
 
-// --reset: waits (recording meanwhile) until the server's writers of every recorded topic the
-// verifier needs are matched, so nothing of the new generation is missed, then resets it.
-void reset_server(const kudaku::dds::Participant& participant, kudaku::recorder::Recorder& recorder,
-                  double wait_s) {
+// --reset and --snapshot: waits (recording meanwhile) until the server's writers of every
+// recorded topic the verifier needs are matched, so nothing of the new generation (or after the
+// snapshot) is missed, then sends the request.
+void ask_server(const kudaku::dds::Participant& participant, kudaku::recorder::Recorder& recorder,
+                double wait_s, kudaku_ControlCommand command) {
+  const char* option = command == kudaku_CONTROL_RESET ? "--reset" : "--snapshot";
   kudaku::client::ControlClient control(participant, kudaku::client::unique_client_id("record"));
   const int64_t deadline =
       kudaku::client::monotonic_ns() + static_cast<int64_t>(wait_s * 1e9);
@@ -166,7 +168,8 @@ void reset_server(const kudaku::dds::Participant& participant, kudaku::recorder:
     if (!control.server_matched()) return false;
     for (const auto& t : recorder.stats())
       if ((t.topic == kudaku_TOPIC_SIM_STATUS || t.topic == kudaku_TOPIC_TOOL_INPUT ||
-           t.topic == kudaku_TOPIC_SCENE_INFO) &&
+           t.topic == kudaku_TOPIC_SCENE_INFO ||
+           (command == kudaku_CONTROL_SNAPSHOT && t.topic == kudaku_TOPIC_WORLD_SNAPSHOT)) &&
           t.matched_writers == 0)
         return false;
     return true;
@@ -174,7 +177,7 @@ void reset_server(const kudaku::dds::Participant& participant, kudaku::recorder:
   while (!ready()) {
     if (kudaku::client::stop_requested()) return;
     if (kudaku::client::monotonic_ns() > deadline)
-      throw std::runtime_error("--reset: no kudaku-server matched within " +
+      throw std::runtime_error(std::string(option) + ": no kudaku-server matched within " +
                                std::to_string(wait_s) + " s (is one running on this domain?)");
     recorder.poll(DDS_MSECS(20));
   }
@@ -182,11 +185,17 @@ void reset_server(const kudaku::dds::Participant& participant, kudaku::recorder:
   // recording holds (ToolFeedback, BodyState, ...), still recording.
   const int64_t settle = kudaku::client::monotonic_ns() + 200'000'000;
   while (kudaku::client::monotonic_ns() < settle) recorder.poll(DDS_MSECS(20));
-  const auto reply = control.request(kudaku_CONTROL_RESET, {}, {}, 5.0,
-                                     [&] { recorder.poll(0); });
-  if (!reply.ok) throw std::runtime_error("--reset: the server refused: " + reply.message);
-  std::fprintf(stderr, "kudaku-record: server reset: generation %u starts now (%s)\n",
-               reply.generation, reply.message.c_str());
+  const auto reply = control.request(command, {}, {}, 5.0, [&] { recorder.poll(0); });
+  if (!reply.ok)
+    throw std::runtime_error(std::string(option) + ": the server refused: " + reply.message);
+  if (command == kudaku_CONTROL_RESET)
+    std::fprintf(stderr, "kudaku-record: server reset: generation %u starts now (%s)\n",
+                 reply.generation, reply.message.c_str());
+  else
+    std::fprintf(stderr,
+                 "kudaku-record: server snapshot: the recording verifies from tick %llu of "
+                 "generation %u on\n",
+                 static_cast<unsigned long long>(reply.effective_tick), reply.generation);
 }
 
 }  // namespace
@@ -197,7 +206,7 @@ int main(int argc, char** argv) {
   std::string output;
   double duration = 0;
   bool quiet = false;
-  bool reset = false;
+  bool reset = false, snapshot = false;
   double reset_wait = 10.0;
   std::vector<std::string> recover_files;
   kudaku::recorder::SceneRecording scene;
@@ -230,10 +239,16 @@ int main(int argc, char** argv) {
       "--reset", reset,
       "Once the server's topics are matched, ask it to reset its scene (CONTROL_RESET), so the "
       "recording holds a generation from its tick 0 and kudaku-sim --verify can re-simulate it");
+  app.add_flag("--snapshot", snapshot,
+               "Once the server's topics are matched, ask it for a WorldSnapshot "
+               "(CONTROL_SNAPSHOT), so kudaku-sim --verify re-simulates the running generation from "
+               "there on, without restarting it (the server also writes one every snapshot_every "
+               "seconds)")
+      ->excludes(reset_flag);
   app.add_option("--reset-wait", reset_wait,
-                 "With --reset: seconds to wait for a server before giving up (default 10)")
-      ->check(CLI::PositiveNumber)
-      ->needs(reset_flag);
+                 "With --reset or --snapshot: seconds to wait for a server before giving up "
+                 "(default 10)")
+      ->check(CLI::PositiveNumber);
   app.add_option("--recover", recover_files,
                  "IN.mcap OUT.mcap: finish a file whose recorder was killed, keeping every "
                  "complete record, and exit")
@@ -292,7 +307,8 @@ int main(int argc, char** argv) {
                    "kudaku-record: no derived scene channels: they need kudaku/BodyTopology and "
                    "kudaku/BodyState among the recorded topics\n");
 
-    if (reset) reset_server(*session->participant, recorder, reset_wait);
+    if (reset) ask_server(*session->participant, recorder, reset_wait, kudaku_CONTROL_RESET);
+    if (snapshot) ask_server(*session->participant, recorder, reset_wait, kudaku_CONTROL_SNAPSHOT);
 
     const bool live = !quiet && isatty(STDERR_FILENO) == 1;
     const int64_t start = kudaku::client::monotonic_ns();

@@ -57,8 +57,12 @@ Recorder::Recorder(dds_entity_t participant, const std::vector<std::string>& pat
     // The topic's preset (reliability and durability must match the writers'), with a deep
     // history so a burst between two takes is kept, and no deadline request (matches any
     // offered deadline, raises no deadline-missed status).
+    // WorldSnapshot samples can be megabytes each: a few of them, within resource limits.
     dds::Qos qos = dds::preset_qos(s.preset);
     qos.keep_last(kHistoryDepth).deadline(DDS_INFINITY);
+    if (s.preset == dds::QosPreset::kSnapshot)
+      qos.keep_last(dds::kSnapshotReaderDepth)
+          .resource_limits(dds::kSnapshotReaderDepth, 1, dds::kSnapshotReaderDepth);
     t->topic = dds::Entity(dds::check_entity(
         dds_create_topic(participant, s.descriptor, s.name, dds::preset_qos(s.preset).get(),
                          nullptr),

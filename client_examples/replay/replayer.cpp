@@ -75,10 +75,14 @@ CdrWriter::CdrWriter(dds_entity_t participant, const std::string& topic) : topic
   sertype_ = probe_sertype(participant, topic_entity_.get(), *s);
   // The topic's preset, deadline included (the server's readers request one and match only a
   // writer that offers it; a missed offered deadline is just a status here), with a deep history
-  // for the reliable topics so a burst is not squashed into its last sample.
+  // for the reliable topics so a burst is not squashed into its last sample (WorldSnapshot, whose
+  // samples can be megabytes each, keeps a few).
   dds::Qos qos = dds::preset_qos(s->preset);
-  reliable_ = s->preset == dds::QosPreset::kTopology || s->preset == dds::QosPreset::kControl;
-  if (reliable_) qos.reliable(DDS_SECS(1)).keep_last(4096);
+  reliable_ = s->preset == dds::QosPreset::kTopology || s->preset == dds::QosPreset::kControl ||
+              s->preset == dds::QosPreset::kSnapshot;
+  if (reliable_)
+    qos.reliable(DDS_SECS(1))
+        .keep_last(s->preset == dds::QosPreset::kSnapshot ? dds::kSnapshotReaderDepth : 4096);
   writer_ = dds::Entity(dds::check_entity(
       dds_create_writer(participant, topic_entity_.get(), qos.get(), nullptr),
       "dds_create_writer", s->name));

@@ -1,10 +1,16 @@
+# kudaku_world_snapshot: core::State <-> kudaku_WorldSnapshot (the server writes it; verify and
+# kudaku-sim read it).
+add_library(kudaku_world_snapshot STATIC world_snapshot.cpp)
+target_include_directories(kudaku_world_snapshot PUBLIC ${PROJECT_SOURCE_DIR}/server)
+target_link_libraries(kudaku_world_snapshot PUBLIC kudaku_core kudaku_common kudaku_dds)
+
 # kudaku_verify: re-simulation of a recorded session against its recorded state hashes
 # (kudaku-sim --verify). Reads MCAP (kudaku_mcap) and decodes CDR with Cyclone's stream functions
 # (kudaku_dds), without a DDS participant.
 add_library(kudaku_verify STATIC verify.cpp)
 target_include_directories(kudaku_verify PUBLIC ${PROJECT_SOURCE_DIR}/server)
 target_link_libraries(kudaku_verify PUBLIC kudaku_core kudaku_common kudaku_config kudaku_mcap
-                      kudaku_dds)
+                      kudaku_dds kudaku_world_snapshot)
 target_compile_definitions(kudaku_verify PRIVATE KUDAKU_VERSION="${KUDAKU_VERSION_STRING}")
 
 # kudaku-sim: the offline runner.
@@ -23,6 +29,6 @@ add_library(kudaku_server_loop STATIC server_loop.cpp server_publisher.cpp contr
 target_compile_definitions(kudaku_server_loop PRIVATE KUDAKU_VERSION="${KUDAKU_VERSION_STRING}")
 target_include_directories(kudaku_server_loop PUBLIC ${PROJECT_SOURCE_DIR}/server)
 target_link_libraries(kudaku_server_loop PUBLIC kudaku_core kudaku_common kudaku_config kudaku_dds
-                      kudaku_haptics kudaku_rt spdlog::spdlog PRIVATE yaml-cpp)
+                      kudaku_world_snapshot kudaku_haptics kudaku_rt spdlog::spdlog PRIVATE yaml-cpp)
 add_executable(kudaku-server kudaku_server.cpp)
 target_link_libraries(kudaku-server PRIVATE kudaku_server_loop CLI11::CLI11)

@@ -374,6 +374,25 @@ void ControlPlane::handle(const kudaku_SimControlRequest& req) {
       pending_.push_back(Pending{id, req, pause ? "paused" : "running", 1});
       return;
     }
+    case kudaku_CONTROL_SNAPSHOT: {
+      // One snapshot in flight at a time: a request that comes meanwhile is answered with it.
+      for (const Pending& p : pending_) {
+        if (p.snapshot) {
+          if (pending_.size() >= 64) break;
+          pending_.push_back(Pending{p.action_id, req, p.done_message, 1, true});
+          return;
+        }
+      }
+      const std::uint64_t id = ++next_action_id_;
+      if (pending_.size() >= 64 ||
+          !post(id, static_cast<int>(ControlAction::Kind::kSnapshot), nullptr)) {
+        refuse_busy("busy: too many requests in flight; retry");
+        return;
+      }
+      pending_.push_back(Pending{id, req, "snapshot on " + std::string(kudaku_TOPIC_WORLD_SNAPSHOT),
+                                 1, true});
+      return;
+    }
     case kudaku_CONTROL_RESET:
     case kudaku_CONTROL_LOAD_SCENE: {
       const bool reset = req.command == kudaku_CONTROL_RESET;
@@ -477,8 +496,6 @@ void ControlPlane::finish_load() {
 }
 
 void ControlPlane::on_ack(const ControlAck& a) {
-  const auto it = std::find_if(pending_.begin(), pending_.end(),
-                               [&](const Pending& p) { return p.action_id == a.id; });
   if (a.retired != nullptr) {
     // A swap: the new scene runs. Free the old one here, off the tick, then announce the new.
     delete a.retired;
@@ -486,13 +503,21 @@ void ControlPlane::on_ack(const ControlAck& a) {
     publish_scene(current_scene_, loop_.world(), a.generation);
     loop_.loading_.store(false);
   }
-  if (it == pending_.end()) return;
-  std::string message = it->done_message;
-  if (a.retired != nullptr) message += ", generation " + std::to_string(a.generation);
-  const kudaku_SimControlRequest req = it->request;
-  const int copies = it->copies;
-  pending_.erase(it);
-  for (int c = 0; c < copies; ++c) reply(req, true, message, a.effective_tick, a.generation);
+  // Every request this action carried out (several for a snapshot), in arrival order.
+  for (;;) {
+    const auto it = std::find_if(pending_.begin(), pending_.end(),
+                                 [&](const Pending& p) { return p.action_id == a.id; });
+    if (it == pending_.end()) return;
+    std::string message = it->done_message;
+    if (a.retired != nullptr) message += ", generation " + std::to_string(a.generation);
+    if (it->snapshot)
+      message += ": tick " + std::to_string(a.effective_tick) + ", generation " +
+                 std::to_string(a.generation);
+    const kudaku_SimControlRequest req = it->request;
+    const int copies = it->copies;
+    pending_.erase(it);
+    for (int c = 0; c < copies; ++c) reply(req, true, message, a.effective_tick, a.generation);
+  }
 }
 
 void ControlPlane::publish_scene(const LoadedScene& scene, const core::World& world,

@@ -4,8 +4,10 @@
 //
 // - Per period it takes at most control.max_requests_per_tick requests; the rest wait in the
 //   reader, whose resource limits bound them (control.max_clients instances of 32 samples).
-// - PAUSE and RESUME are actions for the tick (ServerLoop's action queue); the reply is written
-//   when the tick has carried them out, with the tick they took effect at.
+// - PAUSE, RESUME and SNAPSHOT are actions for the tick (ServerLoop's action queue); the reply is
+//   written when the tick has carried them out, with the tick they took effect at (SNAPSHOT: the
+//   tick whose state the WorldSnapshot holds). One SNAPSHOT is in flight at a time; requests
+//   that come meanwhile are answered with it.
 // - LOAD_SCENE names a scene in the allowlisted scenes directory (SceneCatalog): it is read,
 //   checked, parsed, estimated against the budget and built on a loader thread; the built scene
 //   is handed to the tick, which swaps it in between two ticks. RESET rebuilds the current scene
@@ -90,6 +92,7 @@ class ControlPlane {
     kudaku_SimControlRequest request{};
     std::string done_message;  // the reply's message once acknowledged
     int copies = 1;            // retries that arrived meanwhile are answered too
+    bool snapshot = false;     // a CONTROL_SNAPSHOT (several may share one action)
   };
   struct LoadJob;             // a scene being built on the loader thread
 

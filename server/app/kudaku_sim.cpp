@@ -15,6 +15,7 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -47,6 +48,9 @@ struct Options {
   std::vector<std::string> verify_paths;  // the file, or the parts of a split recording
   int threads = 1;
   long long verify_generation = -1;
+  // --from-snapshot: start from a recorded WorldSnapshot.
+  std::vector<std::string> from_snapshot;
+  long long from_tick = -1;
   // --snapshot: PNG images of the run.
   std::string snapshot_dir;
   double snapshot_every_s = -1.0;
@@ -203,7 +207,8 @@ int run_verify(const Options& opt) {
       std::printf("  generation %u (%s): %s: %s\n", r.generation, r.scene_path.c_str(),
                   verdict(r.outcome), r.message.c_str());
     for (std::uint32_t g : report.partial_generations)
-      std::printf("  generation %u: not recorded from its tick 0, not verified\n", g);
+      std::printf("  generation %u: not recorded from its tick 0 nor from a WorldSnapshot, not "
+                  "verified\n", g);
     if (report.truncated_file)
       std::printf("  (the file was cut, as by a killed recorder: only its complete records were "
                   "read)\n");
@@ -223,7 +228,10 @@ int run_verify(const Options& opt) {
                           {"message", r.message},
                           {"ticks_simulated", r.ticks_simulated},
                           {"ticks_compared", r.ticks_compared},
-                          {"statuses_missing", r.statuses_missing}};
+                          {"statuses_missing", r.statuses_missing},
+                          {"start_tick", r.start_tick},
+                          {"from_snapshot", r.from_snapshot},
+                          {"snapshots", r.snapshots}};
       if (r.outcome == server::VerifyOutcome::kMismatch) {
         g["first_difference_tick"] = r.first_difference_tick;
         g["recorded_hash"] = hex(r.recorded_hash);
@@ -305,11 +313,24 @@ int main(int argc, char** argv) {
                         "The parts of a split recording (several files, or its -o name) are "
                         "verified as one session")
                     ->group("Verification");
+  auto* from_snapshot =
+      app.add_option("--from-snapshot", opt.from_snapshot,
+                     "start from a WorldSnapshot of a kudaku-record FILE.mcap (or the parts of a "
+                     "split recording): its scene and its exact state, the first one in the file "
+                     "or --from-tick's; give no scene file (--set still applies)")
+          ->excludes(verify)
+          ->group("Verification");
+  app.add_option("--from-tick", opt.from_tick,
+                 "with --from-snapshot: the tick of the snapshot to start from (default: the "
+                 "first one)")
+      ->check(CLI::Range(0LL, 9223372036854775807LL))
+      ->needs(from_snapshot)
+      ->group("Verification");
   app.add_option("--generation", opt.verify_generation,
                  "with --verify: the scene generation to verify (default: every one "
-                 "recorded from its tick 0)")
+                 "recorded from its tick 0 or from a WorldSnapshot); with --from-snapshot: the "
+                 "generation of the snapshot")
       ->check(CLI::Range(0LL, 4294967295LL))
-      ->needs(verify)
       ->group("Verification");
   auto* snap = app.add_option("--snapshot", opt.snapshot_dir,
                                "write PNG images of the run into DIR (created if missing), named "
@@ -348,6 +369,32 @@ int main(int argc, char** argv) {
       return 1;
     }
     return run_verify(opt);
+  }
+  if (opt.verify_generation >= 0 && opt.from_snapshot.empty()) {
+    std::cerr << "kudaku-sim: --generation needs --verify or --from-snapshot\n";
+    return 1;
+  }
+  // --from-snapshot: the scene and the state from a recorded WorldSnapshot.
+  std::optional<server::RecordedSnapshot> snapshot;
+  if (!opt.from_snapshot.empty()) {
+    if (!opt.scene_path.empty()) {
+      std::cerr << "kudaku-sim: --from-snapshot takes its scene from the snapshot; give no scene "
+                   "file with it\n";
+      return 1;
+    }
+    try {
+      snapshot = server::read_snapshot(
+          mcap::session_files(opt.from_snapshot),
+          opt.from_tick >= 0 ? std::optional<std::uint64_t>(static_cast<std::uint64_t>(opt.from_tick))
+                             : std::nullopt,
+          opt.verify_generation >= 0
+              ? std::optional<std::uint32_t>(static_cast<std::uint32_t>(opt.verify_generation))
+              : std::nullopt);
+    } catch (const std::exception& e) {
+      std::cerr << "kudaku-sim: --from-snapshot: " << e.what() << '\n';
+      return 2;
+    }
+    opt.scene_path = snapshot->data.scene.path;
   }
   if (opt.scene_path.empty()) {
     std::cerr << "kudaku-sim: a scene file is required (see --help)\n";
@@ -399,7 +446,15 @@ int main(int argc, char** argv) {
 
   core::SceneDesc scene;
   try {
-    scene = config::load_scene_file(opt.scene_path, opt.overrides);
+    if (snapshot) {
+      // The server's overrides first, the user's after them (they win).
+      std::vector<std::string> overrides = snapshot->data.scene.overrides;
+      overrides.insert(overrides.end(), opt.overrides.begin(), opt.overrides.end());
+      scene = config::load_scene_string(snapshot->data.scene.yaml, snapshot->data.scene.path,
+                                        overrides);
+    } else {
+      scene = config::load_scene_file(opt.scene_path, opt.overrides);
+    }
   } catch (const config::ConfigError& e) {
     std::cerr << "kudaku-sim: " << e.what() << '\n';
     return 2;
@@ -429,6 +484,30 @@ int main(int argc, char** argv) {
     return 2;
   }
   core::World& world = *world_ptr;
+  if (snapshot) {
+    const server::WorldSnapshotData& d = snapshot->data;
+    try {
+      world.set_state(d.state);
+    } catch (const std::invalid_argument& e) {
+      std::cerr << "kudaku-sim: --from-snapshot: " << snapshot->file << ": WorldSnapshot of tick "
+                << d.tick << " at log time " << snapshot->log_time << " does not fit its scene "
+                << d.scene.path << ": " << e.what() << '\n';
+      return 2;
+    }
+    const std::uint64_t restored = state_hash(world.state());
+    if (restored != d.state_hash) {
+      std::cerr << "kudaku-sim: --from-snapshot: the restored world hashes to " << hash_hex(restored)
+                << ", the snapshot to " << hash_hex(d.state_hash) << '\n';
+      return 2;
+    }
+    if (!opt.quiet)
+      std::fprintf(opt.json_path == "-" ? stderr : stdout,
+                   "%s: from the WorldSnapshot of tick %llu (generation %u) in %s: restored, state "
+                   "hash %s as recorded\n",
+                   scene.name.c_str(), static_cast<unsigned long long>(d.tick), d.generation,
+                   snapshot->file.c_str(), hash_hex(restored).c_str());
+  }
+  const std::uint64_t start_tick = world.state().tick;
   for (const CommandLog::Entry& e : command_log.entries) {
     if (e.tool >= world.model().tools.size()) {
       std::cerr << "kudaku-sim: " << opt.commands_path << ": tool " << e.tool
@@ -437,10 +516,13 @@ int main(int argc, char** argv) {
     }
   }
   std::size_t next_command = 0;
+  while (next_command < command_log.entries.size() && command_log.entries[next_command].tick < start_tick)
+    ++next_command;  // from a snapshot: the poses before it are in its state already
 
   // Snapshots: drawn before step 0 and after the steps that reach one of the ticks.
   std::vector<std::uint64_t> snap_ticks;
   if (snapshots) snap_ticks = snapshot_ticks(opt, scene.dt_s, steps);
+  for (std::uint64_t& t : snap_ticks) t += start_tick;
   std::size_t next_snap = 0;
   std::vector<std::string> snap_files;
   bool snap_failed = false;
@@ -503,7 +585,8 @@ int main(int argc, char** argv) {
   };
   if (sample_every) take_sample();
   for (std::uint64_t k = 0; k < steps && !g_interrupted.load(); ++k) {
-    for (; next_command < command_log.entries.size() && command_log.entries[next_command].tick <= k;
+    for (; next_command < command_log.entries.size() &&
+           command_log.entries[next_command].tick <= start_tick + k;
          ++next_command) {
       const CommandLog::Entry& e = command_log.entries[next_command];
       world.set_tool_target(e.tool, core::Vec3(e.p[0], e.p[1], e.p[2]),
@@ -533,14 +616,14 @@ int main(int argc, char** argv) {
       const auto now = std::chrono::steady_clock::now();
       if (now - last_draw > std::chrono::milliseconds(100)) {
         print_progress(scene.name, static_cast<double>(k + 1) * scene.dt_s, duration, p.total_us,
-                       false);
+                       false);  // simulated seconds of this run
         last_draw = now;
       }
     }
   }
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-  const std::uint64_t done = world.state().tick;
+  const std::uint64_t done = world.state().tick - start_tick;  // steps of this run
   if (show_progress) print_progress(scene.name, done * scene.dt_s, duration, 0.0, true);
 
   const Percentiles pct = percentiles(step_us);
@@ -577,6 +660,13 @@ int main(int argc, char** argv) {
   j["contacts"] = contacts;
   j["contact_overflow"] = overflow;
   j["state_hash"] = hash;
+  j["start_tick"] = start_tick;
+  if (snapshot)
+    j["from_snapshot"] = {{"file", snapshot->file},
+                          {"log_time", snapshot->log_time},
+                          {"tick", snapshot->data.tick},
+                          {"generation", snapshot->data.generation},
+                          {"state_hash", hash_hex(snapshot->data.state_hash)}};
   j["finite"] = !non_finite;
   j["interrupted"] = g_interrupted.load();
   if (snapshots) j["snapshots"] = snap_files;

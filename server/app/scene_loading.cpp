@@ -1,5 +1,7 @@
 #include "app/scene_loading.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 #include "app/convert.hpp"
@@ -124,6 +126,10 @@ std::unique_ptr<PreparedScene> prepare_scene(LoadedScene scene, const config::Se
     s->outcome.assign(m.bodies.size(), 0);
     s->ready = false;
   }
+  p->world_copy.state = p->world->state();  // every vector at the scene's size
+  if (config.snapshot_every_s > 0)
+    p->snapshot_every_ticks = std::max<std::uint64_t>(
+        1, static_cast<std::uint64_t>(std::llround(config.snapshot_every_s / m.dt_s)));
   p->state_samples.resize(m.bodies.size());
   for (core::Index b = 0; b < m.bodies.size(); ++b) {
     kudaku_BodyState& s = p->state_samples[b].get();

@@ -69,6 +69,15 @@ struct Snapshot {
   bool ready = false;
 };
 
+/// The tick's copy of the whole state for the snapshot thread (WorldSnapshot): sized to the
+/// scene when it is prepared, filled by the tick without allocating, read by the snapshot thread.
+struct WorldCopy {
+  core::State state;
+  std::uint32_t generation = 0;
+  std::uint8_t reason = 0;  ///< kudaku_SNAPSHOT_*
+  bool ready = false;       ///< filled and not yet taken by the snapshot thread
+};
+
 /// One scene ready to run: the World and every buffer sized to it.
 struct PreparedScene {
   LoadedScene scene;
@@ -78,6 +87,8 @@ struct PreparedScene {
   std::vector<std::uint32_t> tool_ids;        ///< tools[i].tool_id
   Snapshot snapshot, worker_snapshot;
   std::vector<dds::Sample<kudaku_BodyState>> state_samples;  ///< one per body (publisher)
+  WorldCopy world_copy;
+  std::uint64_t snapshot_every_ticks = 0;  ///< config snapshot_every in this scene's ticks; 0: off
 };
 
 /// Builds the World and every buffer (allocates; never on the tick). Throws what the World's

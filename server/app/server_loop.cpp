@@ -87,6 +87,7 @@ ServerLoop::ServerLoop(const config::ServerConfig& config, const haptics::Device
       profile_topic_(participant),
       input_topic_(participant),
       loop_stats_topic_(participant),
+      world_snapshot_topic_(participant),
       fb_writer_(fb_topic_,
                  dds::Qos(dds::preset_qos(dds::QosPreset::kFeedback))
                      .deadline(static_cast<dds_duration_t>(config.dds.feedback_deadline_s * 1e9))),
@@ -95,6 +96,7 @@ ServerLoop::ServerLoop(const config::ServerConfig& config, const haptics::Device
       profile_writer_(profile_topic_),
       input_writer_(input_topic_),
       loop_stats_writer_(loop_stats_topic_),
+      world_snapshot_writer_(world_snapshot_topic_),
       state_every_ticks_(config.state_every_ticks),
       tool_stats_(std::make_unique<std::array<SharedToolStats, CommandIntake::kMaxTools>>()),
       owner_guids_(std::make_unique<std::array<GuidSlot, CommandIntake::kMaxTools>>()),
@@ -157,12 +159,21 @@ void ServerLoop::open_command_log(std::FILE* file) {
 }
 
 void ServerLoop::start_worker() {
+  if (!snapshot_thread_.joinable()) {
+    snapshot_stop_.store(false);
+    snapshot_thread_ = std::thread([this] { snapshot_main(); });
+  }
   if (worker_.joinable()) return;
   worker_stop_.store(false);
   worker_ = std::thread([this] { worker_main(); });
 }
 
 void ServerLoop::stop_worker() {
+  if (snapshot_thread_.joinable()) {
+    snapshot_stop_.store(true);
+    snapshot_thread_.join();
+    (void)publish_world_snapshot();  // one handed off at the last tick
+  }
   if (!worker_.joinable()) return;
   worker_stop_.store(true);
   worker_.join();
@@ -228,6 +239,11 @@ void ServerLoop::apply_control_actions() noexcept {
         swap_pending_ = true;
         swap_wait_ticks_ = 0;
         break;
+      case ControlAction::Kind::kSnapshot:
+        // Answered when the copy is handed off (hand_off_world_snapshot); the control plane
+        // has at most one in flight and answers every request that came meanwhile with it.
+        world_snapshot_request_ = a;
+        break;
     }
   }
   if (swap_pending_) (void)try_swap();
@@ -243,9 +259,12 @@ bool ServerLoop::try_swap() noexcept {
   const auto hold_ticks =
       static_cast<std::uint64_t>(config_.safety.watchdog_ramp_s / config_.period_s) + 2;
   if (!quiet && swap_wait_ticks_ < hold_ticks + 1000) return false;  // rate limit: bounded too
-  // The publisher reads the scene under this lock; never wait for it.
+  // The publisher and the snapshot thread read the scene under these locks; never wait for them.
+  // A WorldCopy handed off and not yet taken would be lost with the old scene: wait for it.
   std::unique_lock<std::mutex> lock(snapshot_mutex_, std::try_to_lock);
   if (!lock.owns_lock()) return false;
+  std::unique_lock<std::mutex> world_lock(world_snapshot_mutex_, std::try_to_lock);
+  if (!world_lock.owns_lock() || current_->world_copy.ready) return false;
   std::unique_ptr<PreparedScene> next(pending_swap_.scene);
   for (ToolChannel& t : next->tools) {
     if (const ToolChannel* old = tool(t.tool_id); old != nullptr) {
@@ -256,6 +275,7 @@ bool ServerLoop::try_swap() noexcept {
     t.session.new_world(t.session.target());
   }
   std::swap(current_, next);  // next now holds the old scene
+  world_lock.unlock();
   lock.unlock();
   intake_.set_tools(current_->tool_ids);
   for (std::size_t i = 0; i < current_->tools.size(); ++i)
@@ -519,7 +539,36 @@ void ServerLoop::hand_off_snapshot() noexcept {
   snap.ready = true;
 }
 
-// ---- 9. Record the profile: phase timings, histograms, counters for the publisher ---------------
+// ---- 9. Hand off the world snapshot: the whole state, every snapshot_every and on request ------
+
+void ServerLoop::hand_off_world_snapshot() noexcept {
+  const core::World& w = *current_->world;
+  const std::uint64_t tick = w.state().tick;
+  const std::uint64_t every = current_->snapshot_every_ticks;
+  if (stepped_ && every != 0 && tick % every == 0) world_snapshot_due_ = true;
+  const bool requested = world_snapshot_request_.id != 0;
+  if (!world_snapshot_due_ && !requested) return;
+  // Copy into the snapshot thread's buffer if it is free and taken (never wait for it); else
+  // this tick's state is not handed off and the next tick tries again.
+  std::unique_lock<std::mutex> lock(world_snapshot_mutex_, std::try_to_lock);
+  WorldCopy& copy = current_->world_copy;
+  if (!lock.owns_lock() || copy.ready || !core::copy_state_into(w.state(), copy.state)) {
+    ++world_snapshots_deferred_;
+    return;
+  }
+  copy.generation = generation_;
+  copy.reason = requested ? kudaku_SNAPSHOT_REQUESTED : kudaku_SNAPSHOT_PERIODIC;
+  copy.ready = true;
+  lock.unlock();
+  ++world_snapshots_handed_off_;
+  world_snapshot_due_ = false;
+  if (requested) {
+    ack(world_snapshot_request_);  // effective_tick: this tick, the snapshot's
+    world_snapshot_request_ = ControlAction{};
+  }
+}
+
+// ---- 10. Record the profile: phase timings, histograms, counters for the publisher ---------------
 
 void ServerLoop::record_profile(const TickTimes& t, std::int64_t wake_lateness_ns) noexcept {
   const std::uint64_t tick = current_->world->state().tick;
@@ -558,6 +607,7 @@ void ServerLoop::record_profile(const TickTimes& t, std::int64_t wake_lateness_n
   shared_generation_.store(generation_, std::memory_order_relaxed);
   shared_write_failures_.store(write_failures_, std::memory_order_relaxed);
   shared_snapshot_busy_.store(snapshot_busy_, std::memory_order_relaxed);
+  shared_world_snapshots_deferred_.store(world_snapshots_deferred_, std::memory_order_relaxed);
 }
 
 // ---- The tick -------------------------------------------------------------------------------
@@ -577,6 +627,7 @@ void ServerLoop::tick(std::int64_t wake_lateness_ns) noexcept {
   write_status(wake_lateness_ns);
   t.written = rt::monotonic_ns();
   hand_off_snapshot();
+  hand_off_world_snapshot();
   record_profile(t, wake_lateness_ns);
 }
 

@@ -41,7 +41,7 @@ struct CommandLogRecord {
 /// What the control plane asks the tick to do (carried out between two ticks' work, at most
 /// kActionsPerTick a tick), and the tick's answer.
 struct ControlAction {
-  enum class Kind : std::uint8_t { kPause, kResume, kSwap };
+  enum class Kind : std::uint8_t { kPause, kResume, kSwap, kSnapshot };
   Kind kind = Kind::kPause;
   std::uint64_t id = 0;
   PreparedScene* scene = nullptr;  ///< kSwap: the scene to swap in (owned by the queue's reader)
@@ -69,7 +69,7 @@ class ServerLoop {
   void open_command_log(std::FILE* file);
 
   /// Starts / stops the publisher thread (logging, command log, BodyState, SimProfile,
-  /// LoopStats, owner GUIDs).
+  /// LoopStats, owner GUIDs) and the snapshot thread (WorldSnapshot).
   void start_worker();
   void stop_worker();
   /// Starts / stops the control plane's thread (SimControlRequest, scene loading).
@@ -108,6 +108,10 @@ class ServerLoop {
   std::uint64_t rejected_commands() const;
   std::uint64_t watchdog_events() const;
   std::uint64_t write_failures() const { return write_failures_; }
+  /// WorldSnapshots handed to the snapshot thread / written by it / failed to write.
+  std::uint64_t world_snapshots_handed_off() const { return world_snapshots_handed_off_; }
+  std::uint64_t world_snapshots_written() const { return world_snapshots_written_.load(); }
+  std::uint64_t world_snapshot_write_failures() const { return world_snapshot_write_failures_.load(); }
   std::uint64_t command_log_write_errors() const { return command_log_write_errors_.load(); }
   std::uint32_t generation() const { return generation_; }
   bool paused() const { return paused_; }
@@ -159,6 +163,7 @@ class ServerLoop {
   void write_feedback() noexcept;
   void write_status(std::int64_t wake_lateness_ns) noexcept;
   void hand_off_snapshot() noexcept;
+  void hand_off_world_snapshot() noexcept;
   void record_profile(const TickTimes& t, std::int64_t wake_lateness_ns) noexcept;
 
   bool holding() const noexcept;  // paused, faulted, or a scene swap pending
@@ -173,6 +178,9 @@ class ServerLoop {
   void resolve_owner_guids();
   void drain_logs();
   void publish_tool_inputs();  // the tick's ToolInput queue, written
+  // The snapshot thread (server_publisher.cpp): WorldSnapshot from the tick's WorldCopy.
+  void snapshot_main() noexcept;
+  bool publish_world_snapshot();  // one hand-off, if there is one; true if there was
   /// Registers the feedback and tool-input instances of `ids` (any thread; before they are used).
   void register_tool_instances(const std::vector<std::uint32_t>& ids);
 
@@ -188,12 +196,14 @@ class ServerLoop {
   dds::Topic<kudaku_SimProfile> profile_topic_;
   dds::Topic<kudaku_ToolInput> input_topic_;
   dds::Topic<kudaku_LoopStats> loop_stats_topic_;
+  dds::Topic<kudaku_WorldSnapshot> world_snapshot_topic_;
   dds::Writer<kudaku_ToolFeedback> fb_writer_;
   dds::Writer<kudaku_SimStatus> status_writer_;
   dds::Writer<kudaku_BodyState> state_writer_;
   dds::Writer<kudaku_SimProfile> profile_writer_;
   dds::Writer<kudaku_ToolInput> input_writer_;
   dds::Writer<kudaku_LoopStats> loop_stats_writer_;
+  dds::Writer<kudaku_WorldSnapshot> world_snapshot_writer_;
 
   kudaku_ToolFeedback feedback_{};
   kudaku_SimStatus status_{};
@@ -214,6 +224,16 @@ class ServerLoop {
   std::uint64_t step_exceptions_ = 0;
   std::int64_t last_step_ns_ = 0;
   std::atomic<int> state_every_ticks_;
+  // WorldSnapshot: a periodic one due (at a multiple of snapshot_every), and the control plane's
+  // request being carried out (its action; id 0: none). The tick retries every tick until the
+  // copy is handed off.
+  bool world_snapshot_due_ = false;
+  ControlAction world_snapshot_request_{};
+  std::uint64_t world_snapshots_handed_off_ = 0;
+  std::uint64_t world_snapshots_deferred_ = 0;
+  std::atomic<std::uint64_t> shared_world_snapshots_deferred_{0};
+  std::atomic<std::uint64_t> world_snapshots_written_{0};
+  std::atomic<std::uint64_t> world_snapshot_write_failures_{0};
   rt::Histogram lateness_;
   rt::Histogram compute_;  // whole tick work [ns]
   rt::Histogram step_;     // world.step() only [ns]
@@ -236,6 +256,9 @@ class ServerLoop {
   // It also guards current_ against a swap while the publisher reads the scene.
   std::mutex snapshot_mutex_;
   std::mutex profile_mutex_;
+  // The WorldCopy hand-off: try_lock from the tick, lock from the snapshot thread (which holds it
+  // to copy the state out, never while writing). Also guards current_ against a swap meanwhile.
+  std::mutex world_snapshot_mutex_;
   ProfileWindow window_;        // filled by the tick
   ProfileWindow handoff_window_;
   ProfileWindow worker_window_;
@@ -256,6 +279,8 @@ class ServerLoop {
 
   std::thread worker_;
   std::atomic<bool> worker_stop_{false};
+  std::thread snapshot_thread_;
+  std::atomic<bool> snapshot_stop_{false};
   std::unique_ptr<ControlPlane> control_;
 };
 

@@ -1,6 +1,7 @@
 // ServerLoop's publisher thread (SCHED_OTHER, never the tick): BodyState and SimProfile from the
 // tick's hand-offs, LoopStats once a second, the owners' GUIDs for ToolFeedback, the tick's log
-// queue into spdlog and the command-log queue into its file; and the shutdown summary.
+// queue into spdlog and the command-log queue into its file; the snapshot thread (WorldSnapshot
+// from the tick's WorldCopy); and the shutdown summary.
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -12,6 +13,7 @@
 
 #include "app/control_plane.hpp"
 #include "app/server_loop.hpp"
+#include "app/world_snapshot.hpp"
 #include "rt/periodic_clock.hpp"
 #include "rt/sched.hpp"
 
@@ -269,6 +271,8 @@ void ServerLoop::publish_loop_stats() {
   d.write_failures = shared_write_failures_.load(std::memory_order_relaxed) + cc.write_failures;
   d.take_failures = ic.take_failures;
   d.tool_inputs_dropped = input_queue_->dropped();
+  d.world_snapshots_deferred = shared_world_snapshots_deferred_.load(std::memory_order_relaxed);
+  d.world_snapshot_write_failures = world_snapshot_write_failures_.load(std::memory_order_relaxed);
   if (loop_stats_writer_.write(s) != DDS_RETCODE_OK) spdlog::debug("LoopStats write failed");
 }
 
@@ -312,6 +316,63 @@ void ServerLoop::worker_main() noexcept {
       spdlog::error("publisher: {} (goes on)", e.what());
     } catch (...) {
       spdlog::error("publisher: unknown exception (goes on)");
+    }
+    timespec ts{0, 1'000'000};  // 1 ms: a non-real-time thread may sleep relatively
+    nanosleep(&ts, nullptr);
+  }
+}
+
+bool ServerLoop::publish_world_snapshot() {
+  // Copied out under the lock (the tick meanwhile defers a snapshot by a tick), encoded and
+  // written after it: a reliable write that waits for a slow reader holds up nothing else.
+  core::State state;
+  SnapshotScene scene;
+  std::uint32_t generation = 0;
+  std::uint8_t reason = 0;
+  {
+    std::lock_guard<std::mutex> lock(world_snapshot_mutex_);
+    WorldCopy& copy = current_->world_copy;
+    if (!copy.ready) return false;
+    state = copy.state;
+    generation = copy.generation;
+    reason = copy.reason;
+    scene.path = current_->scene.path;
+    scene.yaml = current_->scene.yaml;
+    scene.overrides = current_->scene.overrides;
+    scene.dt = current_->world->model().dt_s;
+    copy.ready = false;
+  }
+  scene.server_version = KUDAKU_VERSION;
+  scene.protocol_version = kudaku_PROTOCOL_VERSION;
+  dds::Sample<kudaku_WorldSnapshot> sample;
+  encode_snapshot(state, generation, reason, scene, sample);
+  const std::int64_t t0 = rt::monotonic_ns();
+  const dds_return_t rc = world_snapshot_writer_.write(*sample);
+  if (rc != DDS_RETCODE_OK) {
+    const std::uint64_t n = world_snapshot_write_failures_.fetch_add(1) + 1;
+    if ((n & (n - 1)) == 0)
+      spdlog::warn("WorldSnapshot of tick {} not written ({}); {} failed so far", state.tick,
+                   dds_strretcode(rc), n);
+    return true;
+  }
+  world_snapshots_written_.fetch_add(1);
+  spdlog::debug("WorldSnapshot of tick {} (generation {}, {}): {} fields, written in {:.1f} ms",
+                state.tick, generation, reason == kudaku_SNAPSHOT_REQUESTED ? "requested" : "periodic",
+                sample->fields._length, static_cast<double>(rt::monotonic_ns() - t0) / 1e6);
+  return true;
+}
+
+void ServerLoop::snapshot_main() noexcept {
+  rt::set_thread_name("kudaku-snapshot");
+  while (!snapshot_stop_.load()) {
+    try {
+      (void)publish_world_snapshot();
+    } catch (const std::exception& e) {
+      world_snapshot_write_failures_.fetch_add(1);
+      spdlog::error("snapshot thread: {} (the snapshot is dropped; goes on)", e.what());
+    } catch (...) {
+      world_snapshot_write_failures_.fetch_add(1);
+      spdlog::error("snapshot thread: unknown exception (the snapshot is dropped; goes on)");
     }
     timespec ts{0, 1'000'000};  // 1 ms: a non-real-time thread may sleep relatively
     nanosleep(&ts, nullptr);

@@ -12,6 +12,7 @@
 #include "config/scene_loader.hpp"
 #include "core/world.hpp"
 #include "dds/cdr.hpp"
+#include "app/world_snapshot.hpp"
 #include "mcap/reader.hpp"
 
 namespace kudaku::server {
@@ -30,6 +31,15 @@ struct RecordedScene {
   std::vector<std::string> overrides;
   double dt = 0;
 };
+
+// A recorded WorldSnapshot that verification may start from, and where it was read.
+struct SnapshotCandidate {
+  WorldSnapshotData data;
+  std::string where;  // "FILE: kudaku/WorldSnapshot message at log time T"
+};
+
+// Candidates a generation holds while it waits for one it can start from (each is a whole state).
+constexpr std::size_t kMaxCandidates = 3;
 
 struct Input {
   double position[3];
@@ -85,6 +95,32 @@ class GenerationRun {
     if (phase_ == Phase::kRunning && tick <= tick_) compare(tick);
     advance(false);
   }
+  /// A checked snapshot of this generation. Before verification starts it is a place to start
+  /// from; afterwards its hash is one more recorded hash of its tick, compared like SimStatus's.
+  void on_snapshot(SnapshotCandidate c) {
+    const std::uint64_t tick = c.data.tick;
+    const std::uint64_t hash = c.data.state_hash;
+    see(tick);
+    ++r_.snapshots;
+    if (phase_ == Phase::kWaiting) {
+      if (!scene_) {  // the snapshot carries its scene: a split part without SceneInfo verifies
+        RecordedScene sc;
+        sc.path = c.data.scene.path;
+        sc.yaml = c.data.scene.yaml;
+        sc.overrides = c.data.scene.overrides;
+        sc.dt = c.data.scene.dt;
+        sc.server_version = c.data.scene.server_version;
+        scene_ = std::move(sc);
+      }
+      candidates_.push_back(std::move(c));
+      std::sort(candidates_.begin(), candidates_.end(),
+                [](const SnapshotCandidate& a, const SnapshotCandidate& b) {
+                  return a.data.tick < b.data.tick;
+                });
+      if (candidates_.size() > kMaxCandidates) candidates_.pop_back();
+    }
+    on_status(tick, hash);
+  }
   /// No more messages of this generation will come.
   void finish() { advance(true); }
 
@@ -129,10 +165,34 @@ class GenerationRun {
       }
     }
     if (!settled(1, end)) return;
+    // Not recorded from tick 0: from the first snapshot whose next tick has every tool's input.
+    while (desc_ && !candidates_.empty()) {
+      const SnapshotCandidate& c = candidates_.front();
+      const auto it = inputs_.find(c.data.tick + 1);
+      if (tools_needed_ == 0 || (it != inputs_.end() && it->second.size() >= tools_needed_)) {
+        start_from(c);
+        return;
+      }
+      if (!settled(c.data.tick + 1, end)) break;  // its inputs may still come
+      skipped_snapshots_.push_back(c.data.tick);  // recorded, but not the input after it
+      candidates_.erase(candidates_.begin());
+    }
+    if (!end) {
+      // Wait for a snapshot (the server writes one every snapshot_every seconds), holding only
+      // the settle window of inputs and statuses.
+      if (max_tick_ > kSettleTicks) {
+        const std::uint64_t keep_from = max_tick_ - kSettleTicks;
+        while (!inputs_.empty() && inputs_.begin()->first < keep_from) inputs_.erase(inputs_.begin());
+        while (!statuses_.empty() && statuses_.begin()->first < keep_from)
+          statuses_.erase(statuses_.begin());
+      }
+      return;
+    }
     if (requested_ && scene_) {  // --generation N: say why it cannot be verified
       r_.scene_path = scene_->path;
       r_.message = "generation " + std::to_string(r_.generation) +
                    (any_status_ ? " is not recorded from its first tick (no tool input for tick 1)"
+                                  " and has no WorldSnapshot followed by the tool input of its next tick"
                                 : " has no SimStatus");
       r_.outcome = VerifyOutcome::kIncomplete;
       phase_ = Phase::kFinished;
@@ -158,7 +218,8 @@ class GenerationRun {
     release();
   }
 
-  void start() {
+  // Builds the world of the recorded scene (false: the generation is finished, r_ says why).
+  bool build_world() {
     r_.scene_path = scene_->path;
     if (desc_->dt_s != scene_->dt) {
       r_.message = "the recorded scene loads with dt " + std::to_string(desc_->dt_s) +
@@ -166,7 +227,7 @@ class GenerationRun {
       r_.outcome = VerifyOutcome::kIncomplete;
       phase_ = Phase::kFinished;
       release();
-      return;
+      return false;
     }
     core::WorldOptions wo;
     wo.threads = options_.threads;
@@ -174,16 +235,49 @@ class GenerationRun {
       world_ = std::make_unique<core::World>(*desc_, wo);
     } catch (const std::exception& e) {
       does_not_run(e);
-      return;
+      return false;
     }
     const core::Model& model = world_->model();
     // ToolInput.tool_id is the tool's body index.
     for (core::Index k = 0; k < model.tools.size(); ++k)
       tools_.emplace_back(static_cast<std::uint32_t>(model.tools[k].body), k);
+    return true;
+  }
+
+  void start() {
+    if (!build_world()) return;
+    candidates_.clear();
     tick_ = 0;
     simulated_[0] = state_hash(world_->state());
     phase_ = Phase::kRunning;
     compare(0);
+  }
+
+  // Restores the world from a snapshot and verifies from its tick on. A snapshot that does not
+  // fit its scene is a damaged recording (std::runtime_error, naming where it was read).
+  void start_from(const SnapshotCandidate& c) {
+    if (!build_world()) return;
+    try {
+      world_->set_state(c.data.state);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(c.where + ": it does not fit its scene " + scene_->path + ": " +
+                               e.what());
+    }
+    const std::uint64_t restored = state_hash(world_->state());
+    if (restored != c.data.state_hash)  // set_state restores every listed field as it is
+      throw std::runtime_error(c.where + ": the restored world hashes to " + hex(restored) +
+                               ", the snapshot to " + hex(c.data.state_hash));
+    tick_ = c.data.tick;
+    r_.start_tick = tick_;
+    r_.from_snapshot = true;
+    // What lies before the snapshot is not verified (nor counted as missing).
+    first_status_tick_ = std::max(first_status_tick_, tick_);
+    while (!statuses_.empty() && statuses_.begin()->first < tick_) statuses_.erase(statuses_.begin());
+    while (!inputs_.empty() && inputs_.begin()->first <= tick_) inputs_.erase(inputs_.begin());
+    candidates_.clear();
+    simulated_[tick_] = restored;
+    phase_ = Phase::kRunning;
+    compare(tick_);
   }
 
   // Compares tick `t` (stepped already) when its status is here.
@@ -280,6 +374,9 @@ class GenerationRun {
       // The compared ticks other than the difference all matched.
       const std::uint64_t before = r_.ticks_compared > 0 ? r_.ticks_compared - 1 : 0;
       r_.message = "first difference at tick " + std::to_string(mismatch_tick_) +
+                   (r_.from_snapshot && mismatch_tick_ == r_.start_tick
+                        ? " (the restored WorldSnapshot against the recorded SimStatus)"
+                        : std::string()) +
                    ": recorded state hash " + hex(r_.recorded_hash) + ", re-simulated " +
                    hex(r_.simulated_hash) + " (ticks before it match: " + std::to_string(before) +
                    " compared)";
@@ -298,8 +395,10 @@ class GenerationRun {
     } else {
       r_.outcome = VerifyOutcome::kMatch;
       r_.message = "all " + std::to_string(r_.ticks_compared) + " recorded ticks match (" +
-                   std::to_string(r_.ticks_simulated) + " ticks re-simulated, generation " +
-                   std::to_string(r_.generation) + ", " + r_.scene_path + ")";
+                   std::to_string(r_.ticks_simulated) + " ticks re-simulated" +
+                   (r_.from_snapshot ? " from the WorldSnapshot of tick " + std::to_string(r_.start_tick)
+                                     : std::string()) +
+                   ", generation " + std::to_string(r_.generation) + ", " + r_.scene_path + ")";
       if (r_.statuses_missing != 0)
         r_.message += "; " + std::to_string(r_.statuses_missing) +
                       " ticks had no recorded SimStatus and were stepped without a comparison";
@@ -309,6 +408,7 @@ class GenerationRun {
   }
 
   void release() {
+    candidates_.clear();
     world_.reset();
     inputs_.clear();
     statuses_.clear();
@@ -337,13 +437,15 @@ class GenerationRun {
   std::uint32_t missing_tool_ = 0;
   std::uint64_t missing_tick_ = 0;
   std::uint64_t conflicting_tick_ = 0;
+  std::vector<SnapshotCandidate> candidates_;  // waiting: where it may start, by tick
+  std::vector<std::uint64_t> skipped_snapshots_;
 };
 
 template <dds::TopicType T>
 void decode_or_throw(const mcap::Reader& r, const mcap::MessageView& m, dds::Sample<T>& s) {
   std::string error;
   if (!dds::decode(m.data, s, error))
-    throw std::runtime_error(r.files().front().path + ": " + r.channel(m.channel_id).topic +
+    throw std::runtime_error(r.files()[m.file].path + ": " + r.channel(m.channel_id).topic +
                              " message at log time " + std::to_string(m.log_time) + ": " + error);
 }
 
@@ -366,7 +468,7 @@ VerifyReport verify_recording(const std::vector<std::string>& paths, const Verif
   report.warnings = reader.warnings();
   report.files = reader.files().size();
 
-  enum class Kind { kOther, kScene, kInput, kStatus };
+  enum class Kind { kOther, kScene, kInput, kStatus, kSnapshot };
   std::map<std::uint16_t, Kind> kinds;
   for (const auto& [id, ch] : reader.channels()) {
     Kind k = Kind::kOther;
@@ -374,6 +476,7 @@ VerifyReport verify_recording(const std::vector<std::string>& paths, const Verif
       if (ch.topic == kudaku_TOPIC_SCENE_INFO) k = Kind::kScene;
       if (ch.topic == kudaku_TOPIC_TOOL_INPUT) k = Kind::kInput;
       if (ch.topic == kudaku_TOPIC_SIM_STATUS) k = Kind::kStatus;
+      if (ch.topic == kudaku_TOPIC_WORLD_SNAPSHOT) k = Kind::kSnapshot;
     }
     kinds[id] = k;
   }
@@ -392,7 +495,7 @@ VerifyReport verify_recording(const std::vector<std::string>& paths, const Verif
       for (const auto& [g, run] : runs) now += run->ticks_simulated();
       options.progress(now, status_messages);
     };
-  bool any_scene = false, any_status = false;
+  bool any_scene = false, any_status = false, any_snapshot = false;
   auto run_of = [&](std::uint32_t g) -> GenerationRun* {
     if (options.generation && *options.generation != g) return nullptr;
     if (done.count(g) || std::find(partial.begin(), partial.end(), g) != partial.end())
@@ -448,6 +551,18 @@ VerifyReport verify_recording(const std::vector<std::string>& paths, const Verif
       for (int i = 0; i < 4; ++i) in.orientation[i] = s->orientation[i];
       generation = s->generation;
       if (GenerationRun* run = run_of(generation)) run->on_input(s->tick, s->tool_id, in);
+    } else if (kind == Kind::kSnapshot) {
+      SnapshotCandidate c;
+      c.where = reader.files()[m.file].path + ": " + kudaku_TOPIC_WORLD_SNAPSHOT +
+                " message at log time " + std::to_string(m.log_time);
+      try {
+        c.data = decode_snapshot_cdr(m.data);
+      } catch (const SnapshotError& e) {
+        throw std::runtime_error(c.where + ": " + e.what());
+      }
+      generation = c.data.generation;
+      any_snapshot = true;
+      if (GenerationRun* run = run_of(generation)) run->on_snapshot(std::move(c));
     } else {
       dds::Sample<kudaku_SimStatus> s;
       decode_or_throw(reader, m, s);
@@ -466,10 +581,11 @@ VerifyReport verify_recording(const std::vector<std::string>& paths, const Verif
 
   std::string missing_parts;  // a split set without its first part has no SceneInfo
   for (const std::string& w : reader.warnings()) missing_parts += "; " + w;
-  if (!any_scene)
-    throw std::runtime_error(paths.front() + ": no kudaku/SceneInfo message: record every topic "
-                             "(the default of kudaku-record) or at least SceneInfo, ToolInput and "
-                             "SimStatus" + missing_parts);
+  if (!any_scene && !any_snapshot)
+    throw std::runtime_error(paths.front() + ": no kudaku/SceneInfo or kudaku/WorldSnapshot "
+                             "message: record every topic (the default of kudaku-record) or at "
+                             "least SceneInfo, WorldSnapshot, ToolInput and SimStatus" +
+                             missing_parts);
   if (!any_status)
     throw std::runtime_error(paths.front() + ": no kudaku/SimStatus message: there is nothing to "
                              "compare");
@@ -483,7 +599,9 @@ VerifyReport verify_recording(const std::vector<std::string>& paths, const Verif
   }
   if (report.generations.empty()) {
     report.message = "no scene generation is recorded from its first tick (the tool input of "
-                     "tick 1 is missing): start kudaku-record with --reset, or before the server";
+                     "tick 1 is missing) or from a WorldSnapshot followed by the tool input of its "
+                     "next tick: start kudaku-record with --reset or --snapshot, or before the "
+                     "server, or record for longer than the server's snapshot_every";
     return report;
   }
   report.outcome = VerifyOutcome::kMatch;
@@ -495,6 +613,51 @@ VerifyReport verify_recording(const std::vector<std::string>& paths, const Verif
     if (r.outcome == VerifyOutcome::kIncomplete) report.outcome = VerifyOutcome::kIncomplete;
   }
   return report;
+}
+
+RecordedSnapshot read_snapshot(const std::vector<std::string>& paths, std::optional<std::uint64_t> tick,
+                               std::optional<std::uint32_t> generation) {
+  mcap::Reader reader(paths);
+  std::vector<std::uint16_t> channels;
+  for (const auto& [id, ch] : reader.channels())
+    if (ch.message_encoding == "cdr" && ch.topic == kudaku_TOPIC_WORLD_SNAPSHOT) channels.push_back(id);
+  if (channels.empty())
+    throw std::runtime_error(paths.front() + ": no " + std::string(kudaku_TOPIC_WORLD_SNAPSHOT) +
+                             " channel: the recording holds no world snapshot (the server writes "
+                             "one every snapshot_every seconds; kudaku-record --snapshot asks for "
+                             "one)");
+  std::string seen;  // the ticks there are, for the error
+  std::uint64_t count = 0;
+  mcap::MessageView m;
+  while (reader.next(m)) {
+    if (std::find(channels.begin(), channels.end(), m.channel_id) == channels.end()) continue;
+    const std::string where = reader.files()[m.file].path + ": " + kudaku_TOPIC_WORLD_SNAPSHOT +
+                              " message at log time " + std::to_string(m.log_time);
+    RecordedSnapshot r;
+    try {
+      r.data = decode_snapshot_cdr(m.data);
+    } catch (const SnapshotError& e) {
+      throw std::runtime_error(where + ": " + e.what());
+    }
+    ++count;
+    const bool fits = (!tick || r.data.tick == *tick) && (!generation || r.data.generation == *generation);
+    if (fits) {
+      r.file = reader.files()[m.file].path;
+      r.log_time = m.log_time;
+      r.snapshots_in_file = count;
+      return r;
+    }
+    if (count <= 20)
+      seen += (seen.empty() ? "" : ", ") + std::to_string(r.data.tick) + " (generation " +
+              std::to_string(r.data.generation) + ")";
+  }
+  if (count == 0)
+    throw std::runtime_error(paths.front() + ": the " + std::string(kudaku_TOPIC_WORLD_SNAPSHOT) +
+                             " channel has no message");
+  std::string want = tick ? "tick " + std::to_string(*tick) : std::string("a snapshot");
+  if (generation) want += " of generation " + std::to_string(*generation);
+  throw std::runtime_error(paths.front() + ": no WorldSnapshot of " + want + "; the recording has " +
+                           std::to_string(count) + ": " + seen + (count > 20 ? ", ..." : ""));
 }
 
 }  // namespace kudaku::server

@@ -1,6 +1,9 @@
 // Offline verification of a recorded session (kudaku-sim --verify FILE.mcap, docs/recording.md):
-// rebuild the recorded scene from its SceneInfo, feed every step the tool targets the server
-// applied (ToolInput), and compare the state hash of every tick with the recorded SimStatus.
+// rebuild the recorded scene from its SceneInfo (or a WorldSnapshot's copy of it), start at its
+// tick 0 or, for a generation recorded from its middle, from its first usable WorldSnapshot
+// (restored, its hash checked), feed every step the tool targets the server applied
+// (ToolInput), and compare the state hash of every tick with the recorded SimStatus (and with
+// every later WorldSnapshot).
 #pragma once
 
 #include <cstdint>
@@ -9,10 +12,13 @@
 #include <string>
 #include <vector>
 
+#include "app/world_snapshot.hpp"
+
 namespace kudaku::server {
 
 struct VerifyOptions {
-  /// The scene generation to verify; default: every one recorded from its tick 0.
+  /// The scene generation to verify; default: every one recorded from its tick 0 or from a
+  /// WorldSnapshot.
   std::optional<std::uint32_t> generation;
   /// Threads that step the re-simulation (core::WorldOptions::threads); any value gives the
   /// same bits, so a recording of a one-thread server verifies on two threads and back.
@@ -38,6 +44,11 @@ struct VerifyResult {
   std::uint64_t ticks_compared = 0;     ///< of those, ticks with a recorded SimStatus
   std::uint64_t statuses_missing = 0;   ///< ticks up to the last one with no SimStatus (lost)
   std::uint64_t first_difference_tick = 0;
+  /// Where re-simulation started: tick 0 of the scene, or (from_snapshot) the tick of the first
+  /// WorldSnapshot followed by the recorded tool input of its next tick, restored.
+  std::uint64_t start_tick = 0;
+  bool from_snapshot = false;
+  std::uint64_t snapshots = 0;          ///< WorldSnapshots of the generation read (each checked)
   std::uint64_t recorded_hash = 0, simulated_hash = 0;  ///< at first_difference_tick
 };
 
@@ -47,7 +58,8 @@ struct VerifyReport {
   VerifyOutcome outcome = VerifyOutcome::kIncomplete;
   std::string message;                  ///< set when no generation could be verified at all
   std::vector<VerifyResult> generations;
-  /// Generations in the file that are not recorded from their tick 0 (not verifiable).
+  /// Generations in the file recorded neither from their tick 0 nor from a usable WorldSnapshot
+  /// (not verifiable).
   std::vector<std::uint32_t> partial_generations;
   bool truncated_file = false;          ///< a file was cut (a killed recorder)
   std::vector<std::string> warnings;    ///< from the reader (a part of a split set missing)
@@ -60,10 +72,27 @@ struct VerifyReport {
 
 /// Verifies the recording `paths` (one file, or the parts of a split recording, read as one
 /// session in log-time order by mcap::Reader, in memory that does not grow with its length).
-/// Throws std::runtime_error for a file that is not a readable MCAP recording of kudaku, and
+/// Throws std::runtime_error for a file that is not a readable MCAP recording of kudaku or holds
+/// a WorldSnapshot that is damaged or does not fit its scene (naming file, log time, field and
+/// value), and
 /// config::ConfigError when the recorded scene does not load.
 VerifyReport verify_recording(const std::vector<std::string>& paths,
                               const VerifyOptions& options = {});
+/// A WorldSnapshot read from a recording, and where.
+struct RecordedSnapshot {
+  WorldSnapshotData data;
+  std::string file;
+  std::uint64_t log_time = 0;
+  std::uint64_t snapshots_in_file = 0;  ///< read up to (and with) this one
+};
+
+/// The first WorldSnapshot of the recording `paths` (in log-time order), or the first whose tick
+/// is `tick` (of `generation`, when given). Throws std::runtime_error naming the file, the log
+/// time and the field for a damaged snapshot, and listing the ticks there are when none fits.
+RecordedSnapshot read_snapshot(const std::vector<std::string>& paths,
+                               std::optional<std::uint64_t> tick = std::nullopt,
+                               std::optional<std::uint32_t> generation = std::nullopt);
+
 /// verify_recording(mcap::session_files(path)): a file, or the -o name of a split recording.
 VerifyReport verify_recording(const std::string& path, const VerifyOptions& options = {});
 

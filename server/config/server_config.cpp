@@ -10,6 +10,7 @@ namespace {
 
 constexpr Range kPeriod = Range::open_closed(0.0, 0.1);           // s
 constexpr IntRange kEvery{1, 100000};                              // ticks
+constexpr Range kSnapshotEvery = Range::closed(0.0, 86400.0);      // s
 constexpr Range kPositive = Range::open(0.0, 1e9);
 constexpr Range kNonNegative = Range::closed_open(0.0, 1e9);
 constexpr Range kWatchdog = Range::open_closed(0.0, 10.0);         // s
@@ -54,11 +55,13 @@ ServerConfig read(const Field& root) {
   ServerConfig c;
   if (root.is_null() || !root.present()) return c;  // an empty file: all defaults
   if (!root.is_map()) root.fail_type("a map of server keys (scene, period, device, ...)");
-  const MapFields m = root.map({"scene", "period", "state_every", "profile_every", "log_level",
-                                "device", "safety", "dds", "rt", "scenes", "control"});
+  const MapFields m = root.map({"scene", "period", "state_every", "snapshot_every",
+                                "profile_every", "log_level", "device", "safety", "dds", "rt",
+                                "scenes", "control"});
   m.read("scene", c.scene);
   m.read("period", c.period_s, kPeriod, "s");
   m.read("state_every", c.state_every_ticks, kEvery, "ticks");
+  m.read("snapshot_every", c.snapshot_every_s, kSnapshotEvery, "s");
   m.read("profile_every", c.profile_every_ticks, kEvery, "ticks");
   read_choice(m, "log_level", c.log_level, {"trace", "debug", "info", "warn", "error"});
 

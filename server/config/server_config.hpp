@@ -82,6 +82,9 @@ struct ServerConfig {
   std::string scene = "scenes/poke.yaml";  ///< relative paths: to the server.yaml's directory
   double period_s = 0.001;                 ///< tick period [s]
   int state_every_ticks = 10;              ///< BodyState every N ticks (N = 1: every tick)
+  /// WorldSnapshot every this many seconds of simulated time (at ticks that are multiples of
+  /// it), besides the requested ones; 0: only on request.
+  double snapshot_every_s = 10.0;
   int profile_every_ticks = 100;           ///< SimProfile window [ticks]
   std::string log_level = "info";          ///< trace, debug, info, warn, error
   DeviceConfig device;

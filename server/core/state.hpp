@@ -84,9 +84,10 @@ void for_each_state_field(S& s, F&& f) {
 #undef KUDAKU_STATE_VISIT
 }
 
-/// f(field, a_value, b_value) for every field, in list order.
-template <class F>
-void for_each_state_field(const State& a, const State& b, F&& f) {
+/// f(field, a_value, b_value) for every field, in list order (each const when its state is).
+template <class SA, class SB, class F>
+  requires std::is_same_v<std::remove_const_t<SA>, State> && std::is_same_v<std::remove_const_t<SB>, State>
+void for_each_state_field(SA& a, SB& b, F&& f) {
 #define KUDAKU_STATE_VISIT2(name, extent, description) \
   f(StateField{#name, StateExtent::extent, description}, a.name, b.name);
   KUDAKU_STATE_FIELDS(KUDAKU_STATE_VISIT2)
@@ -117,6 +118,23 @@ template <class T>
 std::span<std::byte> state_field_bytes_mut(T& v) {
   const auto b = state_field_bytes(static_cast<const T&>(v));
   return {const_cast<std::byte*>(b.data()), b.size()};
+}
+
+/// Copies every field of `from` into `to` without allocating (the 1 kHz tick's hand-off of the
+/// whole state): each of `to`'s vectors must already have the size of `from`'s. Returns false,
+/// having copied nothing, when one has not.
+inline bool copy_state_into(const State& from, State& to) noexcept {
+  bool sizes_match = true;
+  for_each_state_field(from, to, [&](const StateField&, const auto& a, const auto& b) {
+    if constexpr (requires { a.size(); }) sizes_match = sizes_match && a.size() == b.size();
+  });
+  if (!sizes_match) return false;
+  for_each_state_field(from, to, [](const StateField&, const auto& a, auto& b) {
+    const auto src = state_field_bytes(a);
+    const auto dst = state_field_bytes_mut(b);
+    if (!src.empty()) std::memcpy(dst.data(), src.data(), src.size());
+  });
+  return true;
 }
 
 /// Number of fields in the list.

@@ -107,6 +107,9 @@ Qos preset_qos(QosPreset preset) {
     case QosPreset::kControl:
       q.reliable().keep_last(kControlDepth).volatile_durability().deadline(DDS_INFINITY);
       break;
+    case QosPreset::kSnapshot:
+      q.reliable(kSnapshotMaxBlocking).keep_last(1).volatile_durability().deadline(DDS_INFINITY);
+      break;
   }
   return q;
 }
@@ -118,6 +121,7 @@ std::string_view preset_name(QosPreset preset) {
     case QosPreset::kFeedback: return "feedback";
     case QosPreset::kTopology: return "topology";
     case QosPreset::kControl: return "control";
+    case QosPreset::kSnapshot: return "snapshot";
   }
   return "unknown";
 }

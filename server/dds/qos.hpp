@@ -31,6 +31,10 @@ enum class QosPreset {
   /// instance (client): requests are not lost, and a flooding client cannot grow the server's
   /// memory without bound.
   kControl,
+  /// WorldSnapshot: reliable, volatile, keep-last-1. A snapshot is large (docs/protocol.md,
+  /// "WorldSnapshot") and rare; it must arrive whole, but only the newest one matters, so a
+  /// writer never holds more than one and a reader not many (kSnapshotReaderDepth).
+  kSnapshot,
 };
 
 /// ToolCommand deadline period [ns]: 20 ms is 20 missed cycles of a 1 kHz device.
@@ -42,6 +46,13 @@ inline constexpr dds_duration_t kFeedbackDeadline = DDS_MSECS(5);
 inline constexpr dds_duration_t kReliableMaxBlocking = DDS_MSECS(100);
 /// History depth per client of the control topics.
 inline constexpr int32_t kControlDepth = 32;
+/// History depth of a recorder's or replay's WorldSnapshot reader / writer: each sample can be
+/// megabytes, so a stalled reader holds at most this many (a burst of requests beyond it keeps
+/// the newest).
+inline constexpr int32_t kSnapshotReaderDepth = 4;
+/// Longest a WorldSnapshot write waits for a slow reliable reader [ns] (the server's snapshot
+/// thread, never the tick).
+inline constexpr dds_duration_t kSnapshotMaxBlocking = DDS_SECS(1);
 
 /// Owns one dds_qos_t. Building one allocates: init phase only.
 class Qos {

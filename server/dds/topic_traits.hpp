@@ -99,6 +99,13 @@ struct TopicTraits<kudaku_LoopStats> {
   static constexpr QosPreset preset = QosPreset::kStream;
 };
 
+template <>
+struct TopicTraits<kudaku_WorldSnapshot> {
+  static constexpr const char* name = kudaku_TOPIC_WORLD_SNAPSHOT;
+  static constexpr const dds_topic_descriptor_t* descriptor = &kudaku_WorldSnapshot_desc;
+  static constexpr QosPreset preset = QosPreset::kSnapshot;
+};
+
 /// One topic of the contract, for programs that handle every topic alike (recorder, replay).
 struct TopicSpec {
   const char* name;
@@ -118,7 +125,7 @@ inline constexpr TopicSpec kAllTopics[] = {
     topic_spec<kudaku_SimStatus>(),         topic_spec<kudaku_SimProfile>(),
     topic_spec<kudaku_SimControlRequest>(), topic_spec<kudaku_SimControlReply>(),
     topic_spec<kudaku_SceneInfo>(),         topic_spec<kudaku_ToolInput>(),
-    topic_spec<kudaku_LoopStats>()};
+    topic_spec<kudaku_LoopStats>(),         topic_spec<kudaku_WorldSnapshot>()};
 
 /// The spec of topic `name`, or nullptr when it is not one of kudaku's.
 inline const TopicSpec* find_topic_spec(std::string_view name) noexcept {

@@ -593,6 +593,7 @@ bool Reader::next(MessageView& out) {
   out.log_time = p.log_time;
   out.publish_time = p.publish_time;
   out.data = std::span<const uint8_t>(slots_[p.slot].records).subspan(p.offset, p.size);
+  out.file = slots_[p.slot].file;
   held_slot_ = p.slot;
   if (stats_.messages > 0 && p.log_time < last_emitted_) ++stats_.out_of_order;
   last_emitted_ = p.log_time;

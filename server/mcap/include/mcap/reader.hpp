@@ -49,6 +49,7 @@ struct MessageView {
   uint64_t log_time = 0;      // ns
   uint64_t publish_time = 0;  // ns
   std::span<const uint8_t> data;
+  uint32_t file = 0;  // index into Reader::files(): the file (part) it was read from
 };
 
 /// One file of the session, as the opening scan found it.
