@@ -231,7 +231,9 @@ int run_verify(const Options& opt) {
                           {"statuses_missing", r.statuses_missing},
                           {"start_tick", r.start_tick},
                           {"from_snapshot", r.from_snapshot},
-                          {"snapshots", r.snapshots}};
+                          {"snapshots", r.snapshots},
+                          {"gaps", r.gaps},
+                          {"ticks_skipped", r.ticks_skipped}};
       if (r.outcome == server::VerifyOutcome::kMismatch) {
         g["first_difference_tick"] = r.first_difference_tick;
         g["recorded_hash"] = hex(r.recorded_hash);

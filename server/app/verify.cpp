@@ -102,7 +102,9 @@ class GenerationRun {
     const std::uint64_t hash = c.data.state_hash;
     see(tick);
     ++r_.snapshots;
-    if (phase_ == Phase::kWaiting) {
+    // A place to start from while waiting, and (ahead of a running world) to resume from after a
+    // gap in the tool inputs.
+    if (phase_ == Phase::kWaiting || (phase_ == Phase::kRunning && tick > tick_)) {
       if (!scene_) {  // the snapshot carries its scene: a split part without SceneInfo verifies
         RecordedScene sc;
         sc.path = c.data.scene.path;
@@ -137,8 +139,15 @@ class GenerationRun {
   bool settled(std::uint64_t tick, bool end) const { return end || max_tick_ > tick + kSettleTicks; }
 
   void advance(bool end) {
-    if (phase_ == Phase::kWaiting) decide(end);
-    if (phase_ == Phase::kRunning) run(end);
+    // Until nothing moves: a run that meets a gap waits for a snapshot beyond it, which may be
+    // here already.
+    for (;;) {
+      const Phase before = phase_;
+      const std::uint64_t tick_before = tick_;
+      if (phase_ == Phase::kWaiting) decide(end);
+      if (phase_ == Phase::kRunning) run(end);
+      if (phase_ == before && tick_ == tick_before) break;
+    }
     if (phase_ == Phase::kStopped && (end || settled(stop_tick_, false))) conclude();
     if (phase_ == Phase::kRunning && end) conclude();
   }
@@ -157,7 +166,7 @@ class GenerationRun {
       }
       for (const core::BodyDesc& b : desc_->bodies) tools_needed_ += b.tool.enabled ? 1 : 0;
     }
-    if (desc_ && any_status_) {
+    if (desc_ && any_status_ && !resuming_) {
       const auto it = inputs_.find(1);
       if (tools_needed_ == 0 || (it != inputs_.end() && it->second.size() >= tools_needed_)) {
         start();
@@ -176,6 +185,12 @@ class GenerationRun {
       if (!settled(c.data.tick + 1, end)) break;  // its inputs may still come
       skipped_snapshots_.push_back(c.data.tick);  // recorded, but not the input after it
       candidates_.erase(candidates_.begin());
+    }
+    if (end && resuming_) {  // no snapshot after the gap: verified up to it
+      missing_input_ = true;
+      missing_tick_ = gap_tick_;
+      conclude();
+      return;
     }
     if (!end) {
       // Wait for a snapshot (the server writes one every snapshot_every seconds), holding only
@@ -268,10 +283,16 @@ class GenerationRun {
       throw std::runtime_error(c.where + ": the restored world hashes to " + hex(restored) +
                                ", the snapshot to " + hex(c.data.state_hash));
     tick_ = c.data.tick;
-    r_.start_tick = tick_;
-    r_.from_snapshot = true;
-    // What lies before the snapshot is not verified (nor counted as missing).
-    first_status_tick_ = std::max(first_status_tick_, tick_);
+    if (resuming_) {
+      r_.gaps.push_back({gap_tick_, tick_});
+      r_.ticks_skipped += tick_ - gap_tick_;
+      resuming_ = false;
+    } else {
+      r_.start_tick = tick_;
+      r_.from_snapshot = true;
+      // What lies before the snapshot is not verified (nor counted as missing).
+      first_status_tick_ = std::max(first_status_tick_, tick_);
+    }
     while (!statuses_.empty() && statuses_.begin()->first < tick_) statuses_.erase(statuses_.begin());
     while (!inputs_.empty() && inputs_.begin()->first <= tick_) inputs_.erase(inputs_.begin());
     candidates_.clear();
@@ -323,10 +344,15 @@ class GenerationRun {
           stop_tick_ = tick_;
           return;
         }
-        missing_input_ = true;
-        missing_tick_ = next;
-        phase_ = Phase::kStopped;
-        stop_tick_ = tick_;
+        // A gap: the ticks from here cannot be re-simulated. Verification resumes from the
+        // first WorldSnapshot after it (if one comes; else the result is incomplete).
+        gap_tick_ = next;
+        resuming_ = true;
+        world_.reset();
+        tools_.clear();
+        while (!candidates_.empty() && candidates_.front().data.tick < next)
+          candidates_.erase(candidates_.begin());
+        phase_ = Phase::kWaiting;
         return;
       }
       for (const auto& [tool_id, k] : tools_) {
@@ -339,6 +365,8 @@ class GenerationRun {
       world_->step();
       tick_ = next;
       ++r_.ticks_simulated;
+      while (!candidates_.empty() && candidates_.front().data.tick <= tick_)
+        candidates_.erase(candidates_.begin());
       simulated_[tick_] = state_hash(world_->state());
       compare(tick_);
       prune();
@@ -399,6 +427,11 @@ class GenerationRun {
                    (r_.from_snapshot ? " from the WorldSnapshot of tick " + std::to_string(r_.start_tick)
                                      : std::string()) +
                    ", generation " + std::to_string(r_.generation) + ", " + r_.scene_path + ")";
+      for (const auto& [gap, resumed] : r_.gaps)
+        r_.message += "; ticks " + std::to_string(gap) + " to " + std::to_string(resumed - 1) +
+                      " were not re-simulated (a ToolInput lost: tool " +
+                      std::to_string(missing_tool_) + "), verification resumed from the "
+                      "WorldSnapshot of tick " + std::to_string(resumed);
       if (r_.statuses_missing != 0)
         r_.message += "; " + std::to_string(r_.statuses_missing) +
                       " ticks had no recorded SimStatus and were stepped without a comparison";
@@ -437,7 +470,9 @@ class GenerationRun {
   std::uint32_t missing_tool_ = 0;
   std::uint64_t missing_tick_ = 0;
   std::uint64_t conflicting_tick_ = 0;
-  std::vector<SnapshotCandidate> candidates_;  // waiting: where it may start, by tick
+  std::vector<SnapshotCandidate> candidates_;  // where it may start or resume, by tick
+  bool resuming_ = false;      // after a gap in the inputs, waiting for a snapshot beyond it
+  std::uint64_t gap_tick_ = 0;  // the first tick of that gap
   std::vector<std::uint64_t> skipped_snapshots_;
 };
 

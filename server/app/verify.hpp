@@ -10,6 +10,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "app/world_snapshot.hpp"
@@ -49,6 +50,11 @@ struct VerifyResult {
   std::uint64_t start_tick = 0;
   bool from_snapshot = false;
   std::uint64_t snapshots = 0;          ///< WorldSnapshots of the generation read (each checked)
+  /// Gaps in the recorded tool input (lost in transport) that a later WorldSnapshot bridged:
+  /// (first tick without input, tick of the snapshot verification resumed from). A gap no
+  /// snapshot follows ends the verification there (incomplete).
+  std::vector<std::pair<std::uint64_t, std::uint64_t>> gaps;
+  std::uint64_t ticks_skipped = 0;      ///< ticks of those gaps, not re-simulated
   std::uint64_t recorded_hash = 0, simulated_hash = 0;  ///< at first_difference_tick
 };
 
