@@ -116,7 +116,9 @@ rec_rss=$(grep 'Maximum resident' "$out/record.time" | grep -oE '[0-9]+$')
 v_wall=$(grep 'Elapsed (wall clock)' "$out/verify.time" | awk '{ print $NF }')
 v_s=$(echo "$v_wall" | awk -F: '{ if (NF == 3) print $1 * 3600 + $2 * 60 + $3; else print $1 * 60 + $2 }')
 v_rss=$(grep 'Maximum resident' "$out/verify.time" | grep -oE '[0-9]+$')
-result=$(grep -oE '"result": *"[a-z]+"' "$out/verify.json" | head -1 | grep -oE '[a-z]+"$' | tr -d '"' || true)
+# (the JSON's keys are sorted: the top-level "result" and "ticks_compared" come after the
+# generations' own)
+result=$(grep -oE '"result": *"[a-z]+"' "$out/verify.json" | tail -1 | grep -oE '[a-z]+"$' | tr -d '"' || true)
 compared=$(grep -oE '"ticks_compared": *[0-9]+' "$out/verify.json" | tail -1 | grep -oE '[0-9]+$' || true)
 missing=$(grep -oE '"statuses_missing": *[0-9]+' "$out/verify.json" | awk -F: '{ s += $2 } END { print s + 0 }')
 per_hour() { awk -v b="$1" -v s="$rec_s" 'BEGIN { printf "%.2f", b / s * 3600 / 1073741824 }'; }
