@@ -261,7 +261,6 @@ class GenerationRun {
 
   void start() {
     if (!build_world()) return;
-    candidates_.clear();
     tick_ = 0;
     simulated_[0] = state_hash(world_->state());
     phase_ = Phase::kRunning;
@@ -295,7 +294,9 @@ class GenerationRun {
     }
     while (!statuses_.empty() && statuses_.begin()->first < tick_) statuses_.erase(statuses_.begin());
     while (!inputs_.empty() && inputs_.begin()->first <= tick_) inputs_.erase(inputs_.begin());
-    candidates_.clear();
+    // Later snapshots stay: one may bridge a gap in the inputs further on.
+    while (!candidates_.empty() && candidates_.front().data.tick <= tick_)
+      candidates_.erase(candidates_.begin());
     simulated_[tick_] = restored;
     phase_ = Phase::kRunning;
     compare(tick_);
