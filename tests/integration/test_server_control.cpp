@@ -1,7 +1,8 @@
 // SimControlRequest / SimControlReply against a ServerLoop driven tick by tick in-process, with a
 // client on its own participant of a loopback domain: pause and resume, reset, load scene (and
 // its refusals), set parameter, unknown commands, repeated and batched requests; and what the
-// worker thread publishes (BodyState every state_every ticks, SimProfile windows).
+// worker thread publishes (BodyState every state_every ticks, SimProfile windows); SNAPSHOT and
+// the WorldSnapshot it asks for.
 //
 // Nothing here waits on a sleep or judges a duration: every wait is for a condition (a sample
 // that must come), with a generous timeout that only turns a hang into a failure. The worker
@@ -17,12 +18,14 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <set>
 #include <string>
 #include <vector>
 
 #include "app/server_loop.hpp"
+#include "app/world_snapshot.hpp"
 #include "common/state_hash.hpp"
 #include "config/scene_loader.hpp"
 #include "dds/kudaku_dds.hpp"
@@ -43,6 +46,7 @@ enum Domain : dds_domainid_t {
   kBatched,
   kBodyState,
   kProfile,
+  kSnapshot = 185,  // issue 14's range, 184-189
 };
 
 constexpr dds_duration_t kTimeout = DDS_SECS(10);
@@ -605,7 +609,7 @@ TEST(ServerControl, UnknownCommandsAreRefusedAndRepeatedRequestsRunOnce) {
   kudaku_SimControlRequest unknown{};
   std::snprintf(unknown.client_id, sizeof unknown.client_id, "%s", r.client_id.c_str());
   unknown.request_id = r.next_request_id + 1;  // never delivered, so the id stays free
-  unknown.command = static_cast<kudaku_ControlCommand>(kudaku_CONTROL_SET_PARAMETER + 1);
+  unknown.command = static_cast<kudaku_ControlCommand>(kudaku_CONTROL_SNAPSHOT + 1);
   EXPECT_EQ(r.requests->write(unknown), DDS_RETCODE_BAD_PARAMETER);
   kudaku_SimControlReply reply = r.request(kudaku_CONTROL_SET_PARAMETER, "no_such_command", "1");
   EXPECT_FALSE(reply.ok);
@@ -840,6 +844,61 @@ TEST(ServerControl, SimProfileWindowsHavePlausiblePhaseTimes) {
   std::printf("window 4: step p50 %lld ns, solve p50 %lld ns, cg p50 %u, contact pairs p50 %u\n",
               static_cast<long long>(got[3].step.p50_ns), static_cast<long long>(got[3].solve.p50_ns),
               got[3].cg_iterations.p50, got[3].contact_pairs.p50);
+}
+
+// CONTROL_SNAPSHOT: the reply names the tick whose state the WorldSnapshot holds (the tick that
+// carried the request out), requests of two clients that come while one is in flight are
+// answered with the same snapshot, and that snapshot hashes to the SimStatus of its tick.
+TEST(ServerControl, SnapshotIsAnsweredWithTheTickOfTheWorldSnapshot) {
+  ControlRig r(kSnapshot, {"snapshot_every=0"});  // only on request
+  ASSERT_NO_FATAL_FAILURE(r.connect());
+  kd::Topic<kudaku_WorldSnapshot> topic(r.participant);
+  kd::Reader<kudaku_WorldSnapshot> snapshots(topic, 4);
+  std::map<std::uint64_t, std::uint64_t> hash_of_tick;
+  for (int k = 0; k < 10; ++k) {
+    const kudaku_SimStatus st = r.tick();
+    hash_of_tick[st.tick] = st.state_hash;
+  }
+  const std::uint64_t a = r.send(kudaku_CONTROL_SNAPSHOT);
+  const std::uint64_t b = r.send(kudaku_CONTROL_SNAPSHOT, "", "", 0, "other-client");
+  std::vector<kudaku_SimControlReply> got;
+  const dds_time_t deadline = dds_time() + kTimeout;
+  while (got.size() < 2 && dds_time() < deadline) {
+    r.loop->service_control();
+    const kudaku_SimStatus st = r.tick();
+    hash_of_tick[st.tick] = st.state_hash;
+    r.collect_replies();
+    got.clear();
+    for (const kudaku_SimControlReply& rep : r.received)
+      if ((r.client_id == rep.client_id && rep.request_id == a) ||
+          (std::string("other-client") == rep.client_id && rep.request_id == b))
+        got.push_back(rep);
+  }
+  ASSERT_EQ(got.size(), 2u) << "no reply to both SNAPSHOT requests";
+  for (const kudaku_SimControlReply& rep : got) {
+    EXPECT_TRUE(rep.ok) << rep.message;
+    EXPECT_EQ(rep.effective_tick, got[0].effective_tick);
+    EXPECT_NE(std::string(rep.message).find("tick " + std::to_string(rep.effective_tick)),
+              std::string::npos) << rep.message;
+  }
+  const std::uint64_t tick = got[0].effective_tick;
+  EXPECT_GT(tick, 10u);
+  r.loop->start_worker();
+  kd::Sample<kudaku_WorldSnapshot> s;
+  bool arrived = false;
+  const dds_time_t until = dds_time() + kTimeout;
+  while (!arrived && dds_time() < until) {
+    snapshots.wait(DDS_MSECS(50));
+    arrived = snapshots.take_latest(*s) == 1;
+  }
+  r.loop->stop_worker();
+  ASSERT_TRUE(arrived) << "no WorldSnapshot";
+  const WorldSnapshotData d = decode_snapshot(*s);
+  EXPECT_EQ(d.tick, tick);
+  EXPECT_EQ(d.reason, kudaku_SNAPSHOT_REQUESTED);
+  ASSERT_TRUE(hash_of_tick.count(tick));
+  EXPECT_EQ(d.state_hash, hash_of_tick[tick]);
+  EXPECT_EQ(r.loop->world_snapshots_handed_off(), 1u) << "one snapshot for both requests";
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 // ServerLoop driven tick by tick over an in-process loopback domain: the safety contract, the
-// allocation-free tick, topology for late joiners.
+// allocation-free tick (WorldSnapshots included), the exact state of a WorldSnapshot, topology
+// for late joiners.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -8,6 +9,8 @@
 
 #include "alloc_probe.hpp"
 #include "app/server_loop.hpp"
+#include "app/world_snapshot.hpp"
+#include "common/state_hash.hpp"
 #include "dds/kudaku_dds.hpp"
 
 namespace kudaku::server {
@@ -247,7 +250,11 @@ TEST(ServerLoop, GarbageCommandsAreCountedAndNeverReachThePhysics) {
 }
 
 TEST(ServerLoop, TheTickDoesNotAllocate) {
-  Rig r(kAllocFree, {"state_every=10", "profile_every=50"});
+  // A WorldSnapshot every 50 ticks as well: the tick copies the whole state for the snapshot
+  // thread (alone: the first copy waits untaken and the later ones are deferred).
+  Rig r(kAllocFree, {"state_every=10", "profile_every=50", "snapshot_every=0.05"});
+  kd::Topic<kudaku_WorldSnapshot> snapshot_topic(r.participant);
+  kd::Reader<kudaku_WorldSnapshot> snapshots(snapshot_topic, 4);
   double cz = r.start.z();
   auto step = [&](bool probe, dds::test::AllocCounts& total) {
     cz = std::max(kTouchZ - 0.004, cz - 0.05e-3);  // into contact: contacts, the snapshot, all
@@ -272,6 +279,7 @@ TEST(ServerLoop, TheTickDoesNotAllocate) {
   for (int k = 0; k < kTicks; ++k) step(true, alone);
   EXPECT_EQ(alone.allocations, 0u);
   EXPECT_EQ(alone.frees, 0u);
+  EXPECT_EQ(r.loop->world_snapshots_handed_off(), 1u) << "the first copy is handed off and waits";
 
   // Beside the worker thread, whose BodyState and SimProfile writes run concurrently with the
   // tick's: Cyclone's dds_write falls back to a malloc when the worker holds its serdata pool's
@@ -282,15 +290,63 @@ TEST(ServerLoop, TheTickDoesNotAllocate) {
   for (int k = 0; k < 300; ++k) step(false, warm);
   for (int k = 0; k < kTicks; ++k) step(true, beside_worker);
   r.loop->stop_worker();
+  // The snapshot thread took and wrote them meanwhile (1300 ticks, 26 due; how many it took
+  // depends on how often it ran beside ticks that come as fast as the test can make them: a due
+  // snapshot waits for it, counted as deferred, and a later multiple then adds none).
+  EXPECT_GE(r.loop->world_snapshots_written(), 1u);
+  EXPECT_EQ(r.loop->world_snapshot_write_failures(), 0u);
   EXPECT_LE(beside_worker.allocations, static_cast<std::uint64_t>(kTicks / 2));
   EXPECT_LE(beside_worker.frees, static_cast<std::uint64_t>(kTicks / 2));
   std::printf("heap calls in %d ticks: alone %llu/%llu, beside the worker %llu/%llu "
-              "(allocations/frees)\n",
+              "(allocations/frees); WorldSnapshots written %llu\n",
               kTicks, static_cast<unsigned long long>(alone.allocations),
               static_cast<unsigned long long>(alone.frees),
               static_cast<unsigned long long>(beside_worker.allocations),
-              static_cast<unsigned long long>(beside_worker.frees));
+              static_cast<unsigned long long>(beside_worker.frees),
+              static_cast<unsigned long long>(r.loop->world_snapshots_written()));
   EXPECT_GT(r.loop->world().tool_wrench(0).contacts, 0u);
+}
+
+// The WorldSnapshot of a tick is that tick's state exactly: the state the tick's SimStatus hashed,
+// every field bit for bit, with the scene it belongs to; and it comes at every multiple of
+// snapshot_every.
+TEST(ServerLoop, AWorldSnapshotIsTheExactStateOfItsTick) {
+  Rig r(static_cast<dds_domainid_t>(184), {"snapshot_every=0.02"});
+  kd::Topic<kudaku_WorldSnapshot> topic(r.participant);
+  kd::Reader<kudaku_WorldSnapshot> reader(topic, 4);
+  core::State at20;
+  std::uint64_t hash20 = 0;
+  double cz = r.start.z();
+  for (int k = 0; k < 30; ++k) {  // the snapshot thread is not running: tick 20's copy waits
+    cz -= 0.05e-3;
+    r.send(r.start.x(), r.start.y(), cz);
+    r.tick();
+    if (r.loop->world().state().tick == 20) {
+      at20 = r.loop->world().state();
+      hash20 = r.last_status().state_hash;
+    }
+  }
+  ASSERT_EQ(at20.tick, 20u);
+  ASSERT_EQ(hash20, state_hash(at20));
+  r.loop->start_worker();
+  kd::Sample<kudaku_WorldSnapshot> got;
+  bool arrived = false;
+  const dds_time_t deadline = dds_time() + DDS_SECS(10);
+  while (!arrived && dds_time() < deadline) {
+    reader.wait(DDS_MSECS(100));
+    arrived = reader.take_latest(*got) == 1;
+  }
+  r.loop->stop_worker();
+  ASSERT_TRUE(arrived) << "no WorldSnapshot arrived";
+  const WorldSnapshotData d = decode_snapshot(*got);
+  EXPECT_EQ(d.tick, 20u);
+  EXPECT_EQ(d.reason, kudaku_SNAPSHOT_PERIODIC);
+  EXPECT_EQ(d.generation, 0u);
+  EXPECT_EQ(d.state_hash, hash20);
+  EXPECT_TRUE(d.state == at20) << core::first_difference(d.state, at20);
+  EXPECT_EQ(d.scene.yaml, r.loop->scene().yaml);
+  EXPECT_EQ(d.scene.overrides, r.loop->scene().overrides);
+  EXPECT_EQ(d.scene.dt, r.loop->world().model().dt_s);
 }
 
 TEST(ServerLoop, ALateSubscriberReceivesTheTopology) {

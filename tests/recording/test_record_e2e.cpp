@@ -380,7 +380,7 @@ TEST(RecordE2e, LiveSessionDecodesWithTheMcapToolsDecoder) {
     recorded[topic] = n;
     EXPECT_EQ(lost, 0) << line;
   }
-  ASSERT_EQ(recorded.size(), 11u);
+  ASSERT_EQ(recorded.size(), 12u);
 
   // Schemas and channels through @mcap/core's index: one channel per topic, each with its type's
   // schema, and the Statistics counts equal to the recorder's.
@@ -481,7 +481,7 @@ TEST(RecordE2e, ReadmeRecordingShowsTheSceneInFoxgloveSchemas) {
   server.stop();
 
   const auto summary = read_summary(tmp_path("scene-record.out"));
-  ASSERT_EQ(summary.size(), 14u) << "eleven native and three derived channels";
+  ASSERT_EQ(summary.size(), 15u) << "twelve native and three derived channels";
   nlohmann::json expect = {{"exact", true}, {"counts", nlohmann::json::object()},
                            {"types", {{"foxglove/bodies", "foxglove::SceneUpdate"},
                                       {"foxglove/tools", "foxglove::SceneUpdate"},
@@ -515,12 +515,12 @@ TEST(RecordE2e, ReadmeRecordingShowsTheSceneInFoxgloveSchemas) {
   // The derived channels are thinned; the native BodyState is recorded whole.
   EXPECT_LT(summary.at("foxglove/bodies").messages, summary.at("kudaku/BodyState").messages / 2);
 
-  // --no-scene: the eleven native channels only.
+  // --no-scene: the twelve native channels only.
   const auto native = read_summary(tmp_path("scene-native.out"));
-  EXPECT_EQ(native.size(), 11u);
+  EXPECT_EQ(native.size(), 12u);
   EXPECT_EQ(native.count("foxglove/bodies"), 0u);
   nlohmann::json expect_native = {{"counts", {{"kudaku/BodyState", 1}}},
-                                  {"channels", 11}};
+                                  {"channels", 12}};
   checked.clear();
   EXPECT_EQ(check_with_node(native_only, expect_native.dump(), checked), 0) << checked;
   EXPECT_EQ(checked.find("foxglove/"), std::string::npos) << checked;

@@ -9,8 +9,8 @@ if(NOT TARGET kudaku-record)
     "echo 'kudaku-record was not built (client_examples/recorder)' >&2; exit 1")
   return()
 endif()
-add_executable(test_verify test_cdr.cpp test_verify_e2e.cpp)
-target_link_libraries(test_verify PRIVATE kudaku_verify kudaku_recorder_lib kudaku_dds
+add_executable(test_verify test_cdr.cpp test_world_snapshot.cpp test_verify_e2e.cpp)
+target_link_libraries(test_verify PRIVATE kudaku_verify kudaku_world_snapshot kudaku_recorder_lib kudaku_dds
                       nlohmann_json::nlohmann_json GTest::gtest_main)
 target_include_directories(test_verify PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 target_compile_definitions(test_verify PRIVATE

@@ -57,8 +57,8 @@ VerifyRun run_verify(const std::string& dir, const std::string& file) {
   return r;
 }
 
-// Copies `in` to `out` through kudaku's MCAP writer, letting `alter` change message bytes.
-// Returns how many messages `alter` changed.
+// Copies `in` to `out` through kudaku's MCAP writer, letting `alter` change message bytes (or
+// leave them empty: the message is dropped). Returns how many messages `alter` changed.
 int rewrite(const std::string& in, const std::string& out,
             const std::function<bool(const std::string& topic, std::vector<uint8_t>&)>& alter,
             kudaku::recorder::mcap::WriterOptions options = {}) {
@@ -74,6 +74,7 @@ int rewrite(const std::string& in, const std::string& out,
     const auto data = f.data(m);
     std::vector<uint8_t> bytes(data.begin(), data.end());
     if (alter(f.channel(m).topic, bytes)) ++changed;
+    if (bytes.empty()) continue;
     w.write_message(channel_ids.at(m.channel_id), m.sequence, m.log_time, m.publish_time, bytes);
   }
   w.close();
@@ -286,6 +287,227 @@ TEST_F(VerifyE2E, NotARecordingIsAFileError) {
   const VerifyRun r = run_verify(dir_, junk);
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find(junk), std::string::npos) << r.output;
+}
+
+// Verify from any point: a second live session (domain 186) with a WorldSnapshot every 0.5 s.
+// One recorder asks for a snapshot when it starts (kudaku-record --snapshot), another starts
+// later without asking; neither holds the generation's tick 0, and both verify from their first
+// snapshot on. kudaku-sim --from-snapshot starts the scene from one; a damaged snapshot is refused
+// by both with the file, the field and the value.
+class VerifyFromSnapshot : public ::testing::Test {
+ protected:
+  static constexpr int kSnapshotDomain = 186;  // issue 14's range, 184-189
+  static inline std::string dir_, asked_, periodic_, setup_error_;
+  static inline std::uint64_t asked_tick_ = 0;
+
+  static std::vector<std::string> dds() {
+    return {"--domain", std::to_string(kSnapshotDomain), "--dds-config",
+            kSrc + "/config/cyclonedds.xml"};
+  }
+
+  static void SetUpTestSuite() {
+    dir_ = (fs::temp_directory_path() / ("kudaku-verify-snap-" + std::to_string(::getpid()))).string();
+    fs::create_directories(dir_);
+    asked_ = dir_ + "/asked.mcap";
+    periodic_ = dir_ + "/periodic.mcap";
+    std::vector<std::string> server = {KUDAKU_SERVER_BIN, "-c", kSrc + "/config/server.yaml",
+                                       "--scene", kSrc + "/config/scenes/poke.yaml", "--set",
+                                       "snapshot_every=0.5"};
+    for (auto& a : dds()) server.push_back(a);
+    Child srv(server, dir_ + "/server.log");
+    // The recordings must not hold tick 1 (else they verify from tick 0): the loop runs for a
+    // moment before the first recorder is even started.
+    const auto up = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+    while (slurp(dir_ + "/server.log").find("running: domain") == std::string::npos) {
+      if (std::chrono::steady_clock::now() > up || !srv.running()) {
+        setup_error_ = "kudaku-server did not start: " + slurp(dir_ + "/server.log");
+        return;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+
+    std::vector<std::string> rec = {KUDAKU_RECORD_BIN, "--snapshot", "-q", "--duration", "5",
+                                    "-o", asked_};
+    for (auto& a : dds()) rec.push_back(a);
+    Child asked(rec, dir_ + "/asked.out", dir_ + "/asked.err");
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+    std::string err;
+    while ((err = slurp(dir_ + "/asked.err")).find("server snapshot") == std::string::npos) {
+      if (std::chrono::steady_clock::now() > until || !asked.running()) {
+        setup_error_ = "kudaku-record --snapshot got no snapshot: " + err + "\nserver: " +
+                       slurp(dir_ + "/server.log");
+        return;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    const std::size_t at = err.find("from tick ");
+    if (at != std::string::npos) asked_tick_ = std::stoull(err.substr(at + 10));
+    // The server has run for a while: this recorder starts mid-generation for certain.
+    std::vector<std::string> late = {KUDAKU_RECORD_BIN, "-q", "--duration", "4", "-o", periodic_};
+    for (auto& a : dds()) late.push_back(a);
+    Child periodic(late, dir_ + "/periodic.out");
+    std::vector<std::string> tool = {KUDAKU_TOOL_BIN, "--tool-id", "1", "--duration", "4.5", "-q"};
+    for (auto& a : dds()) tool.push_back(a);
+    for (const char* a : {"poke", "--start", "0.0021", "-0.0013", "0.07", "--target", "0.0021",
+                          "-0.0013", "0.049", "--depth", "0.005", "--speed", "0.03", "--dwell",
+                          "0.3", "--repeat", "4"})
+      tool.emplace_back(a);
+    Child t(tool, dir_ + "/tool.out");
+    if (t.wait(30) != 0) setup_error_ = "kudaku-tool failed: " + slurp(dir_ + "/tool.out");
+    if (asked.wait(30) != 0) setup_error_ += "kudaku-record --snapshot failed: " + slurp(dir_ + "/asked.err");
+    if (periodic.wait(30) != 0) setup_error_ += "the late kudaku-record failed";
+  }
+
+  static void TearDownTestSuite() {
+    if (!::testing::Test::HasFailure()) fs::remove_all(dir_);
+  }
+
+  void SetUp() override { ASSERT_TRUE(setup_error_.empty()) << setup_error_; }
+
+  // The generation-0 verification of a run.
+  static nlohmann::json generation0(const VerifyRun& r) {
+    for (const auto& g : r.json["generations"])
+      if (g.value("generation", 1) == 0) return g;
+    return {};
+  }
+};
+
+TEST_F(VerifyFromSnapshot, ARecordingStartedMidGenerationVerifiesFromTheRequestedSnapshot) {
+  ASSERT_GT(asked_tick_, 1u);
+  const VerifyRun r = run_verify(dir_, asked_);
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json g = generation0(r);
+  EXPECT_EQ(g.value("result", ""), "match") << r.output;
+  EXPECT_TRUE(g.value("from_snapshot", false)) << r.output;
+  // The requested one, or (had its next tick's input been missed) a periodic one after it.
+  EXPECT_GE(g.value("start_tick", std::uint64_t{0}), asked_tick_) << r.output;
+  EXPECT_GT(g.value("ticks_compared", 0), 1000) << r.output;
+  EXPECT_GE(g.value("snapshots", 0), 2) << r.output;  // the requested one and periodic ones
+  EXPECT_NE(r.output.find("from the WorldSnapshot of tick"), std::string::npos) << r.output;
+}
+
+TEST_F(VerifyFromSnapshot, ALateRecordingVerifiesFromItsFirstPeriodicSnapshot) {
+  const VerifyRun r = run_verify(dir_, periodic_);
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json g = generation0(r);
+  EXPECT_EQ(g.value("result", ""), "match") << r.output;
+  EXPECT_TRUE(g.value("from_snapshot", false)) << r.output;
+  EXPECT_GT(g.value("start_tick", std::uint64_t{0}), asked_tick_) << r.output;
+  EXPECT_GT(g.value("ticks_compared", 0), 500) << r.output;
+}
+
+TEST_F(VerifyFromSnapshot, SimStartsFromASnapshotWithItsExactState) {
+  const std::string json = dir_ + "/from.json";
+  Child sim({KUDAKU_SIM_BIN, "--from-snapshot", periodic_, "--duration", "0.1", "--json", json},
+            dir_ + "/from.out");
+  ASSERT_EQ(sim.wait(120), 0) << slurp(dir_ + "/from.out");
+  const nlohmann::json j = nlohmann::json::parse(slurp(json));
+  const std::uint64_t tick = j["from_snapshot"].value("tick", std::uint64_t{0});
+  EXPECT_GT(tick, 0u);
+  EXPECT_EQ(j.value("start_tick", std::uint64_t{0}), tick);
+  EXPECT_EQ(j.value("steps", 0), 100);
+  EXPECT_NE(slurp(dir_ + "/from.out").find("as recorded"), std::string::npos);
+
+  // --from-tick picks another one; a tick with no snapshot lists those there are.
+  const auto ticks = ticks_of<kudaku_WorldSnapshot>(periodic_, "kudaku/WorldSnapshot", 0);
+  ASSERT_GE(ticks.size(), 2u);
+  EXPECT_EQ(ticks.front(), tick);
+  Child second({KUDAKU_SIM_BIN, "--from-snapshot", periodic_, "--from-tick",
+                std::to_string(ticks[1]), "--duration", "0.01", "-q"},
+               dir_ + "/second.out");
+  EXPECT_EQ(second.wait(120), 0) << slurp(dir_ + "/second.out");
+  Child none({KUDAKU_SIM_BIN, "--from-snapshot", periodic_, "--from-tick", "7", "-q"},
+             dir_ + "/none.out");
+  EXPECT_EQ(none.wait(120), 2);
+  EXPECT_NE(slurp(dir_ + "/none.out").find("no WorldSnapshot of tick 7"), std::string::npos)
+      << slurp(dir_ + "/none.out");
+  EXPECT_NE(slurp(dir_ + "/none.out").find(std::to_string(tick) + " (generation 0)"),
+            std::string::npos) << slurp(dir_ + "/none.out");
+}
+
+// One position of the first snapshot changed by one bit: verify and --from-snapshot refuse the
+// file, naming it, the message and why.
+TEST_F(VerifyFromSnapshot, ADamagedSnapshotIsRefusedWithTheFileAndTheReason) {
+  const std::string out = dir_ + "/damaged.mcap";
+  bool done = false;
+  const int changed = rewrite(periodic_, out, [&](const std::string& topic, std::vector<uint8_t>& b) {
+    if (topic != "kudaku/WorldSnapshot" || done) return false;
+    kudaku::dds::Sample<kudaku_WorldSnapshot> s;
+    std::string error;
+    if (!kudaku::dds::decode(b, s, error)) return false;
+    for (std::uint32_t i = 0; i < s->fields._length; ++i) {
+      const kudaku_StateFieldValues& f = s->fields._buffer[i];
+      if (std::string(f.name) != "position_m" || f.f64._length < 40) continue;
+      const double v = f.f64._buffer[37];
+      double w = v;
+      std::uint64_t bits;
+      std::memcpy(&bits, &w, 8);
+      bits ^= 1;  // the last bit of one coordinate
+      std::memcpy(&w, &bits, 8);
+      done = replace_u64(b, &v, &w);
+      return done;
+    }
+    return false;
+  });
+  ASSERT_EQ(changed, 1);
+  const VerifyRun r = run_verify(dir_, out);
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  for (const char* x : {"damaged.mcap", "kudaku/WorldSnapshot message at log time", "damaged", "hash"})
+    EXPECT_NE(r.output.find(x), std::string::npos) << x << " in: " << r.output;
+  Child sim({KUDAKU_SIM_BIN, "--from-snapshot", out, "-q"}, dir_ + "/damaged.out");
+  EXPECT_EQ(sim.wait(120), 2);
+  EXPECT_NE(slurp(dir_ + "/damaged.out").find("damaged"), std::string::npos) << slurp(dir_ + "/damaged.out");
+}
+
+// A ToolInput lost in the middle (removed from a copy, between two snapshots): the ticks from it
+// to the next snapshot cannot be re-simulated; verification resumes from that snapshot, says so,
+// and matches. Without a snapshot after the gap it ends there, incomplete.
+TEST_F(VerifyFromSnapshot, AGapInTheToolInputIsBridgedByTheNextSnapshot) {
+  const auto snaps = ticks_of<kudaku_WorldSnapshot>(periodic_, "kudaku/WorldSnapshot", 0);
+  ASSERT_GE(snaps.size(), 2u);
+  const std::uint64_t gap = snaps[0] + 100;
+  ASSERT_LT(gap, snaps[1]);
+  auto drop_input = [&](const std::string& topic, std::vector<uint8_t>& b, bool later_snapshots) {
+    if (topic == "kudaku/WorldSnapshot" && later_snapshots) {
+      kudaku::dds::Sample<kudaku_WorldSnapshot> s;
+      std::string error;
+      if (kudaku::dds::decode(b, s, error) && s->tick > snaps[0]) {
+        b.clear();
+        return true;
+      }
+      return false;
+    }
+    if (topic != "kudaku/ToolInput") return false;
+    kudaku::dds::Sample<kudaku_ToolInput> s;
+    std::string error;
+    if (!kudaku::dds::decode(b, s, error) || s->tick != gap) return false;
+    b.clear();
+    return true;
+  };
+  const std::string out = dir_ + "/gap.mcap";
+  ASSERT_EQ(rewrite(periodic_, out, [&](const std::string& t, std::vector<uint8_t>& b) {
+              return drop_input(t, b, false);
+            }),
+            1);
+  const VerifyRun r = run_verify(dir_, out);
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json g = generation0(r);
+  EXPECT_EQ(g.value("result", ""), "match") << r.output;
+  ASSERT_EQ(g["gaps"].size(), 1u) << r.output;
+  EXPECT_EQ(g["gaps"][0][0].get<std::uint64_t>(), gap) << r.output;
+  EXPECT_EQ(g["gaps"][0][1].get<std::uint64_t>(), snaps[1]) << r.output;
+  EXPECT_EQ(g.value("ticks_skipped", std::uint64_t{0}), snaps[1] - gap) << r.output;
+  EXPECT_NE(r.output.find("resumed from the WorldSnapshot of tick " + std::to_string(snaps[1])),
+            std::string::npos) << r.output;
+
+  const std::string cut = dir_ + "/gap-no-snapshot.mcap";
+  rewrite(periodic_, cut, [&](const std::string& t, std::vector<uint8_t>& b) {
+    return drop_input(t, b, true);
+  });
+  const VerifyRun c = run_verify(dir_, cut);
+  EXPECT_EQ(c.exit_code, 5) << c.output;
+  EXPECT_NE(c.output.find("for tick " + std::to_string(gap)), std::string::npos) << c.output;
 }
 
 }  // namespace
