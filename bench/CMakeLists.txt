@@ -7,3 +7,7 @@ add_subdirectory(bullet)
 add_executable(bench_scaling bench_scaling.cpp)
 target_link_libraries(bench_scaling PRIVATE kudaku_core benchmark::benchmark)
 
+# The cost of a WorldSnapshot: the tick's copy, the snapshot thread's encoding, the size.
+add_executable(bench_snapshot bench_snapshot.cpp)
+target_link_libraries(bench_snapshot PRIVATE kudaku_world_snapshot kudaku_config benchmark::benchmark)
+target_compile_definitions(bench_snapshot PRIVATE KUDAKU_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
