@@ -2,8 +2,11 @@
 # participant) against samples Cyclone encoded, and end to end: a live poking session on
 # loopback DDS domain 50 recorded by kudaku-record --reset verifies with no difference; copies
 # with one SimStatus hash or one ToolInput pose altered fail at exactly that tick; a cut file
-# verifies up to its last complete record; a recording started mid-generation is reported as
-# not verifiable. RUN_SERIAL: it runs a live 1 kHz server.
+# verifies up to its last complete record; a recording started mid-generation without a
+# WorldSnapshot is reported as not verifiable. On domain 186 a second session with a snapshot
+# every 0.5 s: recordings started mid-generation verify from a snapshot, kudaku-sim
+# --from-snapshot, damaged snapshots, gaps bridged. test_world_snapshot.cpp: the snapshot codec.
+# RUN_SERIAL: it runs a live 1 kHz server.
 if(NOT TARGET kudaku-record)
   add_test(NAME verify_not_built COMMAND sh -c
     "echo 'kudaku-record was not built (client_examples/recorder)' >&2; exit 1")
