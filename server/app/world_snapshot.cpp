@@ -212,19 +212,30 @@ WorldSnapshotData decode_snapshot(const kudaku_WorldSnapshot& in) {
         fail(field + ": count " + std::to_string(count) + " needs " + std::to_string(want) +
              " values in " + seq + ", it has " + std::to_string(length));
     };
+    if (f.extent == core::StateExtent::kOne && count != 1)
+      fail(field + ": count " + std::to_string(count) + ", a single value has 1");
+    // The count against the sequence it needs before anything is sized by it: a hostile count
+    // never allocates more than the message's own values.
+    if constexpr (std::is_same_v<E, std::uint64_t>) {
+      check_length(fv.u64._length, count, "u64");
+      check_empty(fv.f64._length, "f64");
+      check_empty(fv.u8._length, "u8");
+    } else if constexpr (std::is_same_v<E, std::uint8_t>) {
+      check_length(fv.u8._length, count, "u8");
+      check_empty(fv.f64._length, "f64");
+      check_empty(fv.u64._length, "u64");
+    } else {
+      check_length(fv.f64._length, count * ValueCodec<E>::doubles, "f64");
+      check_empty(fv.u64._length, "u64");
+      check_empty(fv.u8._length, "u8");
+    }
     if constexpr (requires { value.resize(0); }) {
       value.resize(static_cast<std::size_t>(count));
     }
     const auto elements = element_span(value);
     if constexpr (std::is_same_v<E, std::uint64_t>) {
-      check_length(fv.u64._length, count, "u64");
-      check_empty(fv.f64._length, "f64");
-      check_empty(fv.u8._length, "u8");
       std::memcpy(elements.data(), fv.u64._buffer, elements.size_bytes());
     } else if constexpr (std::is_same_v<E, std::uint8_t>) {
-      check_length(fv.u8._length, count, "u8");
-      check_empty(fv.f64._length, "f64");
-      check_empty(fv.u64._length, "u64");
       for (std::uint64_t i = 0; i < count; ++i) {
         const std::uint8_t v = fv.u8._buffer[i];
         if (v > 1)
@@ -234,9 +245,6 @@ WorldSnapshotData decode_snapshot(const kudaku_WorldSnapshot& in) {
       }
     } else {
       constexpr std::size_t per = ValueCodec<E>::doubles;
-      check_length(fv.f64._length, count * per, "f64");
-      check_empty(fv.u64._length, "u64");
-      check_empty(fv.u8._length, "u8");
       for (std::uint64_t i = 0; i < count; ++i) {
         const double* v = fv.f64._buffer + i * per;
         for (std::size_t c = 0; c < per; ++c)
@@ -246,8 +254,6 @@ WorldSnapshotData decode_snapshot(const kudaku_WorldSnapshot& in) {
         elements[i] = ValueCodec<E>::get(v);
       }
     }
-    if (f.extent == core::StateExtent::kOne && count != 1)
-      fail(field + ": count " + std::to_string(count) + ", a single value has 1");
   });
   if (d.state.tick != in.tick)
     fail("its tick field says " + std::to_string(d.state.tick) + ", the snapshot " +

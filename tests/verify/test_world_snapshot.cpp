@@ -142,6 +142,9 @@ TEST(WorldSnapshot, HostileValuesAreRefusedNamingFieldElementAndValue) {
   expect_refused([](kudaku_WorldSnapshot& s) { field(s, "spring_connected").u8._buffer[5] = 7; }, {"spring_connected", "element 5", "value 7", "0 or 1"});
   expect_refused([](kudaku_WorldSnapshot& s) { field(s, "spring_plastic_m").count += 1; },
                  {"spring_plastic_m", "count"});
+  // A count far beyond the message's values is refused before anything is sized by it.
+  expect_refused([](kudaku_WorldSnapshot& s) { field(s, "position_m").count = 0xffffffffu; },
+                 {"position_m", "count 4294967295", "needs"});
   expect_refused([](kudaku_WorldSnapshot& s) { field(s, "position_m").f64._length -= 3; },
                  {"position_m", "count", "f64"});
   expect_refused([](kudaku_WorldSnapshot& s) { field(s, "spring_loading").kind = kudaku_STATE_VALUE_F64; }, {"spring_loading", "kind 1", "double"});
