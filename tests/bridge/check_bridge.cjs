@@ -58,7 +58,7 @@ async function waitFor(what, cond, ms = 10000) {
 
 const NATIVE = ["ToolCommand", "ToolFeedback", "BodyTopology", "BodyState", "SimStatus",
                 "SimProfile", "SimControlRequest", "SimControlReply", "SceneInfo", "ToolInput",
-                "LoopStats"];
+                "LoopStats", "WorldSnapshot"];
 const DERIVED = { "foxglove/bodies": "foxglove::SceneUpdate", "foxglove/tools": "foxglove::SceneUpdate",
                   "foxglove/tf": "foxglove::FrameTransform" };
 
