@@ -57,8 +57,12 @@ Recorder::Recorder(dds_entity_t participant, const std::vector<std::string>& pat
     // The topic's preset (reliability and durability must match the writers'), with a deep
     // history so a burst between two takes is kept, and no deadline request (matches any
     // offered deadline, raises no deadline-missed status).
+    // WorldSnapshot samples can be megabytes each: a few of them, within resource limits.
     dds::Qos qos = dds::preset_qos(s.preset);
     qos.keep_last(kHistoryDepth).deadline(DDS_INFINITY);
+    if (s.preset == dds::QosPreset::kSnapshot)
+      qos.keep_last(dds::kSnapshotReaderDepth)
+          .resource_limits(dds::kSnapshotReaderDepth, 1, dds::kSnapshotReaderDepth);
     t->topic = dds::Entity(dds::check_entity(
         dds_create_topic(participant, s.descriptor, s.name, dds::preset_qos(s.preset).get(),
                          nullptr),
@@ -157,6 +161,8 @@ void Recorder::close() {
   w->close();
   closed_bytes_ = w->stats().file_bytes;
   closed_messages_ = w->stats().messages;
+  closed_uncompressed_ = w->stats().uncompressed_bytes;
+  closed_files_ = w->files();
 }
 
 std::vector<TopicStats> Recorder::stats() {
@@ -185,6 +191,12 @@ uint64_t Recorder::messages() const noexcept {
 }
 uint64_t Recorder::file_bytes() const noexcept {
   return writer_ ? writer_->stats().file_bytes : closed_bytes_;
+}
+uint64_t Recorder::uncompressed_bytes() const noexcept {
+  return writer_ ? writer_->stats().uncompressed_bytes : closed_uncompressed_;
+}
+std::vector<mcap::WrittenFile> Recorder::files() const {
+  return writer_ ? writer_->files() : closed_files_;
 }
 
 }  // namespace kudaku::recorder
