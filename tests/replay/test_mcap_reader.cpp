@@ -263,8 +263,10 @@ TEST(McapReader, HandsOutLogTimeOrderAcrossOverlappingChunks) {
     // Three runs of times: 100..199, 50..149, 120..219 (step 1), each in several chunks.
     uint32_t seq = 0;
     for (uint64_t base : {100u, 50u, 120u})
-      for (uint64_t t = base; t < base + 100; ++t)
-        w.write_message(ch, ++seq, t, 0, std::vector<uint8_t>(8, static_cast<uint8_t>(seq)));
+      for (uint64_t t = base; t < base + 100; ++t) {
+        ++seq;
+        w.write_message(ch, seq, t, 0, std::vector<uint8_t>(8, static_cast<uint8_t>(seq)));
+      }
   }
   mcap::Reader r(path);
   mcap::MessageView m;
@@ -272,7 +274,9 @@ TEST(McapReader, HandsOutLogTimeOrderAcrossOverlappingChunks) {
   uint32_t last_seq = 0;
   while (r.next(m)) {
     EXPECT_GE(m.log_time, last);
-    if (m.log_time == last) EXPECT_GT(m.sequence, last_seq) << "file order among equal times";
+    if (m.log_time == last) {
+      EXPECT_GT(m.sequence, last_seq) << "file order among equal times";
+    }
     last = m.log_time;
     last_seq = m.sequence;
     ++n;

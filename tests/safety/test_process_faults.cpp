@@ -237,7 +237,9 @@ TEST(ProcessFaults, SigtermStopsTheServerInEveryStateWithAZeroForceFirst) {
         if (o.ours(*it) && fnorm(*it) > 0.03 && !(it->flags & kudaku_TOOL_FLAG_ENGAGING)) return true;
       return false;
     }, 30)) << "never pressing: " << slurp(out);
-    if (state == "paused") ASSERT_TRUE(o.control(kudaku_CONTROL_PAUSE, "", 10));
+    if (state == "paused") {
+      ASSERT_TRUE(o.control(kudaku_CONTROL_PAUSE, "", 10));
+    }
     if (state == "loading") {
       o.control(kudaku_CONTROL_LOAD_SCENE, "large", 0.01);  // do not wait for the reply
       ASSERT_TRUE(o.wait_until([&] {
