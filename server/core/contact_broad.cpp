@@ -16,6 +16,11 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
+#include <limits>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "core/phases.hpp"
 
@@ -134,6 +139,93 @@ void add_bound(double* b, const Vec3& d) {
   }
 }
 
+// A cell key's three fields (biased cell coordinates).
+inline std::array<std::int64_t, 3> key_fields(std::uint64_t key) {
+  constexpr std::uint64_t f = (std::uint64_t{1} << 21) - 1;
+  return {static_cast<std::int64_t>((key >> 42) & f), static_cast<std::int64_t>((key >> 21) & f),
+          static_cast<std::int64_t>(key & f)};
+}
+
+// The dense grid of a build: the box of the candidates' cells (cand_key[0..nc)), one empty cell of
+// padding on every side; when it would have more than grid_capacity cells, its longest axes are
+// shortened around the candidates' mean cell (cells beyond are clamped onto the box's edge).
+void grid_box(Scratch& w, Index nc) {
+  std::array<std::int64_t, 3> lo{}, hi{};
+  std::array<double, 3> mean{};
+  for (int j = 0; j < 3; ++j) {
+    lo[j] = std::numeric_limits<std::int64_t>::max();
+    hi[j] = std::numeric_limits<std::int64_t>::min();
+  }
+  for (Index k = 0; k < nc; ++k) {
+    const auto f = key_fields(w.cand_key[k]);
+    for (int j = 0; j < 3; ++j) {
+      lo[j] = std::min(lo[j], f[j]);
+      hi[j] = std::max(hi[j], f[j]);
+      mean[j] += static_cast<double>(f[j]);
+    }
+  }
+  if (nc == 0) lo = hi = {0, 0, 0};
+  std::array<std::int64_t, 3> dim{};
+  for (int j = 0; j < 3; ++j) {
+    dim[j] = hi[j] - lo[j] + 3;
+    mean[j] /= std::max<double>(1.0, static_cast<double>(nc));
+  }
+  const auto cap = static_cast<std::int64_t>(w.grid_capacity);
+  while (dim[0] * dim[1] * dim[2] > cap) {
+    const int j = dim[0] >= dim[1] && dim[0] >= dim[2] ? 0 : (dim[1] >= dim[2] ? 1 : 2);
+    const std::int64_t others = dim[0] * dim[1] * dim[2] / dim[j];
+    const std::int64_t want = std::max<std::int64_t>(3, std::min(dim[j] - 1, cap / others));
+    const std::int64_t inner = want - 2;
+    lo[j] = std::clamp(static_cast<std::int64_t>(std::floor(mean[j])) - inner / 2, lo[j], hi[j] - inner + 1);
+    dim[j] = want;
+  }
+  for (int j = 0; j < 3; ++j) {
+    w.grid_lo[j] = lo[j];
+    w.grid_dim[j] = static_cast<std::uint32_t>(dim[j]);
+  }
+}
+
+// A cell key's dense cell in the grid of the build (clamped into the box's inner cells).
+inline std::uint32_t grid_cell(const Scratch& w, std::uint64_t key) {
+  const auto f = key_fields(key);
+  std::int64_t c[3];
+  for (int j = 0; j < 3; ++j) {
+    c[j] = std::clamp<std::int64_t>(f[j] - w.grid_lo[j], 0, static_cast<std::int64_t>(w.grid_dim[j]) - 3) + 1;
+  }
+  return static_cast<std::uint32_t>((c[0] * w.grid_dim[1] + c[1]) * w.grid_dim[2] + c[2]);
+}
+
+// The entries k of [k0, k1) of the sorted candidates within squared distance r2 of (px, py, pz),
+// ascending into hits; returns their count. Every entry's distance is computed without a branch
+// (the hits are few).
+inline Index within_reach(const double* __restrict X, const double* __restrict Y,
+                          const double* __restrict Z, Index k0, Index k1, double px, double py,
+                          double pz, double r2, Index* __restrict hits) {
+  Index nh = 0;
+  Index k = k0;
+#if defined(__SSE2__)
+  // Two entries at a time (SSE2, every x86-64): the same operations per lane as the scalar tail.
+  const __m128d PX = _mm_set1_pd(px), PY = _mm_set1_pd(py), PZ = _mm_set1_pd(pz), R2 = _mm_set1_pd(r2);
+  for (; k + 2 <= k1; k += 2) {
+    const __m128d dx = _mm_sub_pd(_mm_loadu_pd(X + k), PX);
+    const __m128d dy = _mm_sub_pd(_mm_loadu_pd(Y + k), PY);
+    const __m128d dz = _mm_sub_pd(_mm_loadu_pd(Z + k), PZ);
+    const __m128d d2 = _mm_add_pd(_mm_add_pd(_mm_mul_pd(dx, dx), _mm_mul_pd(dy, dy)), _mm_mul_pd(dz, dz));
+    const int m = _mm_movemask_pd(_mm_cmple_pd(d2, R2));
+    hits[nh] = k;
+    nh += static_cast<Index>(m & 1);
+    hits[nh] = k + 1;
+    nh += static_cast<Index>(m >> 1);
+  }
+#endif
+  for (; k < k1; ++k) {
+    const double dx = X[k] - px, dy = Y[k] - py, dz = Z[k] - pz;
+    hits[nh] = k;
+    nh += ((dx * dx + dy * dy) + dz * dz <= r2) ? 1 : 0;
+  }
+  return nh;
+}
+
 }  // namespace
 
 void merge_displacements(Scratch& w) {
@@ -174,15 +266,16 @@ void contact_list_refresh(StepContext& c) {
   w.list_dirty = false;
   w.bounds_pending = false;
   // Blocks anew (the thread bounds are all reset already).
-  std::fill(w.block_map_id.begin(), w.block_map_id.end(), Scratch::kNoMass);
-  std::fill(w.mass_block.begin(), w.mass_block.end(), Scratch::kNoMass);
+  static_assert(Scratch::kNoMass == ~Index{0}, "kNoMass is all bits set (memset 0xff)");
+  std::memset(w.block_map_id.data(), 0xff, w.block_map_id.size() * sizeof(Index));
+  std::memset(w.mass_block.data(), 0xff, w.mass_block.size() * sizeof(Index));
   w.block_count = 0;
   w.list_count = w.tool_list_count = 0;
   w.late_count = 0;
-  std::fill(w.in_list.begin(), w.in_list.end(), 0);
-  std::fill(w.late_head.begin(), w.late_head.end(), Scratch::kNoMass);
+  std::memset(w.in_list.data(), 0, w.in_list.size());
+  std::memset(w.late_head.data(), 0xff, w.late_head.size() * sizeof(Index));
   ++c.profile.contact_list_builds;
-  std::copy(st.position_m.begin(), st.position_m.end(), w.list_position.begin());
+  std::memcpy(w.list_position.data()->data(), st.position_m.data()->data(), sizeof(Vec3) * st.position_m.size());
   if (!m.contact_enabled || !(reach > 0.0)) {
     w.cand_count = 0;
     return;
@@ -201,7 +294,6 @@ void contact_list_refresh(StepContext& c) {
     w.cand_mass[nc] = i;
     w.in_list[i] = 1;
     w.cand_key[nc] = key;
-    w.cand_bucket[nc] = bucket_of(key, w.bucket_bits);
     const Index b = block_id(w, block_of_key(key), true);
     w.mass_block[i] = b;
     double* bb = w.block_bounds.data() + 8 * static_cast<std::size_t>(b);
@@ -224,101 +316,111 @@ void contact_list_refresh(StepContext& c) {
     w.block_nbr_offset[w.block_count] = q;
   }
 
-  // Counting sort of the candidates into buckets (ascending candidate order in each), with their
-  // key, position and mass copied in that order so a bucket's entries are contiguous.
-  const std::uint32_t nb = w.bucket_mask + 1;
-  std::fill(w.bucket_start.begin(), w.bucket_start.end(), 0);
-  for (Index k = 0; k < nc; ++k) ++w.bucket_start[w.cand_bucket[k] + 1];
-  for (std::uint32_t k = 0; k < nb; ++k) w.bucket_start[k + 1] += w.bucket_start[k];
-  std::copy(w.bucket_start.begin(), w.bucket_start.end() - 1, w.bucket_fill.begin());
+  // The dense grid: the candidates' cells clamped to a box of at most grid_capacity cells
+  // (padded by one empty layer on every side), z fastest. Clamping moves two cells at most one
+  // apart to cells at most one apart, so every pair within reach is still in the same or
+  // neighbouring cells (far debris only shares the box's outer cells with others, and the
+  // distance test decides).
+  grid_box(w, nc);
+  const std::size_t cells = static_cast<std::size_t>(w.grid_dim[0]) * w.grid_dim[1] * w.grid_dim[2];
+  // Counting sort of the candidates by cell (stable: mass order in each cell); afterwards
+  // gs[c] is where cell c begins and gs[c + 1] where it ends.
+  Index* __restrict gs = w.grid_start.data();
+  std::memset(gs, 0, (cells + 2) * sizeof(Index));
   for (Index k = 0; k < nc; ++k) {
-    const Index e = w.bucket_fill[w.cand_bucket[k]]++;
+    const std::uint32_t gc = grid_cell(w, w.cand_key[k]);
+    w.cand_cell[k] = gc;
+    ++gs[gc + 2];
+  }
+  for (std::size_t k = 2; k < cells + 2; ++k) gs[k] += gs[k - 1];
+  for (Index k = 0; k < nc; ++k) {
+    const Index e = gs[w.cand_cell[k] + 1]++;
     const Index i = w.cand_mass[k];
-    w.sorted_ord[e] = k;
     w.sorted_mass[e] = i;
-    w.sorted_key[e] = w.cand_key[k];
+    w.sorted_cell[e] = w.cand_cell[k];
     w.sorted_pos[e] = x[i];
+    w.sorted_x[e] = x[i].x();
+    w.sorted_y[e] = x[i].y();
+    w.sorted_z[e] = x[i].z();
   }
 
-  // Pairs, over the candidates in bucket order (so the candidates of one cell follow each other
-  // and share the lookup of its neighbour cells); thread t's range writes to its own region of the
-  // lists (each as large as the whole list), joined in range order.
+  // Pairs, over the candidates in cell order; each looks at the masses after it in its own cell
+  // and at the 13 cells of one half of its neighbours: with z fastest these are four contiguous
+  // runs of the sorted candidates (the rest of its cell and the cell above it; the three cells
+  // (0, 1, -1..1); (1, -1, -1..1), (1, 0, -1..1), (1, 1, -1..1)). Thread t's range writes to its own
+  // region of the lists (each as large as the whole list), joined in range order.
   const std::size_t cap = w.list_capacity;
+  const std::int64_t Dz = w.grid_dim[2], Dyz = static_cast<std::int64_t>(w.grid_dim[1]) * Dz;
+  const std::array<std::int64_t, 4> run_base{Dz, Dyz - Dz, Dyz, Dyz + Dz};
+  const double reach2 = std::max(r_mass2, r_tool2);
   for (Scratch::RangeCount& rc : w.range_count) rc = Scratch::RangeCount{};
   auto build = [&]<bool kTools>(Index b, Index e, int t) {
     std::uint32_t* __restrict stamp = w.stamp[static_cast<std::size_t>(t)].data();
     std::uint32_t& epoch = w.stamp_epoch[static_cast<std::size_t>(t)];
-    Index* __restrict near = w.near_entries[static_cast<std::size_t>(t)].data();
     IndexPair* __restrict out = w.list_pairs.data() + cap * static_cast<std::size_t>(t);
     IndexPair* __restrict tool_out = kTools ? w.tool_list_pairs.data() + cap * static_cast<std::size_t>(t) : nullptr;
-    const Index* __restrict bstart = w.bucket_start.data();
-    const std::uint64_t* __restrict skey = w.sorted_key.data();
-    const Index* __restrict sord = w.sorted_ord.data();
+    const std::uint32_t* __restrict scell = w.sorted_cell.data();
     const Index* __restrict smass = w.sorted_mass.data();
     const Vec3* __restrict spos = w.sorted_pos.data();
+    const double* __restrict sx = w.sorted_x.data();
+    const double* __restrict sy = w.sorted_y.data();
+    const double* __restrict sz = w.sorted_z.data();
+    Index* __restrict hits = w.hits[static_cast<std::size_t>(t)].data();
     const std::uint8_t* __restrict conn = st.spring_connected.data();
+    const Index* __restrict adj_off = m.adj_offset.data();
+    const Index* __restrict adj_spring = m.adj_spring.data();
+    const Index* __restrict adj_mass = m.adj_mass.data();
     std::size_t np = 0, nt = 0;
     Index overflow = 0;
-    Index n_near = 0;
-    std::uint64_t near_key = 0;
-    bool near_valid = false;
     for (Index se = b; se < e; ++se) {
       const Index i = smass[se];
-      const Index ci = sord[se];
       const Vec3 pi = spos[se];
-      const std::uint64_t key = skey[se];
-      // The entries of the 13 half-shell cells, gathered once per cell.
-      if (!near_valid || key != near_key) {
-        n_near = 0;
-        for (const std::uint64_t d : kHalf) {
-          const std::uint64_t nk = key + d;
-          const std::uint32_t h = bucket_of(nk, w.bucket_bits);
-          for (Index k = bstart[h], ke = bstart[h + 1]; k < ke; ++k) {
-            if (skey[k] == nk) near[n_near++] = k;
-          }
-        }
-        near_key = key;
-        near_valid = true;
-      }
+      const std::int64_t gc = scell[se];
       // Mark i's connected neighbours (a mark unique to this candidate, so no clearing).
       if (++epoch == 0) {
         std::fill(stamp, stamp + n, 0u);
         epoch = 1;
       }
-      for (Index q = m.adj_offset[i], qe = m.adj_offset[i + 1]; q < qe; ++q) {
-        if (conn[m.adj_spring[q]]) stamp[m.adj_mass[q]] = epoch;
+      for (Index q = adj_off[i], qe = adj_off[i + 1]; q < qe; ++q) {
+        if (conn[adj_spring[q]]) stamp[adj_mass[q]] = epoch;
       }
       const bool tool_i = kTools && m.is_tool_mass(i);
-      auto consider = [&](Index k) {
-        const Vec3& po = spos[k];
-        const double dx = po.x() - pi.x(), dy = po.y() - pi.y(), dz = po.z() - pi.z();
-        const double d2 = (dx * dx + dy * dy) + dz * dz;
-        if (d2 > (kTools ? r_tool2 : r_mass2)) return;
-        const Index j = smass[k];
-        const bool tool = kTools && (tool_i || m.is_tool_mass(j));
-        if (!tool && d2 > r_mass2) return;
-        if (stamp[j] == epoch) return;  // joined by a connected spring
-        const IndexPair pr{std::min(i, j), std::max(i, j)};
-        if (tool) {
-          if (nt < cap) {
-            tool_out[nt++] = pr;
+      const double px = pi.x(), py = pi.y(), pz = pi.z();
+      auto run = [&](Index k0, Index k1) {
+        if (k0 >= k1) return;
+        const Index nh = within_reach(sx, sy, sz, k0, k1, px, py, pz, reach2, hits);
+        for (Index q = 0; q < nh; ++q) {
+          const Index k = hits[q];
+          const Index j = smass[k];
+          if (stamp[j] == epoch) continue;  // joined by a connected spring
+          if (kTools) {
+            const bool tool = tool_i || m.is_tool_mass(j);
+            if (!tool) {
+              const double dx = sx[k] - pi.x(), dy = sy[k] - pi.y(), dz = sz[k] - pi.z();
+              if ((dx * dx + dy * dy) + dz * dz > r_mass2) continue;
+            } else if (reach2 > r_tool2) {
+              const double dx = sx[k] - pi.x(), dy = sy[k] - pi.y(), dz = sz[k] - pi.z();
+              if ((dx * dx + dy * dy) + dz * dz > r_tool2) continue;
+            }
+            const IndexPair pr{std::min(i, j), std::max(i, j)};
+            if (tool) {
+              if (nt < cap) {
+                tool_out[nt++] = pr;
+              } else {
+                ++overflow;
+              }
+              continue;
+            }
+          }
+          if (np < cap) {
+            out[np++] = {std::min(i, j), std::max(i, j)};
           } else {
             ++overflow;
           }
-        } else if (np < cap) {
-          out[np++] = pr;
-        } else {
-          ++overflow;
         }
       };
-      // Its own cell: the candidates after it.
-      {
-        const std::uint32_t h = w.cand_bucket[ci];
-        for (Index k = bstart[h], ke = bstart[h + 1]; k < ke; ++k) {
-          if (skey[k] == key && sord[k] > ci) consider(k);
-        }
-      }
-      for (Index q = 0; q < n_near; ++q) consider(near[q]);
+      run(se + 1, gs[gc + 2]);  // the rest of its cell, and the cell above it
+      for (const std::int64_t d : run_base) run(gs[gc + d - 1], gs[gc + d + 2]);
     }
     Scratch::RangeCount& rc = w.range_count[static_cast<std::size_t>(t)];
     rc.begin = b;
@@ -400,13 +502,15 @@ bool add_late_candidate(StepContext& c, Index v) {
     list[count++] = {std::min(v, j), std::max(v, j)};
   };
   const std::uint64_t key = cell_key(p0.x(), p0.y(), p0.z(), w.list_inv_cell);
-  for (std::int64_t dx = -1; dx <= 1; ++dx) {
-    for (std::int64_t dy = -1; dy <= 1; ++dy) {
-      for (std::int64_t dz = -1; dz <= 1; ++dz) {
-        const std::uint64_t nk = key + key_offset(dx, dy, dz);
-        const std::uint32_t h = bucket_of(nk, w.bucket_bits);
-        for (Index k = w.bucket_start[h]; k < w.bucket_start[h + 1]; ++k) {
-          if (w.sorted_key[k] == nk) consider(w.sorted_mass[k], w.sorted_pos[k]);
+  // The build's candidates in the 27 cells around it: nine runs of the dense grid (z fastest).
+  if (w.cand_count > 0) {
+    const std::int64_t gc = grid_cell(w, key);
+    const std::int64_t Dz = w.grid_dim[2], Dyz = static_cast<std::int64_t>(w.grid_dim[1]) * Dz;
+    for (std::int64_t dx = -1; dx <= 1; ++dx) {
+      for (std::int64_t dy = -1; dy <= 1; ++dy) {
+        const std::int64_t base = gc + dx * Dyz + dy * Dz;
+        for (Index k = w.grid_start[base - 1]; k < w.grid_start[base + 2]; ++k) {
+          consider(w.sorted_mass[k], w.sorted_pos[k]);
         }
       }
     }

@@ -328,22 +328,24 @@ void allocate_scratch(const Model& model, int threads, Index chunk_masses, Scrat
   w.late_next.assign(n, Scratch::kNoMass);
   w.late_key.assign(n, 0);
   w.in_list.assign(n, 0);
-  w.sorted_ord.assign(n, 0);
+  w.cand_cell.assign(n, 0);
   w.sorted_mass.assign(n, 0);
-  w.sorted_key.assign(n, 0);
+  w.sorted_cell.assign(n, 0);
   w.sorted_pos.assign(n, Vec3::Zero());
-  w.cand_bucket.assign(n, 0);
+  w.sorted_x.assign(n, 0.0);
+  w.sorted_y = w.sorted_z = w.sorted_x;
+  w.hits.assign(static_cast<std::size_t>(threads), std::vector<Index>(n, 0));
+  // The dense grid of the contact list: a compact body has about one candidate cell per mass, so
+  // 8 n cells (and at least 27) hold its box with room for the motion of its pieces.
+  w.grid_capacity = std::max<std::size_t>(4096, 8 * static_cast<std::size_t>(n));
+  w.grid_start.assign(w.grid_capacity + 2, 0);
   const std::uint32_t buckets = next_pow2(std::max<std::uint32_t>(64, 2 * n));
   w.bucket_mask = buckets - 1;
   w.bucket_bits = 0;
   while ((1u << w.bucket_bits) < buckets) ++w.bucket_bits;
-  w.bucket_start.assign(buckets + 1, 0);
   w.late_head.assign(buckets, Scratch::kNoMass);
-  w.bucket_fill.assign(buckets, 0);
-  w.bucket_entries.assign(n, 0);
   w.stamp.assign(static_cast<std::size_t>(threads), std::vector<std::uint32_t>(n, 0));
   w.stamp_epoch.assign(static_cast<std::size_t>(threads), 0);
-  w.near_entries.assign(static_cast<std::size_t>(threads), std::vector<Index>(n, 0));
   w.list_pairs.assign(T * capacity, IndexPair{});
   w.tool_list_pairs.assign(model.tools.empty() ? 0 : T * capacity, IndexPair{});
   w.pairs.assign(capacity, ContactPair{});

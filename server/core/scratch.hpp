@@ -113,18 +113,25 @@ struct Scratch {
   std::vector<Vec3> list_position;                  // [n] positions at the last build
   std::vector<Index> cand_mass;                     // [n] surface masses of the last build
   std::vector<std::uint64_t> cand_key;              // [n] their cells (edge r) as keys
-  std::vector<std::uint32_t> cand_bucket;           // [n]
-  // The candidates in bucket order: their ordinal, mass, cell key and position.
-  std::vector<Index> sorted_ord, sorted_mass;       // [n]
-  std::vector<std::uint64_t> sorted_key;            // [n]
+  std::vector<std::uint32_t> cand_cell;             // [n] their cells in the dense grid
+  // The dense grid of the build (contact_broad.cpp, grid_box): the box of the candidates' cells
+  // with one cell of padding, at most grid_capacity cells (beyond, cells are clamped to the box),
+  // z fastest; the candidates sorted by cell (mass order in a cell) with their mass, cell and
+  // position; grid_start[c] is where cell c's candidates begin in that order.
+  std::int64_t grid_lo[3] = {0, 0, 0};
+  std::uint32_t grid_dim[3] = {3, 3, 3};
+  std::size_t grid_capacity = 0;
+  std::vector<Index> grid_start;                    // [grid_capacity + 2]
+  std::vector<Index> sorted_mass;                   // [n]
+  std::vector<std::uint32_t> sorted_cell;           // [n]
   std::vector<Vec3> sorted_pos;                     // [n]
-  std::vector<Index> bucket_start, bucket_fill, bucket_entries;
-  std::uint32_t bucket_mask = 0;                    // buckets - 1 (a power of two)
+  std::vector<double> sorted_x, sorted_y, sorted_z; // [n] the same positions by axis (SIMD tests)
+  std::vector<std::vector<Index>> hits;             // [T][n] one run's candidates within reach
+  std::uint32_t bucket_mask = 0;                    // buckets - 1 (a power of two): late candidates, blocks
   int bucket_bits = 0;                              // log2(buckets)
   Index cand_count = 0;
   std::vector<std::vector<std::uint32_t>> stamp;    // [T][n] neighbour marks of the build
   std::vector<std::uint32_t> stamp_epoch;           // [T] the last mark used
-  std::vector<std::vector<Index>> near_entries;     // [T][n] a cell's half-shell neighbours
   // The lists: thread t of a build writes from t * list_capacity on; the join appends the threads'
   // pairs in order to the first list_capacity entries (pairs past it are dropped: the same ones
   // whatever the thread count).
