@@ -66,6 +66,10 @@ struct Model {
   std::vector<SpringParams> spring_params;
   std::vector<double> spring_gamma;
   std::vector<double> spring_initial_yield_ratio;
+  // Per body: 1 when all its springs have the same spring_params and spring_gamma (a body's
+  // springs share its material), so the spring pass broadcasts them instead of reading them per
+  // spring.
+  std::vector<std::uint8_t> body_springs_uniform;
   struct Tool {
     Index body = 0;
     std::vector<Index> handle;           // handle masses

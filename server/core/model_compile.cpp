@@ -4,6 +4,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -152,6 +153,20 @@ void compile_model(const SceneDesc& scene, Model& model, State& state) {
   model.tool_contact_distance_m = spaced ? scene.contact.tool_distance_ratio * min_spacing : 0.0;
   model.contact_skin_m = spaced ? scene.contact.skin_ratio * min_spacing : 0.0;
   state.solver_warm_start.assign(n, Vec3::Zero());
+
+  model.body_springs_uniform.assign(model.bodies.size(), 1);
+  for (std::size_t b = 0; b < model.bodies.size(); ++b) {
+    const BodyInfo& body = model.bodies[b];
+    for (Index s = body.first_spring; s < body.first_spring + body.spring_count; ++s) {
+      const SpringParams& p = model.spring_params[s];
+      const SpringParams& q = model.spring_params[body.first_spring];
+      if (std::memcmp(&p, &q, sizeof p) != 0 ||
+          std::memcmp(&model.spring_gamma[s], &model.spring_gamma[body.first_spring], sizeof(double)) != 0) {
+        model.body_springs_uniform[b] = 0;
+        break;
+      }
+    }
+  }
 
   // Adjacency in CSR form: per mass, the springs it is end a of, then those it is end b of.
   model.adj_offset.assign(n + 1, 0);

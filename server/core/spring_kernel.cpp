@@ -25,7 +25,7 @@ static inline void spring_one(const SpringKernelArgs& k, Index s, SpringKernelCo
   const std::size_t ib = 3 * static_cast<std::size_t>(k.spring_b[s]);
   const double dx = k.x[ib] - k.x[ia], dy = k.x[ib + 1] - k.x[ia + 1], dz = k.x[ib + 2] - k.x[ia + 2];
   const double l = std::sqrt((dx * dx + dy * dy) + dz * dz);
-  const SpringParams& p = k.params[s];
+  const SpringParams& p = k.uniform_params ? *k.uniform_params : k.params[s];
   if (l >= p.break_ratio * p.rest_m) {
     k.connected[s] = 0;
     breaks_out[n.breaks++] = s;
@@ -49,7 +49,7 @@ static inline void spring_one(const SpringKernelArgs& k, Index s, SpringKernelCo
   const double ux = dx * inv, uy = dy * inv, uz = dz * inv;
   const double vx = k.v[ib] - k.v[ia], vy = k.v[ib + 1] - k.v[ia + 1], vz = k.v[ib + 2] - k.v[ia + 2];
   const double rate = (ux * vx + uy * vy) + uz * vz;
-  const double f = p.k1 * ((l - p.rest_m) - c) + k.gamma[s] * rate;
+  const double f = p.k1 * ((l - p.rest_m) - c) + (k.uniform_params ? k.uniform_gamma : k.gamma[s]) * rate;
   F[0] = f * ux;
   F[1] = f * uy;
   F[2] = f * uz;
@@ -94,9 +94,11 @@ __attribute__((target("avx2"))) inline void transpose4(__m256d r0, __m256d r1, _
 // loads) and transposed to x, y, z columns; then every scalar operation of spring_one as a 4-wide
 // one, branches as masks. A broken or unusable spring's lanes are masked to +0.0, as spring_one
 // stores.
-__attribute__((target("avx2"))) SpringKernelCounts spring_kernel_avx2(const SpringKernelArgs& k,
-                                                                       Index s0, Index s1,
-                                                                       Index* breaks_out) {
+namespace {
+template <bool kUniform>
+__attribute__((target("avx2"))) SpringKernelCounts spring_kernel_avx2_impl(const SpringKernelArgs& k,
+                                                                            Index s0, Index s1,
+                                                                            Index* breaks_out) {
   static_assert(sizeof(SpringParams) == 4 * sizeof(double), "SpringParams must be 4 doubles");
   SpringKernelCounts n;
   const __m256i m3 = _mm256_setr_epi64x(-1, -1, -1, 0);
@@ -114,6 +116,10 @@ __attribute__((target("avx2"))) SpringKernelCounts spring_kernel_avx2(const Spri
   double* __restrict plastic = k.plastic_m;
   std::uint8_t* __restrict connected = k.connected;
   double* __restrict force = k.force;
+  const SpringParams up = kUniform ? *k.uniform_params : SpringParams{};
+  const __m256d U_REST = _mm256_set1_pd(up.rest_m), U_K1 = _mm256_set1_pd(up.k1),
+                U_K2 = _mm256_set1_pd(up.k2), U_BP = _mm256_set1_pd(up.break_ratio),
+                U_G = _mm256_set1_pd(kUniform ? k.uniform_gamma : 0.0);
   Index s = s0;
   for (; s + 4 <= s1; s += 4) {
     std::uint32_t cw;
@@ -140,11 +146,19 @@ __attribute__((target("avx2"))) SpringKernelCounts spring_kernel_avx2(const Spri
                _mm256_sub_pd(_mm256_maskload_pd(v + b2, m3), _mm256_maskload_pd(v + a2, m3)),
                _mm256_sub_pd(_mm256_maskload_pd(v + b3, m3), _mm256_maskload_pd(v + a3, m3)), VX,
                VY, VZ);
-    __m256d REST, K1, K2, BP;
-    const double* pp = params + 4 * static_cast<std::size_t>(s);
-    transpose4(_mm256_loadu_pd(pp), _mm256_loadu_pd(pp + 4), _mm256_loadu_pd(pp + 8),
-               _mm256_loadu_pd(pp + 12), REST, K1, K2, BP);
-    const __m256d G = _mm256_loadu_pd(gamma + s);
+    __m256d REST, K1, K2, BP, G;
+    if constexpr (kUniform) {
+      REST = U_REST;
+      K1 = U_K1;
+      K2 = U_K2;
+      BP = U_BP;
+      G = U_G;
+    } else {
+      const double* pp = params + 4 * static_cast<std::size_t>(s);
+      transpose4(_mm256_loadu_pd(pp), _mm256_loadu_pd(pp + 4), _mm256_loadu_pd(pp + 8),
+                 _mm256_loadu_pd(pp + 12), REST, K1, K2, BP);
+      G = _mm256_loadu_pd(gamma + s);
+    }
     __m256d Y = _mm256_loadu_pd(yield_ratio + s);
     __m256d C = _mm256_loadu_pd(plastic + s);
 
@@ -199,6 +213,12 @@ __attribute__((target("avx2"))) SpringKernelCounts spring_kernel_avx2(const Spri
   n.breaks += tail.breaks;
   n.yields += tail.yields;
   return n;
+}
+}  // namespace
+
+SpringKernelCounts spring_kernel_avx2(const SpringKernelArgs& k, Index s0, Index s1, Index* breaks_out) {
+  return k.uniform_params ? spring_kernel_avx2_impl<true>(k, s0, s1, breaks_out)
+                          : spring_kernel_avx2_impl<false>(k, s0, s1, breaks_out);
 }
 #else
 bool cpu_has_avx2() { return false; }

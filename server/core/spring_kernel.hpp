@@ -27,6 +27,10 @@ struct SpringKernelArgs {
   double* plastic_m;
   std::uint8_t* connected;
   double* force;         // out: [4 ns] per spring x, y, z, 0 of its force on end a [N]
+  // Set when every spring of the range has these parameters and this gamma (the springs of one
+  // body): then params and gamma are not read per spring (the same values, so the same bits).
+  const SpringParams* uniform_params = nullptr;
+  double uniform_gamma = 0.0;
 };
 
 struct SpringKernelCounts {

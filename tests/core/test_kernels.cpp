@@ -93,6 +93,41 @@ TEST(SpringKernel, Avx2GivesTheBitsOfTheScalarReference) {
   }
 }
 
+// A body's springs share their parameters: the kernels then take them broadcast
+// (SpringKernelArgs::uniform_params), with the bits of reading them per spring.
+TEST(SpringKernel, BroadcastParametersGiveTheBitsOfPerSpringOnes) {
+  for (unsigned seed = 1; seed <= 20; ++seed) {
+    Springs p = make(203, 60, seed);
+    const SpringParams shared{0.01, 45.0, 0.45, 1.3};
+    for (SpringParams& sp : p.params) sp = shared;
+    Springs q = p, r = p;
+    std::vector<Index> bp(p.a.size()), bq(q.a.size()), br(r.a.size());
+    const auto ns = static_cast<Index>(p.a.size());
+    const SpringKernelCounts np = spring_kernel_scalar(p.args(), 0, ns, bp.data());
+    SpringKernelArgs aq = q.args(), ar = r.args();
+    aq.uniform_params = ar.uniform_params = &shared;
+    aq.uniform_gamma = ar.uniform_gamma = 0.01;
+    aq.params = ar.params = nullptr;  // never read
+    aq.gamma = ar.gamma = nullptr;
+    const SpringKernelCounts nq = spring_kernel_scalar(aq, 0, ns, bq.data());
+    ASSERT_GT(np.breaks, 0u);
+    ASSERT_GT(np.yields, 0u);
+    EXPECT_EQ(np.breaks, nq.breaks);
+    EXPECT_EQ(np.yields, nq.yields);
+    EXPECT_TRUE(same(p.force, q.force) && same(p.yield, q.yield) && same(p.plastic, q.plastic)) << "seed " << seed;
+    if (cpu_has_avx2()) {
+      SpringKernelCounts nr = spring_kernel_avx2(ar, 0, 5, br.data());
+      const SpringKernelCounts rest = spring_kernel_avx2(ar, 5, ns, br.data() + nr.breaks);
+      nr.breaks += rest.breaks;
+      nr.yields += rest.yields;
+      EXPECT_EQ(np.breaks, nr.breaks);
+      EXPECT_EQ(np.yields, nr.yields);
+      EXPECT_TRUE(same(p.force, r.force) && same(p.yield, r.yield) && same(p.plastic, r.plastic)) << "seed " << seed;
+      EXPECT_TRUE(same(p.connected, r.connected)) << "seed " << seed;
+    }
+  }
+}
+
 // The return mapping is idempotent: a second pass at the same positions hardens and breaks
 // nothing and leaves the state's bits as they are.
 TEST(SpringKernel, ASecondPassAtTheSameLengthsChangesNothing) {
