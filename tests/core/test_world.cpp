@@ -413,6 +413,41 @@ TEST_P(WorldTest, ContactListSkinNeverChangesTheResult) {
   EXPECT_LT(builds_ref, builds_tight / 4) << "the skin should save rebuilds";
 }
 
+// The contact list's grid covers the box of the surface masses' cells up to a capacity; a body
+// far away stretches that box past it, and the cells beyond are clamped onto its edge. The bodies
+// that touch step exactly as they do without the far one (which only makes the list dearer).
+// Symplectic Euler only: implicit Euler's conjugate gradients sum over every mass, so there a far
+// body changes the iterations of all.
+TEST(ContactList, AFarBodyChangesNothingForTheOthers) {
+  SceneDesc s = cracking_scene();
+  World ref(s);
+  s.bodies.push_back(ball("far", 1.02, 1.05, Vec3(400.0, -300.0, 250.0), Vec3(2.0, 1.0, -0.5)));
+  s.bodies.back().shape = Shape::sphere(0.02);
+  World with_far(s);
+  const Index n = ref.model().mass_count(), ns = ref.model().spring_count();
+  ASSERT_GT(with_far.model().mass_count(), n);
+  Index broken = 0, contacts = 0;
+  for (int k = 0; k < 150; ++k) {
+    ref.step();
+    with_far.step();
+    const State& a = ref.state();
+    const State& b = with_far.state();
+    for (Index i = 0; i < n; ++i) {
+      ASSERT_TRUE(a.position_m[i] == b.position_m[i] && a.velocity_m_per_s[i] == b.velocity_m_per_s[i])
+          << "step " << k << ", mass " << i;
+    }
+    for (Index q = 0; q < ns; ++q) {
+      ASSERT_EQ(a.spring_connected[q], b.spring_connected[q]) << "step " << k << ", spring " << q;
+      ASSERT_EQ(a.spring_plastic_m[q], b.spring_plastic_m[q]) << "step " << k << ", spring " << q;
+    }
+    ASSERT_EQ(with_far.profile().contact_overflow, 0u) << "step " << k;
+    broken += ref.profile().springs_broken;
+    contacts += ref.profile().contacts;
+  }
+  EXPECT_GT(broken, 100u);
+  EXPECT_GT(contacts, 100u);
+}
+
 // Fragments are updated after each step's breaks without a full recount; the labels and counts are
 // the ones a full recount (set_state on a fresh world) gives.
 TEST_P(WorldTest, FragmentsAfterBreaksMatchAFullRecount) {
