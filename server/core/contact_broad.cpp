@@ -3,16 +3,18 @@
 // skin (d_c, or the tool contact distance when a tool's mass is in the pair). While half the
 // diagonal of the bounds of the candidates' displacements since the build stays under the trigger
 // (0.45 skin), no pair's distance changed by more than 0.9 skin (a shift shared by all masses
-// changes none), so every pair that can be in contact is in the list; a break changes the surface and the joined pairs, so it rebuilds the list
-// too. The narrow phase measures the listed pairs again, so the list never changes a result, only
-// the cost (unless its capacity overflows: counted in StepProfile::contact_overflow).
+// changes none), so every pair that can be in contact is in the list; a break adds the pairs it
+// makes to the list (contact_list_after_breaks). The narrow phase measures the listed pairs again,
+// so the list never changes a result, only the cost (unless its capacity overflows: counted in
+// StepProfile::contact_overflow).
 //
-// Build: a spatial hash of cells of edge r (the largest pair radius), filled by a counting sort;
-// each candidate looks at the masses after it in its own cell and at every mass of the 13 cells of
-// one half of its 26 neighbours (so each pair of cells is looked at once), in parallel over ranges
-// of the candidates in bucket order, each range writing to its own part of the list, joined in
-// order. A bucket may hold
-// masses of several cells (hash collisions): only those of the cell looked for are taken.
+// Build: a dense grid of cells of edge r (the largest pair radius) over the box of the
+// candidates' cells (grid_box: at most grid_capacity cells, the cells beyond clamped onto the
+// box's edge), filled by a counting sort with z fastest; each candidate looks at the masses after
+// it in its own cell and at every mass of the 13 cells of one half of its 26 neighbours (so each
+// pair of cells is looked at once): four contiguous runs of the sorted candidates, their distances
+// tested two at a time without a branch. In parallel over ranges of the sorted candidates, each
+// range writing to its own part of the list, joined in order.
 #include <algorithm>
 #include <array>
 #include <cmath>

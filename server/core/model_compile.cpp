@@ -350,8 +350,8 @@ void allocate_scratch(const Model& model, int threads, Index chunk_masses, Scrat
   w.sorted_x.assign(n, 0.0);
   w.sorted_y = w.sorted_z = w.sorted_x;
   w.hits.assign(static_cast<std::size_t>(threads), std::vector<Index>(n, 0));
-  // The dense grid of the contact list: a compact body has about one candidate cell per mass, so
-  // 8 n cells (and at least 27) hold its box with room for the motion of its pieces.
+  // The dense grid of the contact list: a compact body's box has about one cell per mass, so 8 n
+  // cells (at least 4096) hold it with room for the motion of its pieces.
   w.grid_capacity = std::max<std::size_t>(4096, 8 * static_cast<std::size_t>(n));
   w.grid_start.assign(w.grid_capacity + 2, 0);
   const std::uint32_t buckets = next_pow2(std::max<std::uint32_t>(64, 2 * n));
