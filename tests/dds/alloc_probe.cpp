@@ -27,8 +27,9 @@ struct ThreadCounters {
 constinit thread_local ThreadCounters t_counters{false, 0, 0};
 
 // KUDAKU_ALLOC_PROBE_TRACE=1: print the stack of every counted allocation to stderr, to find
-// which call made it; KUDAKU_ALLOC_PROBE_TRACE=after-mark: only of those after trace_from_now(). backtrace_symbols_fd does not allocate; the probe is disarmed meanwhile
-// so that backtrace's own first-call set-up is not counted.
+// which call made it; KUDAKU_ALLOC_PROBE_TRACE=after-mark: only of those after trace_from_now().
+// backtrace_symbols_fd does not allocate; the probe is disarmed meanwhile so that backtrace's own
+// first-call set-up is not counted.
 bool g_trace = false;
 std::atomic<bool> g_trace_from_now{false};
 
