@@ -7,8 +7,8 @@
 #
 #   bash scripts/soak.sh MINUTES [--out DIR] [--keep] [--heap strict|report] [--rt]
 #
-# --rt (as root) runs the server's tick thread at SCHED_FIFO 80 on CPU 1 with its memory locked, as
-# a lab deployment would (docs/deploy.md); without it the tick is SCHED_OTHER.
+# --rt (as root) runs the server's tick thread at SCHED_FIFO 80 on CPU 1 (KUDAKU_SOAK_CPU) with its
+# memory locked, as a lab deployment would (docs/deploy.md); without it the tick is SCHED_OTHER.
 # KUDAKU_ALLOC_PROBE_TRACE=after-mark in the environment: the server log gets the stack of every
 # heap call the tick makes after the warm-up (to find where it comes from).
 # DIR (default build/soak) gets rss.csv, each process's log and summary, and soak.txt (the
@@ -39,7 +39,7 @@ while [ $# -gt 0 ]; do
   case "$1" in
     --out) out=$2; shift 2 ;;
     --keep) keep=1; shift ;;
-    --rt) rt=(--priority 80 --cpu 1 --mlock); shift ;;
+    --rt) rt=(--priority 80 --cpu "${KUDAKU_SOAK_CPU:-1}" --mlock); shift ;;
     --heap) heap=$2; shift 2; [ "$heap" = strict ] || [ "$heap" = report ] || usage ;;
     *) usage ;;
   esac
@@ -57,7 +57,7 @@ seconds=$(awk -v m="$minutes" 'BEGIN { printf "%d", m * 60 }')
 warmup=$(awk -v s="$seconds" 'BEGIN { w = s / 5; if (w < 15) w = 15; if (w > 300) w = 300; printf "%d", w }')
 common=(--domain "$domain" --dds-config "$xml")
 
-echo "soak: $minutes min on domain $domain (warm-up ${warmup} s${rt[0]+, tick thread SCHED_FIFO 80 on CPU 1}), results in $out"
+echo "soak: $minutes min on domain $domain (warm-up ${warmup} s${rt[0]+, tick thread SCHED_FIFO 80 on CPU ${KUDAKU_SOAK_CPU:-1}}), results in $out"
 "$server_bin" --config "$root/config/server.yaml" "${common[@]}" ${rt[@]+"${rt[@]}"} --state-every 1 --log-level warn \
   > "$out/server.log" 2>&1 &
 server=$!
