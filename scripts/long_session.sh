@@ -5,7 +5,8 @@
 #    kudaku-tool poking the block at 1 kHz for the whole session, and kudaku-record --reset
 #    recording every topic (and the derived scene channels) for MINUTES minutes.
 # 2. kudaku-sim --verify re-simulates the recording under /usr/bin/time -v.
-# Reports the recorder's messages per second and drops (DDS sample-lost and sample-rejected),
+# Reports the recorder's messages per second and drops (DDS sample-lost and sample-rejected, and
+# the ticks missing from ToolInput and SimStatus),
 # the file size per hour beside the uncompressed size (the chunks' records before
 # compression), the verification's result, time, speed against real time and peak resident
 # memory, and the recorder's own CPU and memory. Writes the same as JSON (long_session.json in
@@ -125,7 +126,7 @@ per_hour() { awk -v b="$1" -v s="$rec_s" 'BEGIN { printf "%.2f", b / s * 3600 / 
 
 echo
 echo "session: ${rec_s} s recorded into $files file(s), server SCHED_FIFO: ${RT:-0}"
-echo "  messages: $messages, $rate/s; drops (DDS lost + rejected): $drops"
+echo "  messages: $messages, $rate/s; drops (DDS lost + rejected + tick gaps): $drops"
 echo "  file: $(awk -v b="$file_bytes" 'BEGIN { printf "%.1f", b / 1048576 }') MiB, $(per_hour "$file_bytes") GiB per hour; uncompressed (chunk records): $(per_hour "$uncompressed") GiB per hour ($(awk -v u="$uncompressed" -v b="$file_bytes" 'BEGIN { printf "%.2f", u / b }')x)"
 echo "  recorder: ${rec_cpu} of a CPU, peak RSS $((rec_rss / 1024)) MiB"
 echo "  verify: $result (exit $verify_rc), $compared ticks compared, $missing without a recorded status; ${v_s} s, $(awk -v r="$rec_s" -v v="$v_s" 'BEGIN { printf "%.1f", r / v }')x real time; peak RSS $((v_rss / 1024)) MiB"

@@ -15,7 +15,8 @@ configure_file(kudaku_idl_text.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/kuda
 add_library(kudaku_recorder_lib STATIC
   foxglove_scene.cpp
   mcap_writer.cpp
-  recorder.cpp)
+  recorder.cpp
+  tick_gaps.cpp)
 # Headers as "recorder/<name>.hpp".
 target_include_directories(kudaku_recorder_lib PUBLIC ${PROJECT_SOURCE_DIR}/client_examples
                            PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)

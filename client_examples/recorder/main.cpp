@@ -54,7 +54,7 @@ void draw_progress(const std::vector<TopicStats>& topics, double seconds, uint64
   for (const auto& t : topics) {
     std::fprintf(stderr, "\x1b[2K  %-26s %10llu msgs %12s  writers %u%s\n", t.topic.c_str(),
                  static_cast<unsigned long long>(t.messages), human_bytes(t.bytes).c_str(),
-                 t.matched_writers, (t.lost + t.rejected) ? "  DROPS" : "");
+                 t.matched_writers, (t.lost + t.rejected + t.gaps) ? "  DROPS" : "");
     ++lines;
   }
   lines_drawn = lines;
@@ -112,17 +112,20 @@ void print_summary(const kudaku::recorder::Recorder& recorder,
     for (const auto& f : files)
       std::printf("  part %s: %llu messages, %s\n", f.path.c_str(),
                   static_cast<unsigned long long>(f.messages), human_bytes(f.bytes).c_str());
-  std::printf("  %-26s %10s %10s %12s %8s %8s\n", "topic", "messages", "rate/s", "bytes", "lost",
-              "rejected");
+  std::printf("  %-26s %10s %10s %12s %8s %8s %8s\n", "topic", "messages", "rate/s", "bytes",
+              "lost", "rejected", "gaps");
   uint64_t total = 0, drops = 0;
   for (const auto& t : topics) {
-    std::printf("  %-26s %10llu %10.1f %12s %8llu %8llu\n", t.topic.c_str(),
+    std::printf("  %-26s %10llu %10.1f %12s %8llu %8llu %8s\n", t.topic.c_str(),
                 static_cast<unsigned long long>(t.messages),
                 seconds > 0 ? static_cast<double>(t.messages) / seconds : 0.0,
                 human_bytes(t.bytes).c_str(), static_cast<unsigned long long>(t.lost),
-                static_cast<unsigned long long>(t.rejected));
+                static_cast<unsigned long long>(t.rejected),
+                t.topic == kudaku_TOPIC_TOOL_INPUT || t.topic == kudaku_TOPIC_SIM_STATUS
+                    ? std::to_string(t.gaps).c_str()
+                    : "-");
     total += t.messages;
-    drops += t.lost + t.rejected;
+    drops += t.lost + t.rejected + t.gaps;
   }
   std::printf("  total %llu messages (%.1f/s), drops %llu\n",
               static_cast<unsigned long long>(total),

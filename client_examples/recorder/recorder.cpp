@@ -1,5 +1,7 @@
 #include "recorder/recorder.hpp"
 
+#include "recorder/tick_gaps.hpp"
+
 #include "dds/kudaku_dds.hpp"
 #include "kudaku_idl_text.hpp"
 
@@ -44,6 +46,7 @@ struct Recorder::Topic {
   dds::Entity readcond;
   uint16_t channel = 0;
   uint32_t sequence = 0;
+  std::unique_ptr<TickGaps> gaps;  // null: not a per-tick topic
 };
 
 Recorder::Recorder(dds_entity_t participant, const std::vector<std::string>& patterns,
@@ -54,6 +57,7 @@ Recorder::Recorder(dds_entity_t participant, const std::vector<std::string>& pat
     auto t = std::make_unique<Topic>();
     t->stats.topic = s.name;
     t->stats.type = s.descriptor->m_typename;
+    if (TickGaps g(s.name); g.tracked()) t->gaps = std::make_unique<TickGaps>(s.name);
     // The topic's preset (reliability and durability must match the writers'), with a deep
     // history so a burst between two takes is kept, and no deadline request (matches any
     // offered deadline, raises no deadline-missed status).
@@ -133,6 +137,7 @@ uint64_t Recorder::poll(dds_duration_t timeout) {
           if (scene_) scene_->on_sample(t->stats.topic, buffer_, now, info[i].source_timestamp);
           ++t->stats.messages;
           t->stats.bytes += size;
+          if (t->gaps) t->stats.gaps += t->gaps->on_sample(buffer_);
           ++written;
         }
         ddsi_serdata_unref(data[i]);

@@ -33,6 +33,7 @@ struct TopicStats {
   uint64_t bytes = 0;       // CDR payload bytes
   uint64_t lost = 0;        // DDS sample-lost status total
   uint64_t rejected = 0;    // DDS sample-rejected status total
+  uint64_t gaps = 0;        // ticks missing from a per-tick topic (ToolInput, SimStatus)
   uint32_t matched_writers = 0;
 };
 

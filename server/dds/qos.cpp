@@ -110,6 +110,10 @@ Qos preset_qos(QosPreset preset) {
     case QosPreset::kSnapshot:
       q.reliable(kSnapshotMaxBlocking).keep_last(1).volatile_durability().deadline(DDS_INFINITY);
       break;
+    case QosPreset::kInput:
+      q.reliable(kInputMaxBlocking).keep_last(kInputDepth).volatile_durability().deadline(
+          DDS_INFINITY);
+      break;
   }
   return q;
 }
@@ -122,6 +126,7 @@ std::string_view preset_name(QosPreset preset) {
     case QosPreset::kTopology: return "topology";
     case QosPreset::kControl: return "control";
     case QosPreset::kSnapshot: return "snapshot";
+    case QosPreset::kInput: return "input";
   }
   return "unknown";
 }

@@ -35,6 +35,11 @@ enum class QosPreset {
   /// "WorldSnapshot") and rare; it must arrive whole, but only the newest one matters, so a
   /// writer never holds more than one and a reader not many (kSnapshotReaderDepth).
   kSnapshot,
+  /// ToolInput: reliable, volatile, keep-last-kInputDepth per instance (tool), max blocking
+  /// kInputMaxBlocking. Every tick's input is what a recording needs to be verified, so a
+  /// recorder that falls behind for less than a second gets the missing ones retransmitted.
+  /// Written by the server's publisher thread, never by the tick.
+  kInput,
 };
 
 /// ToolCommand deadline period [ns]: 20 ms is 20 missed cycles of a 1 kHz device.
@@ -50,6 +55,10 @@ inline constexpr int32_t kControlDepth = 32;
 /// megabytes, so a stalled reader holds at most this many (a burst of requests beyond it keeps
 /// the newest).
 inline constexpr int32_t kSnapshotReaderDepth = 4;
+/// ToolInput samples a writer keeps per tool for retransmission: one second at 1 kHz.
+inline constexpr int32_t kInputDepth = 1000;
+/// Longest a ToolInput write waits for a slow reliable reader [ns] (the publisher thread).
+inline constexpr dds_duration_t kInputMaxBlocking = DDS_MSECS(10);
 /// Longest a WorldSnapshot write waits for a slow reliable reader [ns] (the server's snapshot
 /// thread, never the tick).
 inline constexpr dds_duration_t kSnapshotMaxBlocking = DDS_SECS(1);

@@ -89,7 +89,7 @@ template <>
 struct TopicTraits<kudaku_ToolInput> {
   static constexpr const char* name = kudaku_TOPIC_TOOL_INPUT;
   static constexpr const dds_topic_descriptor_t* descriptor = &kudaku_ToolInput_desc;
-  static constexpr QosPreset preset = QosPreset::kStream;
+  static constexpr QosPreset preset = QosPreset::kInput;
 };
 
 template <>

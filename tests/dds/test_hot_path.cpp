@@ -7,6 +7,7 @@
 #include "alloc_probe.hpp"
 #include "fixture.hpp"
 
+#include <dds/ddsi/ddsi_serdata.h>
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -231,6 +232,48 @@ TEST(DdsHotPath, WriteHeapUseIsMeasured) {
   // If these become zero, Cyclone changed: update docs/protocol.md, "Real-time use".
   EXPECT_GT(profile_cost.allocations, 0u);
   EXPECT_GT(big.allocations, 0u);
+
+  // A received sample's buffer is sized to fit it and returns to the pool the tick's writes draw
+  // from: the sample the server receives at 1 kHz (ToolCommand) must fill the pool's smallest
+  // buffer (128 bytes with the header), and what the tick writes must fit in it.
+  const Topic<kudaku_ToolCommand> cmd_topic(net.participant);
+  Writer<kudaku_ToolCommand> cmd_writer(cmd_topic);
+  auto serialised_size = [&](auto& writer, const auto& topic, const auto& sample) -> uint32_t {
+    dds_entity_t rd = dds_create_reader(net.participant.handle(), topic.handle(), nullptr, nullptr);
+    EXPECT_GT(rd, 0);
+    (void)dds_set_status_mask(rd, 0);
+    const dds_time_t deadline = dds_time() + kWaitTimeout;
+    dds_publication_matched_status_t m{};
+    while (dds_time() < deadline &&
+           (dds_get_publication_matched_status(writer.handle(), &m) != 0 || m.current_count < 1))
+      dds_sleepfor(DDS_MSECS(1));
+    EXPECT_EQ(writer.write(sample), 0);
+    ddsi_serdata* sd = nullptr;
+    dds_sample_info_t info{};
+    uint32_t size = 0;
+    for (int i = 0; i < 1000 && size == 0; ++i) {
+      if (dds_takecdr(rd, &sd, 1, &info, DDS_ANY_STATE) == 1) {
+        if (info.valid_data) size = ddsi_serdata_size(sd);
+        ddsi_serdata_unref(sd);
+      } else {
+        dds_sleepfor(DDS_MSECS(1));
+      }
+    }
+    (void)dds_delete(rd);
+    return size;
+  };
+  kudaku_ToolCommand cmd{};
+  cmd.orientation[0] = 1;
+  const uint32_t cmd_size = serialised_size(cmd_writer, cmd_topic, cmd);
+  const uint32_t fb_size = serialised_size(fb_writer, fb_topic, fb);
+  const uint32_t status_size = serialised_size(status_writer, status_topic, status);
+  std::printf("serialised sizes with the 4-byte header: ToolCommand %u, ToolFeedback %u, "
+              "SimStatus %u bytes\n", cmd_size, fb_size, status_size);
+  EXPECT_EQ(cmd_size, 128u);
+  EXPECT_GT(fb_size, 0u);
+  EXPECT_LE(fb_size, cmd_size);
+  EXPECT_GT(status_size, 0u);
+  EXPECT_LE(status_size, cmd_size);
 }
 
 }  // namespace

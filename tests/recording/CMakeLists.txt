@@ -10,6 +10,7 @@ find_program(KUDAKU_NPM npm REQUIRED)
 
 add_executable(test_recording
   test_mcap_writer.cpp
+  test_tick_gaps.cpp
   test_record_e2e.cpp)
 # The tests' own MCAP reader calls zstd and lz4 directly, not kudaku_mcap's wrappers.
 target_link_libraries(test_recording PRIVATE kudaku_recorder_lib kudaku_dds

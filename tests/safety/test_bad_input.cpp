@@ -137,6 +137,21 @@ TEST(BadInput, EveryFieldOfToolCommand) {
     EXPECT_EQ(fb.applied_seq, c.seq);
   }
 
+  // reserved: ignored whatever it holds (it only pads the sample, idl/kudaku.idl).
+  {
+    kudaku_ToolCommand c{};
+    c.tool_id = kTool;
+    c.seq = ++d.next_seq;
+    for (int i = 0; i < 3; ++i) c.position[i] = start[static_cast<std::size_t>(i)];
+    c.orientation[0] = 1;
+    c.engaged = true;
+    std::memset(c.reserved, 0xff, sizeof c.reserved);
+    ASSERT_EQ(d.writer.write(c), DDS_RETCODE_OK);
+    const kudaku_ToolFeedback fb = r.tick(d);
+    EXPECT_EQ(fb.applied_seq, c.seq);
+    EXPECT_FALSE(fb.flags & kudaku_TOOL_FLAG_REJECTED_INPUT);
+  }
+
   // engaged false: zero force at once (DISENGAGED); the owner keeps the tool.
   d.send(start, false);
   kudaku_ToolFeedback fb = r.tick(d);
@@ -240,7 +255,7 @@ TEST(BadInput, MalformedEncodingsAreRefusedBeforeTheServerSeesThem) {
   }
   // ToolCommand (XCDR1, @final): a boolean that is neither 0 nor 1, and a cut sample.
   std::vector<std::uint8_t> cmd{0x00, 0x01, 0x00, 0x00};  // CDR_LE
-  cmd.resize(4 + 81, 0);
+  cmd.resize(4 + 124, 0);           // 81 bytes of fields, then reserved[43]
   cmd[4] = 1;                      // tool_id
   cmd[4 + 8] = 5;                  // seq (after 4 bytes of padding: 8-byte alignment in XCDR1)
   cmd[4 + 48 + 24] = 0;            // orientation w's bytes stay 0: a bad pose, but decodable
