@@ -14,6 +14,12 @@
     7400 + 250 * id + 10 .. + 211, so ids 0..231 never overlap).
   - MaxMessageSize 65500B: lo has a 64 KiB MTU, so a large BodyState goes out in a few datagrams
     instead of fifty 1.3 KiB fragments.
+  - SocketReceiveBufferSize up to 8 MiB (Cyclone's default asks for 1 MiB): a recorder taking
+    every topic at 1 kHz receives about 3.5 MB/s, and when the machine starves it for a moment the
+    kernel drops what no longer fits in its socket buffer; best-effort samples (SimStatus,
+    BodyState, ToolFeedback) are then lost without any DDS status saying so (kudaku-record counts
+    them as tick gaps). The kernel caps the request at net.core.rmem_max (Debian's default is
+    208 KiB: raise it on a recording host, docs/deploy.md); whatever it grants is accepted.
 -->
 <CycloneDDS xmlns="https://cdds.io/config">
   <Domain id="any">
@@ -31,6 +37,9 @@
       <ParticipantIndex>auto</ParticipantIndex>
       <MaxAutoParticipantIndex>100</MaxAutoParticipantIndex>
     </Discovery>
+    <Internal>
+      <SocketReceiveBufferSize max="8MiB"/>
+    </Internal>
     <Tracing>
       <Verbosity>warning</Verbosity>
       <OutputFile>stderr</OutputFile>

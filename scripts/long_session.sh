@@ -15,7 +15,7 @@
 #   scripts/long_session.sh [MINUTES=60]
 # Environment: KUDAKU_BUILD_DIR (default build/), KUDAKU_DOMAIN (default 183), OUT (output
 # directory, default a new one under /tmp), KEEP=1 (keep the recording), RT=1 (as root: the
-# server's tick thread SCHED_FIFO priority PRIORITY=80 pinned to CPU 1 with mlockall, as
+# server's tick thread SCHED_FIFO priority PRIORITY=80 pinned to CPU CPU=1 with mlockall, as
 # scripts/loop_report.sh runs it), RECORD_ARGS (more kudaku-record options, e.g.
 # "--compression lz4" or "--split-size 1G"), VERIFY_ARGS (more kudaku-sim --verify options),
 # MAX_VERIFY_RSS_MIB (fail when the verification's peak resident memory is above it; the
@@ -40,7 +40,7 @@ done
 [ -x /usr/bin/time ] || { echo "long_session: /usr/bin/time is missing (apt-get install time)" >&2; exit 1; }
 
 rt_args=()
-if [ "${RT:-0}" = 1 ]; then rt_args=(--priority "${PRIORITY:-80}" --cpu 1 --mlock); fi
+if [ "${RT:-0}" = 1 ]; then rt_args=(--priority "${PRIORITY:-80}" --cpu "${CPU:-1}" --mlock); fi
 file="$out/session.mcap"
 read -r -a record_extra <<< "${RECORD_ARGS:-}"
 read -r -a verify_extra <<< "${VERIFY_ARGS:-}"
