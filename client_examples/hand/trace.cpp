@@ -14,18 +14,19 @@ void write_csv(const Trace& trace, const std::string& path) {
   std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(path.c_str(), "w"), &std::fclose);
   if (!f) throw std::runtime_error(path + ": cannot open for writing");
   bool ok = std::fputs("t_s,ref_x_m,ref_y_m,ref_z_m,x_m,y_m,z_m,vx_m_per_s,vy_m_per_s,vz_m_per_s,"
-                       "fx_n,fy_n,fz_n,energy_j,contacts,flags,yielded,broken,fragments\n",
+                       "fx_n,fy_n,fz_n,energy_j,contacts,flags,yielded,broken,fragments,lead_us,"
+                       "feedback_age_us\n",
                        f.get()) >= 0;
   for (const TraceRow& r : trace) {
     ok = ok && std::fprintf(f.get(),
                             "%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,"
-                            "%u,%u,%lld,%lld,%lld\n",
+                            "%u,%u,%lld,%lld,%lld,%.6g,%.6g\n",
                             r.t_s, r.reference_m.x, r.reference_m.y, r.reference_m.z, r.position_m.x,
                             r.position_m.y, r.position_m.z, r.velocity_m_per_s.x,
                             r.velocity_m_per_s.y, r.velocity_m_per_s.z, r.force_n.x, r.force_n.y,
                             r.force_n.z, r.energy_j, r.contacts, r.flags,
                             static_cast<long long>(r.yielded), static_cast<long long>(r.broken),
-                            static_cast<long long>(r.fragments)) > 0;
+                            static_cast<long long>(r.fragments), r.lead_us, r.feedback_age_us) > 0;
   }
   ok = std::fflush(f.get()) == 0 && ok;
   std::FILE* raw = f.release();

@@ -22,6 +22,12 @@ struct TraceRow {
   std::uint32_t contacts = 0;
   std::uint32_t flags = 0;
   std::int64_t yielded = -1, broken = -1, fragments = -1;  ///< of the bodies touched; -1: unknown
+  /// kudaku-tool: the phase lock's lead of the command sent this tick [us]; 0: sent on the free
+  /// clock (before the lock, or --no-phase-lock, or the offline study).
+  double lead_us = 0;
+  /// kudaku-tool: the age of the feedback rendered this period, from sending the pose it applied
+  /// to receiving it [us]; -1: none yet (and in the offline study).
+  double feedback_age_us = -1;
 };
 
 using Trace = std::vector<TraceRow>;
