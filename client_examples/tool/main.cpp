@@ -122,6 +122,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--device-mass", device_mass, "--hand: the handle's mass [kg] instead of the device's")
       ->check(CLI::Range(1e-4, 100.0));
+  app.add_flag("!--no-phase-lock", topt.phase_lock,
+               "--hand: run the device cycle on the free clock at --rate. By default it locks to "
+               "the server's ticks (from kudaku/SimStatus, about 0.1 s after the start): each pose "
+               "is sent an adaptive lead before the tick that takes it, as kudaku-latency --mode "
+               "locked (docs/latency.md); --rate must then be the server's tick rate");
   app.add_option("--trace", topt.trace_csv,
                  "write the run tick by tick as CSV (pose, aim, force, energy, contacts, breaks)");
   app.add_option("--plot", topt.trace_plot, "draw the run over time as a PNG");

@@ -25,6 +25,12 @@ std::string flag_string(uint32_t flags) {
 
 namespace {
 double magnitude(const double v[3]) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
+double us(int64_t ns) { return static_cast<double>(ns) * 1e-3; }
+nlohmann::json histogram_json(const client::LatencyHistogram& l) {
+  return {{"samples", l.count()},           {"min", us(l.min_ns())},
+          {"p50", us(l.percentile_ns(50))}, {"p99", us(l.percentile_ns(99))},
+          {"max", us(l.max_ns())},          {"mean", l.mean_ns() * 1e-3}};
+}
 }  // namespace
 
 void FeedbackStats::add(const kudaku_ToolFeedback& fb, int64_t receive_ns,
@@ -76,7 +82,6 @@ double command_span_s(const CommandCounters& c) {
 nlohmann::json summary_json(const RunSummary& s) {
   using nlohmann::json;
   const FeedbackStats& f = s.feedback;
-  const auto us = [](int64_t ns) { return static_cast<double>(ns) * 1e-3; };
   json flags = json::object();
   json seen = json::array();
   for (std::size_t i = 0; i < kFlagNames.size(); ++i) {
@@ -115,9 +120,7 @@ nlohmann::json summary_json(const RunSummary& s) {
       {"min", f.torque().min()}, {"max", f.torque().max()}, {"mean", f.torque().mean()}};
   j["contacts"] = {{"ticks", f.contact_ticks()}, {"max", f.max_contacts()}};
   const client::LatencyHistogram& l = f.latency();
-  j["latency_us"] = {{"samples", l.count()},       {"min", us(l.min_ns())},
-                     {"p50", us(l.percentile_ns(50))}, {"p99", us(l.percentile_ns(99))},
-                     {"max", us(l.max_ns())},        {"mean", l.mean_ns() * 1e-3}};
+  j["latency_us"] = histogram_json(l);
   j["flags"] = {{"counts", flags}, {"seen", seen}};
   if (s.bodies.seen) {
     j["bodies"] = {{"count", s.bodies.bodies},   {"springs_yielded", s.bodies.yielded},
@@ -133,6 +136,24 @@ nlohmann::json summary_json(const RunSummary& s) {
                  {"largest_drop_20ms_N", h.largest_drop_n},
                  {"largest_drop_20ms_share", h.largest_drop_share},
                  {"largest_drop_t_s", h.largest_drop_t_s},
+                 {"applied_commands", h.applied},
+                 {"applied_not_sent", h.applied_not_sent},
+                 {"pose_to_force_us", {{"locked", histogram_json(h.pose_to_force_locked)},
+                                       {"free", histogram_json(h.pose_to_force_free)}}},
+                 {"phase_lock", {{"on", h.lock.on},
+                                 {"locked_at_end", h.lock.locked_at_end},
+                                 {"locked_after_s", h.lock.locked_after_s},
+                                 {"commands_locked", h.lock.commands_locked},
+                                 {"commands_free", h.lock.commands_free},
+                                 {"made", h.lock.made},
+                                 {"missed", h.lock.missed},
+                                 {"skipped_slots", h.lock.skipped_slots},
+                                 {"grid_relocks", h.lock.grid_relocks},
+                                 {"grid_outliers", h.lock.grid_outliers},
+                                 {"lead_us", h.lock.lead_us},
+                                 {"lead_min_us", h.lock.lead_min_us},
+                                 {"lead_max_us", h.lock.lead_max_us},
+                                 {"period_ns", h.lock.period_ns}}},
                  {"trace_rows", h.trace_rows},
                  {"trace_truncated", h.trace_truncated},
                  {"csv", h.csv},
@@ -206,6 +227,33 @@ void print_summary(std::FILE* out, const RunSummary& s) {
                  h.grip.c_str(), h.moving_mass_kg * 1e3, h.energy_delivered_j * 1e3,
                  h.energy_in_j * 1e3, h.peak_force_n, h.largest_drop_n, 100 * h.largest_drop_share,
                  h.largest_drop_t_s);
+    const PhaseLockSummary& k = h.lock;
+    if (!k.on) {
+      std::fprintf(out, "  device cycle: the free 1 ms clock (--no-phase-lock)\n");
+    } else if (k.commands_locked == 0) {
+      std::fprintf(out, "  device cycle: never locked to the server's ticks (no SimStatus?); the free clock\n");
+    } else {
+      std::fprintf(out,
+                   "  device cycle: locked to the server's ticks after %.2f s (%s at the end); "
+                   "%llu commands at the lead before their tick, %llu on the free clock; lead "
+                   "%.0f us (%.0f..%.0f); %llu made their tick, %llu missed\n",
+                   k.locked_after_s, k.locked_at_end ? "locked" : "not locked",
+                   static_cast<unsigned long long>(k.commands_locked),
+                   static_cast<unsigned long long>(k.commands_free), k.lead_us, k.lead_min_us,
+                   k.lead_max_us, static_cast<unsigned long long>(k.made),
+                   static_cast<unsigned long long>(k.missed));
+    }
+    auto line = [&](const char* what, const client::LatencyHistogram& l) {
+      if (l.count() == 0) return;
+      std::fprintf(out, "  pose to force, %s (%llu commands): p50 %.0f us, p99 %.0f us, max %.0f us\n",
+                   what, static_cast<unsigned long long>(l.count()), l.percentile_ns(50) * 1e-3,
+                   l.percentile_ns(99) * 1e-3, l.max_ns() * 1e-3);
+    };
+    line("locked", h.pose_to_force_locked);
+    line("free clock", h.pose_to_force_free);
+    if (h.applied_not_sent > 0)
+      std::fprintf(out, "  %llu applied commands with a seq this client never sent\n",
+                   static_cast<unsigned long long>(h.applied_not_sent));
   }
   if (!s.hand.csv.empty() || !s.hand.plot.empty() || !s.hand.force_depth_plot.empty()) {
     std::fprintf(out, "  trace: %llu ticks%s", static_cast<unsigned long long>(s.hand.trace_rows),

@@ -125,6 +125,22 @@ struct BodyCounters {
   uint64_t bodies = 0;
 };
 
+/// --hand: the device cycle's phase lock to the server's ticks (kudaku_client/phase_lock.hpp,
+/// docs/haptics.md "The device cycle").
+struct PhaseLockSummary {
+  bool on = false;                 // asked for (--hand without --no-phase-lock)
+  bool locked_at_end = false;      // the grid was locked when the loop ended
+  double locked_after_s = -1;      // from the start to the first command sent at a lock slot; -1 never
+  uint64_t commands_locked = 0;    // sent at a lock slot (the lead before the tick aimed at)
+  uint64_t commands_free = 0;      // sent on the free clock (before the lock, or with it off)
+  uint64_t made = 0;               // locked commands seen applied by the tick they aimed at
+  uint64_t missed = 0;             // ... whose tick applied an older command
+  uint64_t skipped_slots = 0;      // ticks passed over after late wake-ups
+  uint64_t grid_relocks = 0, grid_outliers = 0;
+  double lead_us = 0, lead_min_us = 0, lead_max_us = 0;  // the adaptive lead: at the end, range
+  double period_ns = 0;            // the fitted tick period
+};
+
 /// --hand: the closed-loop hand model's figures (docs/haptics.md).
 struct HandSummary {
   bool on = false;
@@ -136,6 +152,13 @@ struct HandSummary {
   double largest_drop_share = 0;        // the largest fall of |F| within 20 ms, as a share
   double largest_drop_n = 0;
   double largest_drop_t_s = 0;
+  PhaseLockSummary lock;
+  /// Pose to force as the hand loop sees it, once per command the server applied: from sending
+  /// the pose (client_time_ns) to receiving the first feedback that applied it, for the commands
+  /// sent at a lock slot and those sent on the free clock.
+  client::LatencyHistogram pose_to_force_locked{200'000}, pose_to_force_free{200'000};
+  uint64_t applied = 0;            // commands seen applied (new applied_seq of our feedback)
+  uint64_t applied_not_sent = 0;   // of those, with a seq this client never wrote (must be 0)
   uint64_t trace_rows = 0;
   bool trace_truncated = false;
   std::string csv, plot, force_depth_plot;  // files written ("" none)

@@ -3,16 +3,19 @@
 #include "kudaku_client/clock.hpp"
 #include "kudaku_client/control.hpp"
 #include "kudaku_client/ownership.hpp"
+#include "kudaku_client/phase_lock.hpp"
 #include "kudaku_client/signals.hpp"
 
 #include "hand/trace.hpp"
 
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <condition_variable>
 #include <csignal>
 #include <cstring>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -25,6 +28,7 @@ using client::monotonic_ns;
 namespace {
 
 // What the status line shows; written by the loop and the receiver, read by the status thread.
+// The receiver also keeps the hand loop's pose-to-force figures.
 struct Live {
   std::mutex mutex;
   FeedbackStats feedback;
@@ -37,12 +41,15 @@ struct Live {
   // The rendered force of the newest feedback that is ours, and when it arrived (the hand model).
   Vec3 render_force{};
   int64_t render_ns = 0;
+  int64_t render_age_ns = -1;  // its receive time less the send time of the pose it applied
   // The bodies touched (BodyState of every body but the tool) and the events for the status.
   BodyCounters bodies;
   uint32_t last_contacts = 0;
   int64_t last_contact_ns = 0;      // the newest feedback with contact
   std::vector<std::string> events;  // printed above the status line, then cleared
   std::string last_event;
+  uint64_t last_applied_seq = 0, applied = 0, applied_not_sent = 0;
+  client::LatencyHistogram pose_to_force_locked{200'000}, pose_to_force_free{200'000};
 };
 
 // Per body: yielded and broken springs and fragments of its newest BodyState.
@@ -97,7 +104,7 @@ Vec3 safe_force(const Live& live, int64_t now_ns) {
 }
 
 void draw_status(std::FILE* out, Live& live, uint64_t& last_count, int64_t& last_ns,
-                 uint32_t tool_id) {
+                 uint32_t tool_id, const client::PhaseLock* phase_lock) {
   const int64_t now = monotonic_ns();
   char line[480];
   {
@@ -124,6 +131,14 @@ void draw_status(std::FILE* out, Live& live, uint64_t& last_count, int64_t& last
                     fx, fy, fz, mag, fb.contact_count, rate,
                     static_cast<double>(f.last_latency_ns()) * 1e-3, live.ours ? "" : "  [not owner]",
                     fb.flags ? "  " : "", flag_string(fb.flags).c_str());
+    }
+    if (phase_lock != nullptr) {
+      const auto len = std::strlen(line);
+      if (phase_lock->locked())
+        std::snprintf(line + len, sizeof line - len, "  | locked, lead %3.0f us",
+                      static_cast<double>(phase_lock->lead_ns()) * 1e-3);
+      else
+        std::snprintf(line + len, sizeof line - len, "  | locking");
     }
     if (live.bodies.seen) {
       const auto len = std::strlen(line);
@@ -176,6 +191,26 @@ RunSummary run_tool(const kd::Participant& participant, const ToolOptions& opt,
                         " s: is it running, with the same --domain and DDS configuration?");
   }
 
+  const auto period_ns = static_cast<int64_t>(std::llround(1e9 / opt.rate_hz));
+  const double period_s = static_cast<double>(period_ns) * 1e-9;
+
+  // --hand: the phase lock, fed by a SimStatus thread and the receiver (the device loop plans).
+  std::unique_ptr<client::PhaseLock> phase_lock;
+  std::optional<kd::Topic<kudaku_SimStatus>> sim_status_topic;
+  std::optional<kd::Reader<kudaku_SimStatus>> sim_status_reader;
+  if (hand_model && opt.phase_lock) {
+    client::PhaseLockConfig plc;
+    plc.period_ns = period_ns;
+    phase_lock = std::make_unique<client::PhaseLock>(plc);
+    sim_status_topic.emplace(participant);
+    // Preset "stream": no deadline (the server offers none on SimStatus).
+    sim_status_reader.emplace(*sim_status_topic, 1);
+  }
+  // The seqs written, as seq << 1 | (sent at a lock slot), at seq modulo the ring: the receiver
+  // checks that each applied_seq is one of them and which clock sent it.
+  constexpr std::size_t kSentRing = 4096;
+  const auto sent_ring = std::make_unique<std::array<std::atomic<uint64_t>, kSentRing>>();
+
   Live live;
   std::atomic<uint64_t> last_sent_seq{0};
   std::atomic<bool> stop_threads{false};
@@ -188,11 +223,52 @@ RunSummary run_tool(const kd::Participant& participant, const ToolOptions& opt,
     state_reader.emplace(*state_topic, 256);
   }
 
+  // The receiver's handling of the feedback just taken (received at `now`).
+  auto on_feedback = [&](int64_t now) {
+    dds_requested_deadline_missed_status_t dm{};
+    reader.requested_deadline_missed(dm);
+    std::lock_guard lock(live.mutex);
+    live.deadline_missed += dm.total_count_change;
+    for (const kudaku_ToolFeedback& fb : reader.latest()) {
+      if (fb.tool_id != opt.tool_id) continue;
+      const bool ours = client::owns(fb, my_guid);
+      live.feedback.add(fb, now, last_sent_seq.load(), ours);
+      live.ours = ours;
+      const uint32_t contacts = ours ? fb.contact_count : 0;
+      // "contact" once per touch: not again while contact flickers (200 ms without any first).
+      if (contacts > 0) {
+        if (live.last_contact_ns == 0 || now - live.last_contact_ns > 200'000'000) add_event(live, "contact");
+        live.last_contact_ns = now;
+      }
+      live.last_contacts = contacts;
+      live.render_force = ours ? Vec3{fb.force[0], fb.force[1], fb.force[2]} : Vec3{};
+      live.render_ns = now;
+      if (!ours || !hand_model) continue;
+      if (phase_lock) (void)phase_lock->on_feedback(fb);
+      if (fb.applied_seq == 0) continue;
+      live.render_age_ns = now - fb.applied_client_time_ns;
+      if (fb.applied_seq <= live.last_applied_seq) continue;  // applied before (or an echo error)
+      // A command applied for the first time: was it ours, and which clock sent it?
+      live.last_applied_seq = fb.applied_seq;
+      ++live.applied;
+      const uint64_t tag = (*sent_ring)[fb.applied_seq % kSentRing].load(std::memory_order_acquire);
+      if ((tag >> 1) != fb.applied_seq) {
+        ++live.applied_not_sent;
+      } else {
+        ((tag & 1) ? live.pose_to_force_locked : live.pose_to_force_free).add(live.render_age_ns);
+      }
+    }
+  };
   std::thread receiver([&] {
     std::map<uint32_t, BodyCount> per_body;
     while (!stop_threads.load()) {
       if (reader.wait(DDS_MSECS(50)) < 0) break;
-      bool bodies_changed = false;
+      // The feedback first: its receive time is the end of the pose-to-force latency, and the
+      // body states (hundreds of springs a body) would delay it.
+      if (reader.take_latest_per_key() > 0) {
+        const int64_t now = monotonic_ns();  // after the take: never before the sample arrived
+        on_feedback(now);
+      }
       if (state_reader && state_reader->take_latest_per_key() > 0) {
         for (const kudaku_BodyState& b : state_reader->latest()) {
           if (b.body_id == opt.tool_id) continue;
@@ -203,39 +279,24 @@ RunSummary run_tool(const kd::Participant& participant, const ToolOptions& opt,
           }
           c.fragments = b.fragment_count;
           per_body[b.body_id] = c;
-          bodies_changed = true;
         }
-      }
-      if (reader.take_latest_per_key() <= 0) {
-        if (bodies_changed) {
-          std::lock_guard lock(live.mutex);
-          update_bodies(live, per_body);
-        }
-        continue;
-      }
-      const int64_t now = monotonic_ns();  // after the take: never before the sample arrived
-      dds_requested_deadline_missed_status_t dm{};
-      reader.requested_deadline_missed(dm);
-      std::lock_guard lock(live.mutex);
-      live.deadline_missed += dm.total_count_change;
-      if (bodies_changed) update_bodies(live, per_body);
-      for (const kudaku_ToolFeedback& fb : reader.latest()) {
-        if (fb.tool_id != opt.tool_id) continue;
-        const bool ours = client::owns(fb, my_guid);
-        live.feedback.add(fb, now, last_sent_seq.load(), ours);
-        live.ours = ours;
-        const uint32_t contacts = ours ? fb.contact_count : 0;
-        // "contact" once per touch: not again while contact flickers (200 ms without any first).
-        if (contacts > 0) {
-          if (live.last_contact_ns == 0 || now - live.last_contact_ns > 200'000'000) add_event(live, "contact");
-          live.last_contact_ns = now;
-        }
-        live.last_contacts = contacts;
-        live.render_force = ours ? Vec3{fb.force[0], fb.force[1], fb.force[2]} : Vec3{};
-        live.render_ns = now;
+        std::lock_guard lock(live.mutex);
+        update_bodies(live, per_body);
       }
     }
   });
+
+  // SimStatus into the phase lock (its tick grid).
+  std::thread sim_status_feed;
+  if (phase_lock) {
+    sim_status_feed = std::thread([&] {
+      kudaku_SimStatus st{};
+      while (!stop_threads.load()) {
+        if (sim_status_reader->wait(DDS_MSECS(50)) < 0) break;
+        while (sim_status_reader->take_latest(st) == 1) (void)phase_lock->on_status(st);
+      }
+    });
+  }
 
   std::mutex status_mutex;
   std::condition_variable status_cv;
@@ -248,9 +309,9 @@ RunSummary run_tool(const kd::Participant& participant, const ToolOptions& opt,
       while (!stop_threads.load()) {
         status_cv.wait_for(lock, std::chrono::milliseconds(100));
         if (stop_threads.load()) break;
-        draw_status(opt.status, live, last_count, last_ns, opt.tool_id);
+        draw_status(opt.status, live, last_count, last_ns, opt.tool_id, phase_lock.get());
       }
-      draw_status(opt.status, live, last_count, last_ns, opt.tool_id);
+      draw_status(opt.status, live, last_count, last_ns, opt.tool_id, phase_lock.get());
       std::fputc('\n', opt.status);
     });
   }
@@ -296,27 +357,33 @@ RunSummary run_tool(const kd::Participant& participant, const ToolOptions& opt,
   summary.stdin_mode = source.is_stdin();
 
   CommandCounters& cc = summary.commands;
+  PhaseLockSummary& pls = summary.hand.lock;
   kudaku_ToolCommand cmd{};
   cmd.tool_id = opt.tool_id;
   cmd.orientation[0] = 1.0;
-  auto send = [&](bool engaged) {
-    cmd.seq = cc.last_seq + 1;
+  // Every command gets a new seq, also after a failed write: the phase lock's plans need strictly
+  // increasing ones. Returns whether it was written.
+  uint64_t seq = 0;
+  auto send = [&](bool engaged, bool at_lock_slot) {
+    cmd.seq = ++seq;
     cmd.engaged = engaged;
     cmd.client_time_ns = monotonic_ns();
-    last_sent_seq.store(cmd.seq);  // before the write: its echo may arrive before write returns
+    // Before the write: its echo may arrive before write returns.
+    std::atomic<uint64_t>& tag = (*sent_ring)[cmd.seq % kSentRing];
+    tag.store(cmd.seq << 1 | (at_lock_slot ? 1u : 0u), std::memory_order_release);
+    last_sent_seq.store(cmd.seq);
     if (writer.write(cmd) != DDS_RETCODE_OK) {
       ++cc.write_errors;
-      return;
+      tag.store(0, std::memory_order_release);
+      return false;
     }
     cc.last_seq = cmd.seq;
     if (cc.sent == 0) cc.first_ns = cmd.client_time_ns;
     cc.last_ns = cmd.client_time_ns;
     ++cc.sent;
     if (!engaged) ++cc.disengaged;
+    return true;
   };
-
-  const auto period_ns = static_cast<int64_t>(std::llround(1e9 / opt.rate_hz));
-  const double period_s = static_cast<double>(period_ns) * 1e-9;
   const bool record_trace =
       hand_model || !opt.trace_csv.empty() || !opt.trace_plot.empty() || !opt.force_depth_plot.empty();
   hand::Trace trace;
@@ -331,11 +398,48 @@ RunSummary run_tool(const kd::Participant& participant, const ToolOptions& opt,
     }
   };
   const int64_t t0 = monotonic_ns();
+  // The device cycle: the free schedule of absolute deadlines at --rate, or, once the phase lock
+  // has locked, the lock's slots (a tick deadline less the adaptive lead). A schedule restarts
+  // when the cycle falls back to it.
   client::PeriodicSchedule schedule(t0, period_ns);
+  uint64_t free_skipped = 0;
+  bool at_slots = false;           // the previous cycle was at a lock slot
+  bool told_not_locked = false;
   std::string end_reason;
   bool sent_any = false;
   for (;;) {
-    schedule.wait();
+    bool at_slot = false;
+    int64_t cycle_lead_ns = 0;
+    uint64_t planned_seq = 0;
+    if (phase_lock && phase_lock->locked()) {
+      planned_seq = seq + 1;
+      const client::PhaseLock::Slot slot = phase_lock->plan(planned_seq, monotonic_ns());
+      if (at_slots) pls.skipped_slots += slot.skipped;
+      client::sleep_until_ns(slot.send_at_ns);
+      at_slot = true;
+      cycle_lead_ns = slot.lead_ns;
+      if (pls.locked_after_s < 0) {
+        pls.locked_after_s = static_cast<double>(monotonic_ns() - t0) * 1e-9;
+        char what[96];
+        std::snprintf(what, sizeof what, "locked to the server's ticks (lead %.0f us, adapting)",
+                      static_cast<double>(slot.lead_ns) * 1e-3);
+        std::lock_guard lock(live.mutex);
+        add_event(live, what);
+      }
+    } else {
+      if (at_slots) {
+        free_skipped += schedule.skipped();
+        schedule = client::PeriodicSchedule(monotonic_ns(), period_ns);
+      }
+      schedule.wait();
+      if (phase_lock && !told_not_locked && pls.locked_after_s < 0 &&
+          monotonic_ns() - t0 > 2 * client::kNsPerSec) {
+        told_not_locked = true;
+        std::lock_guard lock(live.mutex);
+        add_event(live, "not locked to the server's ticks after 2 s (no SimStatus?): the free clock");
+      }
+    }
+    at_slots = at_slot;
     const int64_t now = monotonic_ns();
     const double t = static_cast<double>(now - t0) * 1e-9;
     if (client::stop_requested()) {
@@ -366,6 +470,8 @@ RunSummary run_tool(const kd::Participant& participant, const ToolOptions& opt,
           trace_row.broken = static_cast<int64_t>(live.bodies.broken);
           trace_row.fragments = static_cast<int64_t>(live.bodies.fragments);
         }
+        trace_row.feedback_age_us =
+            live.render_age_ns >= 0 ? static_cast<double>(live.render_age_ns) * 1e-3 : -1.0;
       }
       trace_row.t_s = t;
       trace_row.reference_m = aim;
@@ -373,6 +479,7 @@ RunSummary run_tool(const kd::Participant& participant, const ToolOptions& opt,
       trace_row.velocity_m_per_s = hand_model->velocity_m_per_s();
       trace_row.force_n = f;
       trace_row.energy_j = hand_model->energy_delivered_j();
+      trace_row.lead_us = static_cast<double>(cycle_lead_ns) * 1e-3;
       const SourceSample next_aim = source.next(t + period_s, now + period_ns);
       hand_model->step(next_aim.valid ? next_aim.position : aim, f, period_s);
       record(trace_row);
@@ -414,7 +521,7 @@ RunSummary run_tool(const kd::Participant& participant, const ToolOptions& opt,
       cmd.orientation[2] = s.orientation.y;
       cmd.orientation[3] = s.orientation.z;
       const bool engaged = s.engaged && opt.engaged && t < opt.disengage_after_s;
-      send(engaged);
+      if (send(engaged, at_slot) && hand_model) ++(at_slot ? pls.commands_locked : pls.commands_free);
       sent_any = true;
       std::lock_guard lock(live.mutex);
       live.commanded = s.position;
@@ -425,15 +532,16 @@ RunSummary run_tool(const kd::Participant& participant, const ToolOptions& opt,
       reset_wanted = true;  // the helper thread sees it within 100 ms; the loop never waits
     }
     last_phase = s.phase;
+    if (planned_seq > seq) seq = planned_seq;  // a plan without a command: its seq is not reused
     std::lock_guard lock(live.mutex);
     live.phase = s.phase;
     live.t = t;
   }
-  cc.skipped_deadlines = schedule.skipped();
+  cc.skipped_deadlines = free_skipped + schedule.skipped() + pls.skipped_slots;
 
   // One final disengaged command at the last pose: the server outputs zero force at once,
   // instead of waiting for its watchdog.
-  if (sent_any) send(false);
+  if (sent_any) (void)send(false, false);
   {
     std::lock_guard lock(live.mutex);
     live.engaged = false;
@@ -444,6 +552,7 @@ RunSummary run_tool(const kd::Participant& participant, const ToolOptions& opt,
   stop_threads.store(true);
   status_cv.notify_all();
   receiver.join();
+  if (sim_status_feed.joinable()) sim_status_feed.join();
   if (status.joinable()) status.join();
   reset_cv.notify_all();
   if (resetter.joinable()) resetter.join();
@@ -464,6 +573,23 @@ RunSummary run_tool(const kd::Participant& participant, const ToolOptions& opt,
     h.largest_drop_n = fig.largest_drop_n;
     h.largest_drop_share = fig.largest_drop_share;
     h.largest_drop_t_s = fig.largest_drop_t_s;
+    h.applied = live.applied;
+    h.applied_not_sent = live.applied_not_sent;
+    h.pose_to_force_locked = live.pose_to_force_locked;
+    h.pose_to_force_free = live.pose_to_force_free;
+    if (phase_lock) {
+      const client::PhaseLock::Stats st = phase_lock->stats();
+      pls.on = true;
+      pls.locked_at_end = phase_lock->locked();
+      pls.made = st.made;
+      pls.missed = st.missed;
+      pls.grid_relocks = st.grid_relocks;
+      pls.grid_outliers = st.grid_outliers;
+      pls.lead_us = static_cast<double>(phase_lock->lead_ns()) * 1e-3;
+      pls.lead_min_us = static_cast<double>(st.lead_min_ns) * 1e-3;
+      pls.lead_max_us = static_cast<double>(st.lead_max_ns) * 1e-3;
+      pls.period_ns = st.period_ns;
+    }
   }
   // The files: an error is reported in the summary's place, never lost silently.
   auto try_write = [&](const std::string& path, std::string& field, auto&& write) {

@@ -29,6 +29,11 @@ struct ToolOptions {
   /// The closed-loop hand model (docs/haptics.md): the motion is the hand's aim, the pose sent is
   /// the simulated handle's, and the rendered force acts on it. nullopt: the pose is the motion.
   std::optional<hand::HandParams> hand;
+  /// --hand: lock the device cycle to the server's ticks (kudaku_client/phase_lock.hpp): each
+  /// command is sent an adaptive lead before the tick that takes it, learnt from SimStatus and
+  /// the feedback. Until it locks (about 0.1 s), and if the server publishes no SimStatus, the
+  /// cycle runs on the free clock. false: always the free clock at --rate.
+  bool phase_lock = true;
   std::string trace_csv;                 // write the per-tick trace as CSV here ("" none)
   std::string trace_plot;                // PNG over time ("" none)
   std::string force_depth_plot;          // PNG of |F| against depth, first contact episode
