@@ -165,6 +165,15 @@ TEST(ToolEndToEnd, HandModelIsHeldBackByTheRenderedForce) {
 
   ASSERT_TRUE(s.hand.on);
   EXPECT_EQ(s.hand.grip, "stiff");
+  // The fake server publishes no SimStatus: the phase lock (on by default) never locks, and the
+  // device cycle stays on the free clock; every command applied is one the tool sent.
+  EXPECT_TRUE(s.hand.lock.on);
+  EXPECT_EQ(s.hand.lock.commands_locked, 0u);
+  EXPECT_EQ(s.hand.lock.locked_after_s, -1.0);
+  EXPECT_EQ(s.hand.lock.commands_free + 1, s.commands.sent);
+  EXPECT_GT(s.hand.applied, 0u);
+  EXPECT_EQ(s.hand.applied_not_sent, 0u);
+  EXPECT_EQ(s.hand.pose_to_force_free.count(), s.hand.applied);
   EXPECT_EQ(s.hand.csv, csv);
   // One row per tick: the engaged commands and the last tick, whose pose the final disengaged
   // command carries.
