@@ -182,27 +182,35 @@ TEST(ToolEndToEnd, HandModelIsHeldBackByTheRenderedForce) {
   EXPECT_LT(s.hand.peak_force_n, 3.0);
   EXPECT_TRUE(std::isfinite(s.hand.energy_delivered_j));
   // Over the dwell (the aim at -4 mm for 0.5 s) the wall holds the handle above the aim: about
-  // 1.5 mm at equilibrium (800 N/m grip against the 500 N/m wall); at least 0.5 mm on average
-  // even when a loaded machine delays some feedback past the driver's 5 ms hold.
+  // 1.5 mm at equilibrium (800 N/m grip against the 500 N/m wall). How much of the wall's force
+  // the driver renders depends on how timely the feedback is (a loaded machine delays some past
+  // the driver's 5 ms hold), so the check is the balance, not a height: at rest the grip's spring
+  // carries the rendered force, mean(z - ref_z) = mean(F_z) / 800 N/m (the grip's damping and the
+  // handle's inertia add some 0.02 mm over the 0.5 s), and the force is there.
   std::ifstream in(csv);
   std::string line;
   std::getline(in, line);  // header
   std::size_t lines = 1, dwell = 0;
-  double above = 0;
+  double above = 0, fz = 0;
   while (std::getline(in, line)) {
     ++lines;
     std::vector<double> v;
     std::stringstream ss(line);
     for (std::string cell; std::getline(ss, cell, ',');) v.push_back(std::stod(cell));
-    ASSERT_GE(v.size(), 7u);
+    ASSERT_GE(v.size(), 13u);
     if (std::abs(v[3] + 0.004) < 1e-9) {  // ref_z at the bottom
       above += v[6] - v[3];              // z - ref_z
+      fz += v[12];                       // the rendered F_z
       ++dwell;
     }
   }
   EXPECT_EQ(lines, s.hand.trace_rows + 1);  // the header
   ASSERT_GT(dwell, 100u);
-  EXPECT_GT(above / static_cast<double>(dwell), 0.0005);
+  above /= static_cast<double>(dwell);
+  fz /= static_cast<double>(dwell);
+  EXPECT_GT(fz, 0.2);
+  EXPECT_GT(above, 0.0);
+  EXPECT_NEAR(above, fz / 800.0, 0.2e-3) << "mean F_z " << fz << " N";
   std::remove(csv.c_str());
 }
 
