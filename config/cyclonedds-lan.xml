@@ -31,6 +31,10 @@
       <ParticipantIndex>auto</ParticipantIndex>
       <MaxAutoParticipantIndex>100</MaxAutoParticipantIndex>
     </Discovery>
+    <Internal>
+      <!-- up to 8 MiB, capped by net.core.rmem_max (docs/deploy.md, the real-time checklist) -->
+      <SocketReceiveBufferSize max="8MiB"/>
+    </Internal>
     <Tracing>
       <Verbosity>warning</Verbosity>
       <OutputFile>stderr</OutputFile>

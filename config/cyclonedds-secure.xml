@@ -54,6 +54,10 @@
         <Permissions>file:${KUDAKU_SECURITY_DIR}/permissions_${KUDAKU_IDENTITY}.p7s</Permissions>
       </AccessControl>
     </Security>
+    <Internal>
+      <!-- up to 8 MiB, capped by net.core.rmem_max (docs/deploy.md, the real-time checklist) -->
+      <SocketReceiveBufferSize max="8MiB"/>
+    </Internal>
     <Tracing>
       <Verbosity>warning</Verbosity>
       <OutputFile>stderr</OutputFile>
