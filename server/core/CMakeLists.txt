@@ -3,6 +3,7 @@
 add_library(kudaku_core STATIC
   classify.cpp
   contact_broad.cpp
+  contact_kernel.cpp
   contact_narrow.cpp
   contact_resolve.cpp
   drives.cpp

@@ -12,18 +12,21 @@
 // candidates' cells (grid_box: at most grid_capacity cells, the cells beyond clamped onto the
 // box's edge), filled by a counting sort with z fastest; each candidate looks at the masses after
 // it in its own cell and at every mass of the 13 cells of one half of its 26 neighbours (so each
-// pair of cells is looked at once): four contiguous runs of the sorted candidates, their distances
-// tested two at a time without a branch. In parallel over ranges of the sorted candidates, each
-// range writing to its own part of the list, joined in order.
+// pair of cells is looked at once): five contiguous runs of the sorted candidates, searched by
+// core/contact_kernel.cpp (with AVX2: four at a time in a copy of the sorted x in which the
+// candidate's joined neighbours are hidden, so no mark is read per hit; without: two at a time,
+// then the hits not joined kept). Neither path has a branch that depends on the data for the
+// marks, the tests or the hits (a mispredicted branch costs as much as a few dozen instructions,
+// and a build has little else to hide it behind), and both give the same list. In parallel over
+// ranges of the sorted candidates, each range writing to its own part of the list, joined in
+// order.
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstring>
 #include <limits>
-#if defined(__SSE2__)
-#include <emmintrin.h>
-#endif
 
+#include "core/contact_kernel.hpp"
 #include "core/phases.hpp"
 
 namespace kudaku::core {
@@ -197,37 +200,6 @@ inline std::uint32_t grid_cell(const Scratch& w, std::uint64_t key) {
   return static_cast<std::uint32_t>((c[0] * w.grid_dim[1] + c[1]) * w.grid_dim[2] + c[2]);
 }
 
-// The entries k of [k0, k1) of the sorted candidates within squared distance r2 of (px, py, pz),
-// ascending into hits; returns their count. Every entry's distance is computed without a branch
-// (the hits are few).
-inline Index within_reach(const double* __restrict X, const double* __restrict Y,
-                          const double* __restrict Z, Index k0, Index k1, double px, double py,
-                          double pz, double r2, Index* __restrict hits) {
-  Index nh = 0;
-  Index k = k0;
-#if defined(__SSE2__)
-  // Two entries at a time (SSE2, every x86-64): the same operations per lane as the scalar tail.
-  const __m128d PX = _mm_set1_pd(px), PY = _mm_set1_pd(py), PZ = _mm_set1_pd(pz), R2 = _mm_set1_pd(r2);
-  for (; k + 2 <= k1; k += 2) {
-    const __m128d dx = _mm_sub_pd(_mm_loadu_pd(X + k), PX);
-    const __m128d dy = _mm_sub_pd(_mm_loadu_pd(Y + k), PY);
-    const __m128d dz = _mm_sub_pd(_mm_loadu_pd(Z + k), PZ);
-    const __m128d d2 = _mm_add_pd(_mm_add_pd(_mm_mul_pd(dx, dx), _mm_mul_pd(dy, dy)), _mm_mul_pd(dz, dz));
-    const int m = _mm_movemask_pd(_mm_cmple_pd(d2, R2));
-    hits[nh] = k;
-    nh += static_cast<Index>(m & 1);
-    hits[nh] = k + 1;
-    nh += static_cast<Index>(m >> 1);
-  }
-#endif
-  for (; k < k1; ++k) {
-    const double dx = X[k] - px, dy = Y[k] - py, dz = Z[k] - pz;
-    hits[nh] = k;
-    nh += ((dx * dx + dy * dy) + dz * dz <= r2) ? 1 : 0;
-  }
-  return nh;
-}
-
 }  // namespace
 
 void merge_displacements(Scratch& w) {
@@ -289,18 +261,20 @@ void contact_list_refresh(StepContext& c) {
   w.list_inv_cell = inv_cell;
   // Candidates in mass order, with their cell key and its bucket.
   Index nc = 0;
-  for (Index i = 0; i < n; ++i) {
+  for (Index i = 0; i < n; ++i) {  // without a branch: surface and interior masses alternate
     const std::uint8_t k = w.mass_spring_count[i];
-    if (k == 0 || k >= 12) continue;
-    const std::uint64_t key = cell_key(x[i].x(), x[i].y(), x[i].z(), inv_cell);
     w.cand_mass[nc] = i;
+    nc += (k != 0 && k < 12) ? 1 : 0;
+  }
+  for (Index q = 0; q < nc; ++q) {
+    const Index i = w.cand_mass[q];
+    const std::uint64_t key = cell_key(x[i].x(), x[i].y(), x[i].z(), inv_cell);
     w.in_list[i] = 1;
-    w.cand_key[nc] = key;
+    w.cand_key[q] = key;
     const Index b = block_id(w, block_of_key(key), true);
     w.mass_block[i] = b;
     double* bb = w.block_bounds.data() + 8 * static_cast<std::size_t>(b);
     for (int j = 0; j < 3; ++j) bb[j] = bb[4 + j] = 0.0;  // no displacement yet
-    ++nc;
   }
   w.cand_count = nc;
   c.profile.contact_candidates = nc;
@@ -339,6 +313,7 @@ void contact_list_refresh(StepContext& c) {
     const Index e = gs[w.cand_cell[k] + 1]++;
     const Index i = w.cand_mass[k];
     w.sorted_mass[e] = i;
+    w.sorted_of[i] = e;
     w.sorted_cell[e] = w.cand_cell[k];
     w.sorted_pos[e] = x[i];
     w.sorted_x[e] = x[i].x();
@@ -356,6 +331,7 @@ void contact_list_refresh(StepContext& c) {
   const std::array<std::int64_t, 4> run_base{Dz, Dyz - Dz, Dyz, Dyz + Dz};
   const double reach2 = std::max(r_mass2, r_tool2);
   for (Scratch::RangeCount& rc : w.range_count) rc = Scratch::RangeCount{};
+  const bool avx2 = w.use_avx2;
   auto build = [&]<bool kTools>(Index b, Index e, int t) {
     std::uint32_t* __restrict stamp = w.stamp[static_cast<std::size_t>(t)].data();
     std::uint32_t& epoch = w.stamp_epoch[static_cast<std::size_t>(t)];
@@ -363,7 +339,6 @@ void contact_list_refresh(StepContext& c) {
     IndexPair* __restrict tool_out = kTools ? w.tool_list_pairs.data() + cap * static_cast<std::size_t>(t) : nullptr;
     const std::uint32_t* __restrict scell = w.sorted_cell.data();
     const Index* __restrict smass = w.sorted_mass.data();
-    const Vec3* __restrict spos = w.sorted_pos.data();
     const double* __restrict sx = w.sorted_x.data();
     const double* __restrict sy = w.sorted_y.data();
     const double* __restrict sz = w.sorted_z.data();
@@ -374,55 +349,86 @@ void contact_list_refresh(StepContext& c) {
     const Index* __restrict adj_mass = m.adj_mass.data();
     std::size_t np = 0, nt = 0;
     Index overflow = 0;
+    // The thread's copy of the sorted x, in which each candidate hides its joined neighbours.
+    double* __restrict hidden_x = w.hidden_x[static_cast<std::size_t>(t)].data();
+    const Index* __restrict sorted_of = w.sorted_of.data();
+    const std::uint8_t* __restrict in_build = w.in_list.data();
+    const Index spare = nc + 4;  // a slot past the sorted candidates and their SIMD padding
+    constexpr double kFar = std::numeric_limits<double>::max();
+    constexpr Index kMaxHidden = 32;  // more springs at a mass (none on a lattice): the scalar path
+    if (!kTools && avx2) std::memcpy(hidden_x, sx, (static_cast<std::size_t>(nc) + 5) * sizeof(double));
     for (Index se = b; se < e; ++se) {
       const Index i = smass[se];
-      const Vec3 pi = spos[se];
       const std::int64_t gc = scell[se];
-      // Mark i's connected neighbours (a mark unique to this candidate, so no clearing).
+      const double px = sx[se], py = sy[se], pz = sz[se];
+      ContactRuns runs;
+      runs.begin[0] = se + 1;  // the rest of its cell, and the cell above it
+      runs.end[0] = gs[gc + 2];
+      for (int r = 0; r < 4; ++r) {
+        runs.begin[r + 1] = gs[gc + run_base[static_cast<std::size_t>(r)] - 1];
+        runs.end[r + 1] = gs[gc + run_base[static_cast<std::size_t>(r)] + 2];
+      }
+      const Index qb = adj_off[i], qe = adj_off[i + 1];
+      if (!kTools && avx2 && qe - qb <= kMaxHidden) {
+        // Hide i's neighbours joined by a connected spring that are candidates (at their sorted
+        // place; the others at the spare slot), test, and put them back. No branch on the data.
+        Index hidden[kMaxHidden];
+        for (Index q = qb; q < qe; ++q) {
+          const Index j = adj_mass[q];
+          const Index on = conn[adj_spring[q]] & in_build[j];
+          const Index k = spare + (sorted_of[j] - spare) * on;
+          hidden[q - qb] = k;
+          hidden_x[k] = kFar;
+        }
+        const std::size_t np1 = contact_pairs_avx2(hidden_x, sy, sz, smass, runs, i, px, py, pz, reach2, out, np, cap);
+        for (Index q = 0; q < qe - qb; ++q) hidden_x[hidden[q]] = sx[hidden[q]];
+        if (np1 <= cap) {
+          np = np1;
+          continue;
+        }
+        // The list is full: this candidate's pairs once more by the scalar path, which counts
+        // the ones dropped (np1 > cap: nothing was written past cap).
+      }
+      // Mark i's connected neighbours (a mark unique to this candidate, so no clearing; the mark of
+      // a broken spring goes to the spare slot n, which is no mass: no branch on the data).
       if (++epoch == 0) {
-        std::fill(stamp, stamp + n, 0u);
+        std::fill(stamp, stamp + n + 1, 0u);
         epoch = 1;
       }
       for (Index q = adj_off[i], qe = adj_off[i + 1]; q < qe; ++q) {
-        if (conn[adj_spring[q]]) stamp[adj_mass[q]] = epoch;
+        const Index on = conn[adj_spring[q]];
+        stamp[n + (adj_mass[q] - n) * on] = epoch;
       }
+      const Index nh = contact_hits_sse2(sx, sy, sz, runs, px, py, pz, reach2, hits);
       const bool tool_i = kTools && m.is_tool_mass(i);
-      const double px = pi.x(), py = pi.y(), pz = pi.z();
-      auto run = [&](Index k0, Index k1) {
-        if (k0 >= k1) return;
-        const Index nh = within_reach(sx, sy, sz, k0, k1, px, py, pz, reach2, hits);
-        for (Index q = 0; q < nh; ++q) {
-          const Index k = hits[q];
-          const Index j = smass[k];
-          if (stamp[j] == epoch) continue;  // joined by a connected spring
-          if (kTools) {
-            const bool tool = tool_i || m.is_tool_mass(j);
-            if (!tool) {
-              const double dx = sx[k] - pi.x(), dy = sy[k] - pi.y(), dz = sz[k] - pi.z();
-              if ((dx * dx + dy * dy) + dz * dz > r_mass2) continue;
-            } else if (reach2 > r_tool2) {
-              const double dx = sx[k] - pi.x(), dy = sy[k] - pi.y(), dz = sz[k] - pi.z();
-              if ((dx * dx + dy * dy) + dz * dz > r_tool2) continue;
-            }
-            const IndexPair pr{std::min(i, j), std::max(i, j)};
-            if (tool) {
-              if (nt < cap) {
-                tool_out[nt++] = pr;
-              } else {
-                ++overflow;
-              }
-              continue;
-            }
+      for (Index q = 0; q < nh; ++q) {
+        const Index k = hits[q];
+        const Index j = smass[k];
+        if (stamp[j] == epoch) continue;  // joined by a connected spring
+        if (kTools) {
+          const bool tool = tool_i || m.is_tool_mass(j);
+          const double dx = sx[k] - px, dy = sy[k] - py, dz = sz[k] - pz;
+          const double d2 = (dx * dx + dy * dy) + dz * dz;
+          if (!tool) {
+            if (d2 > r_mass2) continue;
+          } else if (reach2 > r_tool2) {
+            if (d2 > r_tool2) continue;
           }
-          if (np < cap) {
-            out[np++] = {std::min(i, j), std::max(i, j)};
-          } else {
-            ++overflow;
+          if (tool) {
+            if (nt < cap) {
+              tool_out[nt++] = {std::min(i, j), std::max(i, j)};
+            } else {
+              ++overflow;
+            }
+            continue;
           }
         }
-      };
-      run(se + 1, gs[gc + 2]);  // the rest of its cell, and the cell above it
-      for (const std::int64_t d : run_base) run(gs[gc + d - 1], gs[gc + d + 2]);
+        if (np < cap) {
+          out[np++] = ordered_pair(i, j);
+        } else {
+          ++overflow;
+        }
+      }
     }
     Scratch::RangeCount& rc = w.range_count[static_cast<std::size_t>(t)];
     rc.begin = b;

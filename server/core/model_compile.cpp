@@ -344,12 +344,16 @@ void allocate_scratch(const Model& model, int threads, Index chunk_masses, Scrat
   w.late_key.assign(n, 0);
   w.in_list.assign(n, 0);
   w.cand_cell.assign(n, 0);
-  w.sorted_mass.assign(n, 0);
+  // The sorted masses and positions have room for a SIMD test's 3 lanes past the last (and x for
+  // a spare slot).
+  w.sorted_mass.assign(n + 4, 0);
   w.sorted_cell.assign(n, 0);
   w.sorted_pos.assign(n, Vec3::Zero());
-  w.sorted_x.assign(n, 0.0);
+  w.sorted_x.assign(n + 5, 0.0);
+  w.sorted_of.assign(n, 0);
+  w.hidden_x.assign(static_cast<std::size_t>(threads), std::vector<double>(n + 5, 0.0));
   w.sorted_y = w.sorted_z = w.sorted_x;
-  w.hits.assign(static_cast<std::size_t>(threads), std::vector<Index>(n, 0));
+  w.hits.assign(static_cast<std::size_t>(threads), std::vector<Index>(n + 4, 0));
   // The dense grid of the contact list: a compact body's box has about one cell per mass, so 8 n
   // cells (at least 4096) hold it with room for the motion of its pieces.
   w.grid_capacity = std::max<std::size_t>(4096, 8 * static_cast<std::size_t>(n));
@@ -359,7 +363,7 @@ void allocate_scratch(const Model& model, int threads, Index chunk_masses, Scrat
   w.bucket_bits = 0;
   while ((1u << w.bucket_bits) < buckets) ++w.bucket_bits;
   w.late_head.assign(buckets, Scratch::kNoMass);
-  w.stamp.assign(static_cast<std::size_t>(threads), std::vector<std::uint32_t>(n, 0));
+  w.stamp.assign(static_cast<std::size_t>(threads), std::vector<std::uint32_t>(n + 1, 0));
   w.stamp_epoch.assign(static_cast<std::size_t>(threads), 0);
   w.list_pairs.assign(T * capacity, IndexPair{});
   w.tool_list_pairs.assign(model.tools.empty() ? 0 : T * capacity, IndexPair{});

@@ -122,15 +122,19 @@ struct Scratch {
   std::uint32_t grid_dim[3] = {3, 3, 3};
   std::size_t grid_capacity = 0;
   std::vector<Index> grid_start;                    // [grid_capacity + 2]
-  std::vector<Index> sorted_mass;                   // [n]
+  std::vector<Index> sorted_mass;                   // [n + 4] (3 spare: a SIMD test's lanes past the last)
   std::vector<std::uint32_t> sorted_cell;           // [n]
   std::vector<Vec3> sorted_pos;                     // [n]
-  std::vector<double> sorted_x, sorted_y, sorted_z; // [n] the same positions by axis (SIMD tests)
-  std::vector<std::vector<Index>> hits;             // [T][n] one run's candidates within reach
+  std::vector<double> sorted_x, sorted_y, sorted_z; // [n + 5] the same positions by axis (SIMD tests)
+  std::vector<Index> sorted_of;                     // [n] a candidate's place in the sorted order
+  // [T][n + 5] per thread, the sorted x in which the candidate being searched hides its joined
+  // neighbours (AVX2 search; slot nc + 4: a spare for the neighbours that are no candidates).
+  std::vector<std::vector<double>> hidden_x;
+  std::vector<std::vector<Index>> hits;             // [T][n + 4] one candidate's entries within reach
   std::uint32_t bucket_mask = 0;                    // buckets - 1 (a power of two): late candidates, blocks
   int bucket_bits = 0;                              // log2(buckets)
   Index cand_count = 0;
-  std::vector<std::vector<std::uint32_t>> stamp;    // [T][n] neighbour marks of the build
+  std::vector<std::vector<std::uint32_t>> stamp;    // [T][n + 1] neighbour marks of the build (n: spare)
   std::vector<std::uint32_t> stamp_epoch;           // [T] the last mark used
   // The lists: thread t of a build writes from t * list_capacity on; the join appends the threads'
   // pairs in order to the first list_capacity entries (pairs past it are dropped: the same ones

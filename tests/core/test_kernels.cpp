@@ -1,13 +1,16 @@
 // The symplectic kernels: the spring kernel (core/spring_kernel.hpp) and the mass kernel
 // (core/mass_kernel.hpp). Their AVX2 implementations give the same bits as the scalar references
 // for every branch (connected or not, elastic, hardening, breaking, no usable length; held or free,
-// floor, drives, tool forces), and the spring kernel follows core/spring_law.hpp.
+// floor, drives, tool forces), and the spring kernel follows core/spring_law.hpp. The contact list
+// build's search (core/contact_kernel.hpp) gives the same pairs on both of its paths.
 #include "core/spring_kernel.hpp"
 
+#include "core/contact_kernel.hpp"
 #include "core/mass_kernel.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -276,6 +279,119 @@ TEST(MassKernel, Avx2GivesTheBitsOfTheScalarReference) {
   }
   EXPECT_LT(b1[0], b1[4]);  // block 0 holds masses
   for (double q : e1) EXPECT_EQ(q, 0.0);  // tool forces are consumed
+}
+
+}  // namespace
+}  // namespace kudaku::core
+
+namespace kudaku::core {
+namespace {
+
+// The contact list build's search (core/contact_kernel.hpp): the AVX2 path, with the candidate's
+// joined neighbours hidden, gives the same pairs in the same order as the portable path's hits
+// with the joined ones dropped; runs of every length from 0 (a run's last lanes and the padding
+// past the last entry, which lies right at the candidate, are masked), entries at exactly the
+// pair radius, and a list that runs full.
+TEST(ContactKernel, Avx2GivesThePairsOfThePortablePath) {
+  if (!cpu_has_avx2()) GTEST_SKIP() << "this CPU has no AVX2";
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> pos(0.0, 2.5);
+  constexpr Index kEntries = 240, kMasses = 400;
+  const double r2 = 1.0;
+  std::vector<double> X(kEntries + 4), Y(kEntries + 4), Z(kEntries + 4);
+  std::vector<Index> smass(kEntries + 4), place(kMasses, kEntries + 3);
+  std::vector<Index> ids(kMasses);
+  for (Index q = 0; q < kMasses; ++q) ids[q] = q;
+  std::shuffle(ids.begin(), ids.end(), rng);
+  for (Index k = 0; k < kEntries; ++k) {
+    X[k] = pos(rng);
+    Y[k] = pos(rng);
+    Z[k] = pos(rng);
+    smass[k] = ids[k];
+    place[ids[k]] = k;
+  }
+  int checked = 0, full = 0;
+  std::size_t pairs_seen = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const Index se = std::uniform_int_distribution<Index>(0, kEntries - 60)(rng);
+    // The padding past the last entry sits on the candidate: within reach unless masked.
+    for (Index k = kEntries; k < kEntries + 4; ++k) {
+      X[k] = X[se];
+      Y[k] = Y[se];
+      Z[k] = Z[se];
+      smass[k] = ids[kEntries + (k - kEntries)];
+    }
+    // An entry at exactly the pair radius along x (within reach: d2 <= r2).
+    const Index exact = se + 1 + (trial % 5);
+    X[exact] = X[se] + 1.0;
+    Y[exact] = Y[se];
+    Z[exact] = Z[se];
+    ContactRuns runs;
+    Index at = se + 1;
+    for (int r = 0; r < 5; ++r) {
+      runs.begin[r] = at;
+      const Index len = std::uniform_int_distribution<Index>(0, r == 4 ? 20 : 9)(rng);
+      runs.end[r] = std::min<Index>(kEntries, at + len);
+      at = runs.end[r] + std::uniform_int_distribution<Index>(0, 3)(rng);
+      at = std::min<Index>(at, kEntries);
+    }
+    if (trial % 7 == 0) runs.end[4] = kEntries;  // a run up to the last entry
+    const Index i = smass[se];
+    // Joined neighbours: some masses in the runs, some not sorted at all.
+    std::vector<std::uint8_t> joined(kMasses, 0);
+    for (int q = 0; q < 12; ++q) joined[ids[std::uniform_int_distribution<Index>(0, kMasses - 1)(rng)]] = 1;
+    for (int q = 0; q < 6; ++q) joined[smass[se + 1 + static_cast<Index>(q)]] = static_cast<std::uint8_t>(q % 2);
+    // The portable path.
+    std::vector<Index> hits(kEntries + 4);
+    const Index nh = contact_hits_sse2(X.data(), Y.data(), Z.data(), runs, X[se], Y[se], Z[se], r2, hits.data());
+    std::vector<IndexPair> want;
+    for (Index q = 0; q < nh; ++q) {
+      const Index j = smass[hits[q]];
+      if (!joined[j]) want.push_back(ordered_pair(i, j));
+    }
+    // The AVX2 path, joined neighbours hidden.
+    std::vector<double> hidden = X;
+    for (Index j = 0; j < kMasses; ++j) {
+      if (joined[j] && place[j] < kEntries) hidden[place[j]] = std::numeric_limits<double>::max();
+    }
+    std::vector<IndexPair> got(want.size() + 8, IndexPair{kMasses, kMasses});
+    const std::size_t n = contact_pairs_avx2(hidden.data(), Y.data(), Z.data(), smass.data(), runs, i, X[se],
+                                             Y[se], Z[se], r2, got.data(), 3, got.size());
+    ASSERT_EQ(n, want.size() + 3) << "trial " << trial;
+    for (std::size_t q = 0; q < want.size(); ++q) {
+      ASSERT_EQ(got[3 + q].a, want[q].a) << "trial " << trial << ", pair " << q;
+      ASSERT_EQ(got[3 + q].b, want[q].b) << "trial " << trial << ", pair " << q;
+      ASSERT_LT(got[3 + q].a, got[3 + q].b);
+    }
+    // A list with room for all but the last pair: full, and what it holds is the same.
+    if (!want.empty()) {
+      std::vector<IndexPair> part(want.size() - 1 + 4);
+      const std::size_t cap = part.size() - 4;
+      EXPECT_EQ(contact_pairs_avx2(hidden.data(), Y.data(), Z.data(), smass.data(), runs, i, X[se], Y[se], Z[se],
+                                   r2, part.data(), 0, cap),
+                cap + 1);
+      for (std::size_t q = 0; q < cap; ++q) {
+        ASSERT_EQ(part[q].a, want[q].a) << "trial " << trial;
+        ASSERT_EQ(part[q].b, want[q].b) << "trial " << trial;
+      }
+      ++full;
+    }
+    pairs_seen += want.size();
+    ++checked;
+  }
+  EXPECT_EQ(checked, 400);
+  EXPECT_GT(full, 200);
+  EXPECT_GT(pairs_seen, 1000u);
+}
+
+TEST(ContactKernel, OrderedPairIsMinThenMax) {
+  for (Index a : {0u, 1u, 7u, 4000000000u}) {
+    for (Index b : {0u, 2u, 7u, 4000000001u}) {
+      const IndexPair p = ordered_pair(a, b);
+      EXPECT_EQ(p.a, std::min(a, b));
+      EXPECT_EQ(p.b, std::max(a, b));
+    }
+  }
 }
 
 }  // namespace
