@@ -41,12 +41,12 @@ struct StepRecord {
   int cg_iterations = 0;
   double cg_relative_residual = 0;
   core::Index candidates = 0, pairs = 0, contacts = 0, floor_contacts = 0, broken = 0,
-              yielded = 0, overflow = 0;
+              yielded = 0, overflow = 0, builds = 0;
 
   bool same_counters(const StepRecord& o) const {
     return tick == o.tick && cg_iterations == o.cg_iterations && candidates == o.candidates &&
            pairs == o.pairs && contacts == o.contacts && floor_contacts == o.floor_contacts &&
-           broken == o.broken && yielded == o.yielded && overflow == o.overflow;
+           broken == o.broken && yielded == o.yielded && overflow == o.overflow && builds == o.builds;
   }
 };
 
@@ -71,6 +71,7 @@ std::vector<StepRecord> run_once(const core::SceneDesc& scene, std::uint64_t ste
     r.broken = p.springs_broken;
     r.yielded = p.springs_yielded;
     r.overflow = p.contact_overflow;
+    r.builds = p.contact_list_builds;
     out.push_back(r);
   }
   if (!world.all_finite()) std::fprintf(stderr, "kudaku-trace: the state is not finite at the end\n");
@@ -176,14 +177,14 @@ int main(int argc, char** argv) {
     std::fprintf(f, "tick,time_s");
     for (const char* n : kTimeNames) std::fprintf(f, ",%s", n);
     std::fprintf(f, ",cg_iterations,cg_relative_residual,contact_candidates,contact_pairs,contacts,"
-                    "floor_contacts,springs_yielded,springs_broken,contact_overflow\n");
+                    "floor_contacts,springs_yielded,springs_broken,contact_overflow,contact_list_builds\n");
     for (const StepRecord& r : rec) {
       std::fprintf(f, "%llu,%.6f", static_cast<unsigned long long>(r.tick), r.time_s);
       for (double v : r.us) std::fprintf(f, ",%.3f", v);
-      std::fprintf(f, ",%d,%.3e,%u,%u,%u,%u,%u,%u,%u\n", r.cg_iterations, r.cg_relative_residual,
+      std::fprintf(f, ",%d,%.3e,%u,%u,%u,%u,%u,%u,%u,%u\n", r.cg_iterations, r.cg_relative_residual,
                    unsigned(r.candidates), unsigned(r.pairs), unsigned(r.contacts),
                    unsigned(r.floor_contacts), unsigned(r.yielded), unsigned(r.broken),
-                   unsigned(r.overflow));
+                   unsigned(r.overflow), unsigned(r.builds));
     }
     std::fclose(f);
   }
@@ -265,5 +266,18 @@ int main(int argc, char** argv) {
               scene.name.c_str(), unsigned(masses), static_cast<unsigned long long>(steps), runs,
               p50, p99, pmax, mean(forces), mean(solve), mean(contact), mean(rest), mean(cand),
               cand_max, mean(pairs), mean(cg));
+  // The ticks that rebuilt the contact list against the others (the p99 of a scene whose list is
+  // rebuilt in more than 1 % of the ticks is set by those ticks).
+  std::vector<double> with_total, with_contact, without_total, without_contact;
+  for (const StepRecord& r : rec) {
+    (r.builds > 0 ? with_total : without_total).push_back(r.us[0]);
+    (r.builds > 0 ? with_contact : without_contact).push_back(r.us[4]);
+  }
+  auto p = [](const std::vector<double>& v, double q) { return v.empty() ? 0.0 : chart::percentile(v, q); };
+  std::printf("\n| ticks | count | step p50 / p99 [us] | contact phase p50 [us] |\n|---|---|---|---|\n");
+  std::printf("| that rebuilt the contact list | %zu | %.0f / %.0f | %.0f |\n", with_total.size(),
+              p(with_total, 50), p(with_total, 99), p(with_contact, 50));
+  std::printf("| the others | %zu | %.0f / %.0f | %.0f |\n", without_total.size(), p(without_total, 50),
+              p(without_total, 99), p(without_contact, 50));
   return 0;
 }
