@@ -40,9 +40,13 @@ namespace {
 constexpr std::int64_t kBias = std::int64_t{1} << 20;
 inline std::uint64_t cell_key(double x, double y, double z, double inv_cell) {
   auto axis = [inv_cell](double v) {
-    const double c = std::floor(v * inv_cell);
+    // floor(v / cell), clamped: the clamp first (so that the conversion is defined), then the
+    // truncation toward zero corrected for negative fractions (the same as std::floor there,
+    // without its call or branches).
     const double lim = static_cast<double>(kBias - 2);
-    return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::clamp(c, -lim, lim)) + kBias);
+    const double t = std::clamp(v * inv_cell, -lim, lim);
+    const auto c = static_cast<std::int64_t>(t);
+    return static_cast<std::uint64_t>(c - (t < static_cast<double>(c) ? 1 : 0) + kBias);
   };
   return (axis(x) << 42) | (axis(y) << 21) | axis(z);
 }
@@ -308,7 +312,14 @@ void contact_list_refresh(StepContext& c) {
     w.cand_cell[k] = gc;
     ++gs[gc + 2];
   }
-  for (std::size_t k = 2; k < cells + 2; ++k) gs[k] += gs[k - 1];
+  {
+    // The running sum in a register: each entry's add no longer waits for the store before it.
+    Index sum = gs[1];
+    for (std::size_t k = 2; k < cells + 2; ++k) {
+      sum += gs[k];
+      gs[k] = sum;
+    }
+  }
   for (Index k = 0; k < nc; ++k) {
     const Index e = gs[w.cand_cell[k] + 1]++;
     const Index i = w.cand_mass[k];
