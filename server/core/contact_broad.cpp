@@ -13,13 +13,13 @@
 // box's edge), filled by a counting sort with z fastest; each candidate looks at the masses after
 // it in its own cell and at every mass of the 13 cells of one half of its 26 neighbours (so each
 // pair of cells is looked at once): five contiguous runs of the sorted candidates, searched by
-// core/contact_kernel.cpp (with AVX2: four at a time in a copy of the sorted x in which the
-// candidate's joined neighbours are hidden, so no mark is read per hit; without: two at a time,
-// then the hits not joined kept). Neither path has a branch that depends on the data for the
-// marks, the tests or the hits (a mispredicted branch costs as much as a few dozen instructions,
-// and a build has little else to hide it behind), and both give the same list. In parallel over
-// ranges of the sorted candidates, each range writing to its own part of the list, joined in
-// order.
+// core/contact_kernel.cpp. With AVX2: four at a time in a copy of the sorted x in which the
+// candidate's joined neighbours are hidden, so no mark is read per hit and no branch depends on
+// the data but the rare one that writes a pair (a mispredicted branch costs as much as a few
+// dozen instructions, and a build has little else to hide it behind). Without AVX2, or with a
+// tool in the scene: two at a time, then the hits whose mark says joined dropped. Both give the
+// same list. In parallel over ranges of the sorted candidates, each range writing to its own part
+// of the list, joined in order.
 #include <algorithm>
 #include <array>
 #include <cmath>
