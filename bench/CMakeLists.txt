@@ -7,6 +7,11 @@ add_subdirectory(bullet)
 add_executable(bench_scaling bench_scaling.cpp)
 target_link_libraries(bench_scaling PRIVATE kudaku_core benchmark::benchmark)
 
+# The cost of one contact list build at fixed states of a scene.
+add_executable(bench_list_build bench_list_build.cpp)
+target_link_libraries(bench_list_build PRIVATE kudaku_core kudaku_config benchmark::benchmark)
+target_compile_definitions(bench_list_build PRIVATE KUDAKU_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 # The cost of a WorldSnapshot: the tick's copy, the snapshot thread's encoding, the size.
 add_executable(bench_snapshot bench_snapshot.cpp)
 target_link_libraries(bench_snapshot PRIVATE kudaku_world_snapshot kudaku_config benchmark::benchmark)
