@@ -53,6 +53,7 @@ kudaku::core::SceneDesc scene_for(const Size& size, Case c) {
   s.name = "scaling";
   // KUDAKU_BENCH_SKIN: the contact list's skin ratio (it changes the cost, never the result).
   if (const char* skin = std::getenv("KUDAKU_BENCH_SKIN")) s.contact.skin_ratio = std::atof(skin);
+  if (const char* bs = std::getenv("KUDAKU_BENCH_BUILD_SUBSTEPS")) s.contact.build_substeps = std::atoi(bs);
   kudaku::core::BodyDesc b;
   b.name = "body";
   b.material.yield_ratio = c == Case::kSmash ? 1.02 : 1.04;

@@ -620,6 +620,7 @@ constexpr IntRange kSubsteps{0, 1000};  // 0: from the stability bound
 constexpr IntRange kMaxSubsteps{1, 1000};
 constexpr Range kSubstepSafety = Range::open_closed(0, 1);
 constexpr Range kSkinRatio = Range::closed(0, 2);
+constexpr IntRange kBuildSubsteps{1, 16};
 constexpr Range kMass = Range::open_closed(0, 1000);
 constexpr Range kK1 = Range::open_closed(0, 1e9);
 constexpr Range kK2 = Range::closed(0, 1e9);  // and at most k1
@@ -900,7 +901,7 @@ core::SceneDesc read_scene(const Field& root) {
   if (const Field f = m.get("contact"); f.present()) {
     const MapFields contact = f.map({"enabled", "distance_ratio", "max_pairs_per_mass",
                                      "tool_distance_ratio", "tool_stiffness", "tool_damping",
-                                     "skin_ratio"});
+                                     "skin_ratio", "build_substeps"});
     contact.read("enabled", scene.contact.enabled);
     contact.read("distance_ratio", scene.contact.distance_ratio, kDistanceRatio);
     contact.read("max_pairs_per_mass", scene.contact.max_pairs_per_mass, kMaxPairs);
@@ -908,6 +909,7 @@ core::SceneDesc read_scene(const Field& root) {
     contact.read("tool_stiffness", scene.contact.tool_stiffness_n_per_m, kToolContactStiffness, "N/m");
     contact.read("tool_damping", scene.contact.tool_damping_ns_per_m, kToolDamping, "N s/m");
     contact.read("skin_ratio", scene.contact.skin_ratio, kSkinRatio);
+    contact.read("build_substeps", scene.contact.build_substeps, kBuildSubsteps);
   }
   if (const Field f = m.get("solver"); f.present()) {
     const MapFields solver = f.map({"integrator", "substeps", "substep_safety", "max_substeps",
@@ -1077,6 +1079,9 @@ std::vector<std::string> scene_paths_help() {
   h.push_back(help_line("contact.skin_ratio",
                         num(kSkinRatio, "", s.contact.skin_ratio) +
                             "; contact list skin / smallest spacing (cost only, never the result)"));
+  h.push_back(help_line("contact.build_substeps",
+                        integer(kBuildSubsteps, s.contact.build_substeps) +
+                            "; substeps a contact list build is spread over (cost only, never the result)"));
   h.push_back(help_line("solver.integrator",
                         "symplectic|implicit, default " + std::string(core::integrator_name(s.solver.integrator))));
   h.push_back(help_line("solver.substeps", integer(kSubsteps, s.solver.substeps) +

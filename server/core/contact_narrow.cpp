@@ -18,7 +18,8 @@ void contact_narrow(StepContext& c) {
   const Model& m = c.model;
   Scratch& w = c.scratch;
   w.pair_count = 0;
-  if (!m.contact_enabled || w.list_count == 0) return;
+  const ContactList& L = w.live();
+  if (!m.contact_enabled || L.list_count == 0) return;
   // A mass passing exactly through a face's centroid is exactly d_c from the face's three masses;
   // a relative tolerance keeps that grazing case a contact despite rounding.
   const double dc = m.contact_distance_m;
@@ -28,7 +29,7 @@ void contact_narrow(StepContext& c) {
   auto filter = [&](Index b, Index e) {
     std::size_t k = b;
     for (Index q = b; q < e; ++q) {
-      const IndexPair& p = w.list_pairs[q];
+      const IndexPair& p = L.list_pairs[q];
       // Debris (no spring left) takes no contact.
       if (springs_at[p.a] == 0 || springs_at[p.b] == 0) continue;
       const double dx = x[p.b].x() - x[p.a].x(), dy = x[p.b].y() - x[p.a].y(), dz = x[p.b].z() - x[p.a].z();
@@ -37,8 +38,8 @@ void contact_narrow(StepContext& c) {
     }
     return k - b;
   };
-  const auto count = static_cast<Index>(w.list_count);
-  if (w.list_count < kParallelPairs || c.parallel.threads() == 1) {
+  const auto count = static_cast<Index>(L.list_count);
+  if (L.list_count < kParallelPairs || c.parallel.threads() == 1) {
     w.pair_count = filter(0, count);
   } else {
     for (Scratch::RangeCount& rc : w.range_count) rc = Scratch::RangeCount{};

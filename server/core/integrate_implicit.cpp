@@ -420,11 +420,11 @@ void integrate_implicit(StepContext& c) {
         if (v.z() < 0.0) v.z() = -v.z();
         ++hits;
       }
-      const Index blk = w.mass_block[i];
+      const Index blk = w.live().mass_block[i];
       if (blk != Scratch::kNoMass) {
         double* bb = w.thread_bounds[static_cast<std::size_t>(t)].data() + 8 * static_cast<std::size_t>(blk);
         for (int j = 0; j < 3; ++j) {
-          const double d = x[j] - w.list_position[i][j];
+          const double d = x[j] - w.live().list_position[i][j];
           bb[j] = std::min(bb[j], d);
           bb[4 + j] = std::max(bb[4 + j], d);
         }

@@ -21,8 +21,8 @@ void integrate_symplectic(StepContext& c, double h) {
   a.adj_spring = m.adj_spring.data();
   a.inv_mass = m.inv_mass.data();
   a.free_dof = w.free_dof.data();
-  a.mass_block = w.mass_block.data();
-  a.list_position = w.list_position.data()->data();
+  a.mass_block = w.live().mass_block.data();
+  a.list_position = w.live().list_position.data()->data();
   a.body_of_mass = m.body_of_mass.data();
   a.body_com_driven = w.any_com_driven ? w.body_com_driven.data() : nullptr;
   a.body_drive_dv = w.body_drive_dv.data()->data();

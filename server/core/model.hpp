@@ -44,6 +44,7 @@ struct Model {
   double tool_contact_k = 0.0;           // [N/m]
   double tool_contact_c = 0.0;           // [N s/m]
   double contact_skin_m = 0.0;           // skin of the contact list
+  int contact_build_substeps = 1;        // substeps a list build is spread over
   int max_pairs_per_mass = 8;
   SolverDesc solver;
   ClassifierDesc classifier;

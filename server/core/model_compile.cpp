@@ -51,6 +51,7 @@ void compile_model(const SceneDesc& scene, Model& model, State& state) {
   model.tool_contact_k = scene.contact.tool_stiffness_n_per_m;
   model.tool_contact_c = scene.contact.tool_damping_ns_per_m;
   model.max_pairs_per_mass = std::max(1, scene.contact.max_pairs_per_mass);
+  model.contact_build_substeps = std::max(1, scene.contact.build_substeps);
   model.solver = scene.solver;
   model.classifier = scene.classifier;
   model.integrator = scene.solver.integrator;
@@ -337,41 +338,52 @@ void allocate_scratch(const Model& model, int threads, Index chunk_masses, Scrat
   const std::size_t capacity = static_cast<std::size_t>(model.max_pairs_per_mass) * n + 16;
   w.list_capacity = capacity;
   const std::size_t T = static_cast<std::size_t>(threads);
-  w.list_position.assign(n, Vec3::Zero());
-  w.cand_mass.assign(n, 0);
-  w.cand_key.assign(n, 0);
-  w.late_next.assign(n, Scratch::kNoMass);
-  w.late_key.assign(n, 0);
-  w.in_list.assign(n, 0);
-  w.cand_cell.assign(n, 0);
-  // The sorted masses and positions have room for a SIMD test's 3 lanes past the last (and x for
-  // a spare slot).
-  w.sorted_mass.assign(n + 4, 0);
-  w.sorted_cell.assign(n, 0);
-  w.sorted_pos.assign(n, Vec3::Zero());
-  w.sorted_x.assign(n + 5, 0.0);
-  w.sorted_of.assign(n, 0);
-  w.hidden_x.assign(static_cast<std::size_t>(threads), std::vector<double>(n + 5, 0.0));
-  w.sorted_y = w.sorted_z = w.sorted_x;
-  w.hits.assign(static_cast<std::size_t>(threads), std::vector<Index>(n + 4, 0));
-  // The dense grid of the contact list: a compact body's box has about one cell per mass, so 8 n
-  // cells (at least 4096) hold it with room for the motion of its pieces.
-  w.grid_capacity = std::max<std::size_t>(4096, 8 * static_cast<std::size_t>(n));
-  w.grid_start.assign(w.grid_capacity + 2, 0);
   const std::uint32_t buckets = next_pow2(std::max<std::uint32_t>(64, 2 * n));
   w.bucket_mask = buckets - 1;
   w.bucket_bits = 0;
   while ((1u << w.bucket_bits) < buckets) ++w.bucket_bits;
-  w.late_head.assign(buckets, Scratch::kNoMass);
+  w.block_map_mask = buckets - 1;
+  // The dense grid of the contact list: a compact body's box has about one cell per mass, so 8 n
+  // cells (at least 4096) hold it with room for the motion of its pieces.
+  w.grid_capacity = std::max<std::size_t>(4096, 8 * static_cast<std::size_t>(n));
+  for (ContactList& L : w.lists) {
+    L.list_position.assign(n, Vec3::Zero());
+    L.late_next.assign(n, Scratch::kNoMass);
+    L.late_key.assign(n, 0);
+    L.in_list.assign(n, 0);
+    // The sorted masses and positions have room for a SIMD test's 3 lanes past the last (and x
+    // for a spare slot).
+    L.sorted_mass.assign(n + 4, 0);
+    L.sorted_cell.assign(n, 0);
+    L.sorted_pos.assign(n, Vec3::Zero());
+    L.sorted_x.assign(n + 5, 0.0);
+    L.sorted_y = L.sorted_z = L.sorted_x;
+    L.sorted_of.assign(n, 0);
+    L.grid_start.assign(w.grid_capacity + 2, 0);
+    L.late_head.assign(buckets, Scratch::kNoMass);
+    L.list_pairs.assign(T * capacity, IndexPair{});
+    L.tool_list_pairs.assign(model.tools.empty() ? 0 : T * capacity, IndexPair{});
+    L.mass_block.assign(n, Scratch::kNoMass);
+    L.block_key.assign(n, 0);
+    L.block_bounds.assign(8 * static_cast<std::size_t>(n), 0.0);
+    L.block_map_id.assign(buckets, Scratch::kNoMass);
+    L.block_map_key.assign(buckets, 0);
+    L.block_nbr_offset.assign(n + 1, 0);
+    L.block_nbr.assign(13 * static_cast<std::size_t>(n), 0);
+    L.conn.assign(ns, 0);
+    L.pending_breaks.assign(ns, 0);
+  }
+  w.live_list = 0;
+  w.building = false;
+  w.cand_mass.assign(n, 0);
+  w.cand_key.assign(n, 0);
+  w.cand_cell.assign(n, 0);
+  w.hidden_x.assign(static_cast<std::size_t>(threads), std::vector<double>(n + 5, 0.0));
+  w.hits.assign(static_cast<std::size_t>(threads), std::vector<Index>(n + 4, 0));
   w.stamp.assign(static_cast<std::size_t>(threads), std::vector<std::uint32_t>(n + 1, 0));
   w.stamp_epoch.assign(static_cast<std::size_t>(threads), 0);
-  w.list_pairs.assign(T * capacity, IndexPair{});
-  w.tool_list_pairs.assign(model.tools.empty() ? 0 : T * capacity, IndexPair{});
   w.pairs.assign(capacity, ContactPair{});
   w.in_contact.assign(n, 0);
-  w.mass_block.assign(n, Scratch::kNoMass);
-  w.block_key.assign(n, 0);
-  w.block_bounds.assign(8 * static_cast<std::size_t>(n), 0.0);
   w.thread_bounds.assign(T, std::vector<double>(8 * static_cast<std::size_t>(n), 0.0));
   for (auto& tb : w.thread_bounds) {
     for (std::size_t k = 0; k < tb.size(); k += 8) {
@@ -381,13 +393,12 @@ void allocate_scratch(const Model& model, int threads, Index chunk_masses, Scrat
       }
     }
   }
-  w.block_map_id.assign(buckets, Scratch::kNoMass);
-  w.block_map_key.assign(buckets, 0);
-  w.block_map_mask = buckets - 1;
-  w.block_nbr_offset.assign(n + 1, 0);
-  w.block_nbr.assign(13 * static_cast<std::size_t>(n), 0);
   const double trigger = 0.45 * model.contact_skin_m;  // under half the skin (docs/model.md)
   w.list_trigger2_m2 = trigger * trigger;
+  // A spread build needs a skin to outlive the list it replaces, and substeps: implicit Euler's
+  // one step a tick moves the masses a whole tick between two looks at the list.
+  w.build_substeps =
+      model.contact_skin_m > 0.0 && model.integrator == Integrator::kSymplectic ? model.contact_build_substeps : 1;
   w.list_dirty = true;
   w.tool_springs.assign(model.tools.empty() ? 0 : capacity, ContactPair{});
   w.tool_spring_block.assign(w.tool_springs.size(), Scratch::Block{});

@@ -68,8 +68,9 @@ void solve_implicit(StepContext& c);
 void integrate_implicit(StepContext& c);
 
 // ---- contact_broad.cpp -----------------------------------------------------------------------
-/// Rebuilds the contact list when it is marked dirty.
-void contact_list_refresh(StepContext& c);
+/// Rebuilds the contact list when it is marked dirty; with advance (once a substep, after the mass
+/// pass) also starts, continues or swaps in a build spread over substeps.
+void contact_list_refresh(StepContext& c, bool advance);
 /// Merges the thread ranges' displacement bounds (scratch.range_count) into the list's and marks
 /// the list dirty when half their diagonal passes the trigger.
 void merge_displacements(Scratch& w);

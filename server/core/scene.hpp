@@ -81,6 +81,12 @@ struct ContactDesc {
   /// moved more than half the skin or a spring broke (docs/model.md, "Contact"). It changes the
   /// cost of a step, never its result.
   double skin_ratio = 0.5;
+  /// The substeps a contact list build is spread over (docs/model.md, "Contact"): with 1 a build
+  /// runs at once when the list must be rebuilt; with S > 1 the next list is built beside the live
+  /// one from a snapshot taken when the live list has used half its trigger, its first substep
+  /// sorting the candidates and the S - 1 after it each searching a share of them. Cost only,
+  /// never the result.
+  int build_substeps = 4;
 };
 
 /// How the world advances by one tick (docs/model.md, "One step").

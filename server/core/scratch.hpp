@@ -27,8 +27,63 @@ struct IndexPair {
   Index a, b;
 };
 
+/// One contact list (contact_broad.cpp): every pair of surface masses not joined by a spring
+/// within its contact distance plus the skin at list_position, and what keeps it complete.
+/// The bounds of the candidates' displacements since the build, per block of 4 x 4 x 4 cells: a
+/// pair's distance changed by at most the diagonal of the bounds of the blocks of its two masses
+/// (a shift they share changes none), so the list is rebuilt when half the diagonal of the union of
+/// two neighbouring blocks' bounds (or one block's) passes the trigger (0.45 skin).
+struct ContactList {
+  std::vector<Index> mass_block;                    // [n] a candidate's block, or kNoMass
+  std::vector<std::uint64_t> block_key;             // [n] per block
+  std::vector<double> block_bounds;                 // [8 n] per block: min x, y, z, -, max x, y, z, -
+  std::vector<Index> block_map_id;                  // [map] open addressing: block id or kNoMass
+  std::vector<std::uint64_t> block_map_key;         // [map]
+  Index block_count = 0, built_blocks = 0;          // blocks; those of the build (the rest: late)
+  std::vector<Index> block_nbr_offset, block_nbr;   // the build's blocks' half-shell neighbours (CSR)
+  std::vector<Vec3> list_position;                  // [n] positions at the build
+  // The dense grid of the build (contact_broad.cpp, grid_box): the box of the candidates' cells
+  // with one cell of padding, at most grid_capacity cells (beyond, cells are clamped to the box),
+  // z fastest; the candidates sorted by cell (mass order in a cell) with their mass, cell and
+  // position; grid_start[c] is where cell c's candidates begin in that order.
+  std::int64_t grid_lo[3] = {0, 0, 0};
+  std::uint32_t grid_dim[3] = {3, 3, 3};
+  std::vector<Index> grid_start;                    // [grid_capacity + 2]
+  std::vector<Index> sorted_mass;                   // [n + 4] (3 spare: a SIMD test's lanes past the last)
+  std::vector<std::uint32_t> sorted_cell;           // [n]
+  std::vector<Vec3> sorted_pos;                     // [n]
+  std::vector<double> sorted_x, sorted_y, sorted_z; // [n + 5] the same positions by axis (SIMD tests)
+  std::vector<Index> sorted_of;                     // [n] a candidate's place in the sorted order
+  Index cand_count = 0;
+  // The pairs: thread t of a search writes from t * list_capacity on (thread 0 after the pairs
+  // already found); each search appends the threads' pairs in order to the first list_capacity
+  // entries (pairs past it are dropped: the same ones whatever the thread count or the slices).
+  std::vector<IndexPair> list_pairs;                // [T * capacity] mass-mass pairs
+  std::vector<IndexPair> tool_list_pairs;           // [T * capacity] pairs with a tool mass, (a, b) order
+  std::size_t list_count = 0, tool_list_count = 0;
+  Index list_overflow = 0;                          // pairs dropped by the build
+  // Masses that became candidates since the build (a break took one of their 12 springs); they
+  // were added to the list by a search at their list positions, and are searched by later ones.
+  std::vector<Index> late_head;                     // [buckets] first late candidate of a bucket
+  std::vector<Index> late_next;                     // [n] the next one in its bucket
+  std::vector<std::uint64_t> late_key;              // [n] its cell key (at its list position)
+  std::vector<std::uint8_t> in_list;                // [n] 1: a candidate of the build, or late
+  Index late_count = 0;
+  double list_r_mass = 0.0, list_r_tool = 0.0;      // pair radii of the build (with skin)
+  double list_inv_cell = 0.0;
+  // A build spread over substeps: the springs connected at its snapshot (its searches read these),
+  // the candidates searched so far, and the springs broken since the snapshot (added to it when it
+  // is done, as contact_list_after_breaks adds them to the live list).
+  std::vector<std::uint8_t> conn;                   // [ns]
+  const std::uint8_t* search_conn = nullptr;        // conn, or the state's while a build runs at once
+  Index searched = 0;
+  std::vector<Index> pending_breaks;                // [ns]
+  std::size_t pending_count = 0;
+};
+
 struct Scratch {
   static constexpr double kInf = std::numeric_limits<double>::infinity();
+  static constexpr Index kNoMass = ~Index{0};
   // ---- Threads and chunks (World constructor) -----------------------------------------------
   int threads = 1;
   Index mass_chunks = 0;            // chunks of chunk_masses masses (the last may be shorter)
@@ -90,70 +145,39 @@ struct Scratch {
   // Mean of the couplings' reactions over the substeps (symplectic), per tool.
   std::vector<Vec3> wrench_force_sum, wrench_torque_sum;
 
-  // ---- Contact list (contact_broad.cpp -> contact_narrow.cpp, tool.cpp) -----------------------
-  // Every pair of surface masses not joined by a spring within its contact distance plus the
-  // skin, built at list_position; rebuilt when list_dirty (a mass moved more than
-  // list_trigger_m from there, a spring broke, or the state was restored).
-  // The bounds of the candidates' displacements since the build, per block of 4 x 4 x 4 cells: a
-  // pair's distance changed by at most the diagonal of the bounds of the blocks of its two masses
-  // (a shift they share changes none), so the list is rebuilt when half the diagonal of the union of
-  // two neighbouring blocks' bounds (or one block's) passes the trigger (0.45 skin).
+  // ---- Contact lists (contact_broad.cpp -> contact_narrow.cpp, tool.cpp) ----------------------
+  // The live list (lists[live_list]) and the one being built beside it; a build either runs at once
+  // when the live list is dirty (a mass moved past the trigger, or the state was restored), or is
+  // spread over build_substeps substeps from a snapshot taken when the live list's displacement
+  // passed half its trigger, and swapped in when it is done (ContactList, above).
   bool list_dirty = true;
-  bool bounds_pending = false;                      // bounds grew since the last check
+  bool bounds_pending = false;                      // the live list's bounds grew since the last check
   double list_trigger2_m2 = 0.0;                    // squared trigger distance
-  std::vector<Index> mass_block;                    // [n] a candidate's block, or kNoMass
-  std::vector<std::uint64_t> block_key;             // [n] per block
-  std::vector<double> block_bounds;                 // [8 n] per block: min x, y, z, -, max x, y, z, -
+  double list_fill2_m2 = 0.0;                       // the live list's largest half diagonal, squared
+  double list_fill_before_m = 0.0;                  // its half diagonal at the substep before
+  double list_rate_m = 0.0;                         // its last growth in a substep
+  int build_substeps = 1;                           // 1: every build at once
+  bool building = false;                            // the other list is being built, spread
+  std::array<ContactList, 2> lists;
+  int live_list = 0;
+  ContactList& live() { return lists[static_cast<std::size_t>(live_list)]; }
+  const ContactList& live() const { return lists[static_cast<std::size_t>(live_list)]; }
+  ContactList& other() { return lists[static_cast<std::size_t>(1 - live_list)]; }
   std::vector<std::vector<double>> thread_bounds;   // [T][8 n] one mass pass's bounds, merged, reset
-  std::vector<Index> block_map_id;                  // [map] open addressing: block id or kNoMass
-  std::vector<std::uint64_t> block_map_key;         // [map]
   std::uint32_t block_map_mask = 0;
-  Index block_count = 0, built_blocks = 0;          // blocks; those of the build (the rest: late)
-  std::vector<Index> block_nbr_offset, block_nbr;   // the build's blocks' half-shell neighbours (CSR)
-  std::vector<Vec3> list_position;                  // [n] positions at the last build
-  std::vector<Index> cand_mass;                     // [n] surface masses of the last build
+  std::vector<Index> cand_mass;                     // [n] surface masses of a build being started
   std::vector<std::uint64_t> cand_key;              // [n] their cells (edge r) as keys
   std::vector<std::uint32_t> cand_cell;             // [n] their cells in the dense grid
-  // The dense grid of the build (contact_broad.cpp, grid_box): the box of the candidates' cells
-  // with one cell of padding, at most grid_capacity cells (beyond, cells are clamped to the box),
-  // z fastest; the candidates sorted by cell (mass order in a cell) with their mass, cell and
-  // position; grid_start[c] is where cell c's candidates begin in that order.
-  std::int64_t grid_lo[3] = {0, 0, 0};
-  std::uint32_t grid_dim[3] = {3, 3, 3};
   std::size_t grid_capacity = 0;
-  std::vector<Index> grid_start;                    // [grid_capacity + 2]
-  std::vector<Index> sorted_mass;                   // [n + 4] (3 spare: a SIMD test's lanes past the last)
-  std::vector<std::uint32_t> sorted_cell;           // [n]
-  std::vector<Vec3> sorted_pos;                     // [n]
-  std::vector<double> sorted_x, sorted_y, sorted_z; // [n + 5] the same positions by axis (SIMD tests)
-  std::vector<Index> sorted_of;                     // [n] a candidate's place in the sorted order
   // [T][n + 5] per thread, the sorted x in which the candidate being searched hides its joined
   // neighbours (AVX2 search; slot nc + 4: a spare for the neighbours that are no candidates).
   std::vector<std::vector<double>> hidden_x;
   std::vector<std::vector<Index>> hits;             // [T][n + 4] one candidate's entries within reach
   std::uint32_t bucket_mask = 0;                    // buckets - 1 (a power of two): late candidates, blocks
   int bucket_bits = 0;                              // log2(buckets)
-  Index cand_count = 0;
-  std::vector<std::vector<std::uint32_t>> stamp;    // [T][n + 1] neighbour marks of the build (n: spare)
+  std::vector<std::vector<std::uint32_t>> stamp;    // [T][n + 1] neighbour marks of a search (n: spare)
   std::vector<std::uint32_t> stamp_epoch;           // [T] the last mark used
-  // The lists: thread t of a build writes from t * list_capacity on; the join appends the threads'
-  // pairs in order to the first list_capacity entries (pairs past it are dropped: the same ones
-  // whatever the thread count).
-  std::vector<IndexPair> list_pairs;                // [T * capacity] mass-mass pairs
-  std::vector<IndexPair> tool_list_pairs;           // [T * capacity] pairs with a tool mass, (a, b) order
-  std::size_t list_count = 0, tool_list_count = 0;
-  std::size_t list_capacity = 0;
-  Index list_overflow = 0;                          // pairs dropped in the last build
-  // Masses that became candidates since the build (a break took one of their 12 springs); they
-  // were added to the list by a search at their list positions, and are searched by later ones.
-  static constexpr Index kNoMass = ~Index{0};
-  std::vector<Index> late_head;                     // [buckets] first late candidate of a bucket
-  std::vector<Index> late_next;                     // [n] the next one in its bucket
-  std::vector<std::uint64_t> late_key;              // [n] its cell key (at its list position)
-  std::vector<std::uint8_t> in_list;                // [n] 1: a candidate of the build, or late
-  Index late_count = 0;
-  double list_r_mass = 0.0, list_r_tool = 0.0;      // pair radii of the last build (with skin)
-  double list_inv_cell = 0.0;
+  std::size_t list_capacity = 0;                    // pairs of a list (and of each thread's region)
 
   // ---- Narrow phase -> resolution (contact_narrow.cpp -> contact_resolve.cpp) -----------------
   std::vector<ContactPair> pairs;                   // [list capacity] closer than d_c, sorted

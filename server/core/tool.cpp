@@ -38,8 +38,9 @@ std::size_t find_tool_springs(StepContext& c) {
   const Vec3* x = c.state.position_m.data();
   const double dc = m.tool_contact_distance_m;
   std::size_t count = 0;
-  for (std::size_t k = 0; k < w.tool_list_count; ++k) {
-    const IndexPair& p = w.tool_list_pairs[k];
+  const ContactList& L = w.live();
+  for (std::size_t k = 0; k < L.tool_list_count; ++k) {
+    const IndexPair& p = L.tool_list_pairs[k];
     if (w.mass_spring_count[p.a] == 0 || w.mass_spring_count[p.b] == 0) continue;  // debris
     const double dx = x[p.b].x() - x[p.a].x(), dy = x[p.b].y() - x[p.a].y(), dz = x[p.b].z() - x[p.a].z();
     const double d2 = (dx * dx + dy * dy) + dz * dz;

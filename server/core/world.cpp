@@ -122,6 +122,7 @@ void World::set_state(const State& s) {
     w.mass_spring_count[i] = c;
   }
   w.list_dirty = true;
+  w.building = false;  // a spread build's snapshot is of the state before
   w.broken_event_count = 0;
   std::fill(w.body_recount.begin(), w.body_recount.end(), 0);
   update_fragments(model_, state_, w);
@@ -151,7 +152,7 @@ void World::step() {
     const double h = model_.dt_s / static_cast<double>(N);
     profile_.substeps = N;
     for (int k = 0; k < N; ++k) {
-      timed(profile_.contact_us, [&] { contact_list_refresh(c); });
+      timed(profile_.contact_us, [&] { contact_list_refresh(c, false); });
       timed(profile_.forces_us, [&] {
         center_of_mass_drives(c, false);
         tool_forces_substep(c, k);
@@ -159,7 +160,7 @@ void World::step() {
       });
       timed(profile_.integrate_us, [&] { integrate_symplectic(c, h); });
       timed(profile_.contact_us, [&] {
-        contact_list_refresh(c);
+        contact_list_refresh(c, true);
         contact_narrow(c);
         contact_resolve(c);
       });
@@ -168,13 +169,13 @@ void World::step() {
     profile_.substeps = 1;
     timed(profile_.forces_us, [&] {
       center_of_mass_drives(c, true);
-      contact_list_refresh(c);
+      contact_list_refresh(c, false);
       assemble_implicit(c);
     });
     timed(profile_.solve_us, [&] { solve_implicit(c); });
     timed(profile_.integrate_us, [&] { integrate_implicit(c); });
     timed(profile_.contact_us, [&] {
-      contact_list_refresh(c);
+      contact_list_refresh(c, true);
       contact_narrow(c);
       contact_resolve(c);
     });
@@ -187,8 +188,9 @@ void World::step() {
     });
   }
   profile_.springs_broken = static_cast<Index>(w.broken_event_count);
-  profile_.contact_list_pairs = static_cast<Index>(w.list_count + w.tool_list_count);
-  profile_.contact_candidates = w.cand_count + w.late_count;
+  const ContactList& live = w.live();
+  profile_.contact_list_pairs = static_cast<Index>(live.list_count + live.tool_list_count);
+  profile_.contact_candidates = live.cand_count + live.late_count;
   tool_end_step(c);
   for (std::size_t k = 0; k < model_.tools.size(); ++k) {
     state_.tool_previous_position_m[k] = state_.tool_target_position_m[k];

@@ -81,6 +81,7 @@ struct StepProfile {
   Index contact_candidates = 0;   ///< surface masses in the contact list (at its build, and since)
   Index contact_list_pairs = 0;   ///< pairs in the contact list (contact distance + skin)
   Index contact_list_builds = 0;  ///< times the contact list was rebuilt in this step
+  Index contact_list_spread = 0;  ///< builds spread over substeps that went live in this step
   Index contact_pairs = 0;        ///< pairs closer than d_c, not joined by a spring
   Index contacts = 0;             ///< pairs resolved (one per mass and substep at most)
   Index contact_overflow = 0;     ///< pairs dropped for lack of capacity

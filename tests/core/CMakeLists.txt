@@ -2,6 +2,7 @@ kudaku_add_test(test_core
   test_lattice.cpp
   test_spring_law.cpp
   test_world.cpp
+  test_contact_list.cpp
   test_classify.cpp
   test_tool.cpp
   test_kernels.cpp
