@@ -1,12 +1,12 @@
 // The contact list (docs/model.md, "Contact"): every pair of surface masses (1 to 11 connected
-// springs) not joined by a connected spring whose distance is within its contact distance plus the
-// skin (d_c, or the tool contact distance when a tool's mass is in the pair). While half the
-// diagonal of the bounds of the candidates' displacements since the build stays under the trigger
-// (0.45 skin), no pair's distance changed by more than 0.9 skin (a shift shared by all masses
-// changes none), so every pair that can be in contact is in the list; a break adds the pairs it
-// makes to the list (contact_list_after_breaks). The narrow phase measures the listed pairs again,
-// so the list never changes a result, only the cost (unless its capacity overflows: counted in
-// StepProfile::contact_overflow).
+// springs) not joined by a connected spring whose distance at the list's positions is within its
+// contact distance plus the skin (d_c, or the tool contact distance when a tool's mass is in the
+// pair). While half the diagonal of the bounds of the candidates' displacements from there stays
+// under the trigger (0.45 skin), no pair's distance differs from its listed one by more than
+// 0.9 skin (a shift shared by all masses changes none), so every pair that can be in contact is in
+// the list; a break adds the pairs it makes to the list (contact_list_after_breaks). The narrow
+// phase measures the listed pairs again, so the list never changes a result, only the cost
+// (unless its capacity overflows: counted in StepProfile::contact_overflow).
 //
 // Build: a dense grid of cells of edge r (the largest pair radius) over the box of the
 // candidates' cells (grid_box: at most grid_capacity cells, the cells beyond clamped onto the
@@ -21,15 +21,17 @@
 // same list. In parallel over ranges of the sorted candidates, each range writing to its own part
 // of the list, joined in order.
 //
-// A build spread over substeps (contact.build_substeps S > 1): when half the diagonal passes half
-// the trigger, the other list takes a snapshot (the positions and the connected springs) and
-// sorts its candidates; each of the next S - 1 substeps searches a share of them against the
-// snapshot; then the springs broken since are added to it as contact_list_after_breaks adds them,
-// its bounds are measured from the positions now, and it replaces the live list unless those
-// already pass the trigger. It is the list one build at the snapshot followed by those breaks
-// would hold (a pair the late breaks unjoined may be listed twice, which changes nothing: the
-// narrow phase finds it once more, resolution skips it). When the live list's trigger fires
-// first, the spread build is finished at once.
+// A build spread over substeps (contact.build_substeps S > 1; contact_list_refresh): in a tick's
+// last substep, when the live list would reach its trigger within S + 2 substeps, the other list
+// takes a snapshot (the positions the masses will have when it goes live, at their velocities now,
+// and the connected springs) and finds its candidates; the next substep sorts them, and each of
+// the S - 2 after it searches a share of them against the snapshot; then the springs broken since
+// are added to it as contact_list_after_breaks adds them, its bounds are measured from the
+// positions now, and it replaces the live list unless those already pass the trigger. It is the
+// list one build at the snapshot followed by those breaks would hold (a pair the late breaks
+// unjoined may be listed twice, which changes nothing: the narrow phase finds it once more,
+// resolution skips it). When the live list's trigger fires first, the spread build is finished at
+// once (or, when its bounds already pass the trigger, a list is built at once).
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -259,8 +261,8 @@ namespace {
 
 // The first part of a build of list L: its positions (where the masses will be lead_s from now at
 // their velocities now; 0: where they are), its candidates in mass order with their cells and
-// blocks, the blocks' neighbours, the dense grid and the candidates sorted by cell. A spread build
-// (snapshot) keeps the connected springs of now for its searches.
+// blocks, and the blocks' neighbours. A spread build (snapshot) keeps the connected springs of now
+// for its searches.
 void build_begin(StepContext& c, ContactList& L, bool snapshot, double lead_s) {
   Scratch& w = c.scratch;
   const Model& m = c.model;
@@ -280,6 +282,7 @@ void build_begin(StepContext& c, ContactList& L, bool snapshot, double lead_s) {
   L.list_overflow = 0;
   L.late_count = 0;
   L.searched = 0;
+  L.sorted = false;
   L.pending_count = 0;
   std::memset(L.in_list.data(), 0, L.in_list.size());
   std::memset(L.late_head.data(), 0xff, L.late_head.size() * sizeof(Index));
@@ -299,6 +302,7 @@ void build_begin(StepContext& c, ContactList& L, bool snapshot, double lead_s) {
   }
   if (!m.contact_enabled || !(reach > 0.0)) {
     L.cand_count = 0;
+    L.sorted = true;
     return;
   }
   const double inv_cell = 1.0 / reach;
@@ -336,6 +340,15 @@ void build_begin(StepContext& c, ContactList& L, bool snapshot, double lead_s) {
     }
     L.block_nbr_offset[L.block_count] = q;
   }
+}
+
+// The second part of a build: the dense grid and the candidates sorted by cell.
+void build_sort(StepContext& c, ContactList& L) {
+  Scratch& w = c.scratch;
+  const Vec3* lp = L.list_position.data();
+  const Index nc = L.cand_count;
+  L.sorted = true;
+  if (nc == 0) return;
 
   // The dense grid: the candidates' cells clamped to a box of at most grid_capacity cells
   // (padded by one empty layer on every side), z fastest. Clamping moves two cells at most one
@@ -566,6 +579,7 @@ bool build_end_spread(StepContext& c, ContactList& N) {
   Scratch& w = c.scratch;
   w.building = false;
   if (fill_now2(c, N) > w.list_trigger2_m2) return false;
+  if (!N.sorted) build_sort(c, N);
   build_search(c, N, N.searched, N.cand_count);
   sort_tool_pairs(N);
   if (!add_breaks(c, N, N.pending_breaks.data(), N.pending_count)) return false;
@@ -584,7 +598,8 @@ bool build_end_spread(StepContext& c, ContactList& N) {
 
 }  // namespace
 
-void contact_list_refresh(StepContext& c, bool advance) {
+void contact_list_refresh(StepContext& c, ListWork work) {
+  const bool advance = work != ListWork::kCheck;
   Scratch& w = c.scratch;
   if (w.bounds_pending && !w.list_dirty) check_trigger(w);
   const double trigger = std::sqrt(w.list_trigger2_m2);
@@ -601,6 +616,7 @@ void contact_list_refresh(StepContext& c, bool advance) {
     if (w.building && build_end_spread(c, w.other())) return;
     ContactList& N = w.other();
     build_begin(c, N, false, 0.0);
+    build_sort(c, N);
     build_search(c, N, 0, N.cand_count);
     sort_tool_pairs(N);
     c.profile.contact_overflow += N.list_overflow;
@@ -612,21 +628,28 @@ void contact_list_refresh(StepContext& c, bool advance) {
   }
   if (!advance || w.build_substeps <= 1) return;
   if (w.building) {
+    // A substep for the sort (with 3 or more substeps), then a share of the search in each.
     ContactList& N = w.other();
-    const auto slices = static_cast<Index>(w.build_substeps - 1);
+    if (!N.sorted) {
+      build_sort(c, N);
+      return;
+    }
+    const auto slices = static_cast<Index>(w.build_substeps == 2 ? 1 : w.build_substeps - 2);
     const Index share = (N.cand_count + slices - 1) / slices;
     build_search(c, N, N.searched, std::min<Index>(N.cand_count, N.searched + share));
     if (N.searched < N.cand_count) return;
     build_end_spread(c, N);  // when it is already past its trigger, the live list stays
-  } else if (c.model.contact_enabled) {
-    // Start when the live list would reach its trigger within the build's substeps and one more,
-    // at the rate its largest half diagonal grew over the last substep.
+  } else if (work == ListWork::kAdvanceOrStart && c.model.contact_enabled) {
+    // Start (in a tick's last substep, so that the first part of the build and the sort fall in
+    // two ticks) when the live list would reach its trigger within the build's substeps and two
+    // more, at the rate its largest half diagonal grew over the last substep.
     const double fill = std::sqrt(w.list_fill2_m2);
     const auto S = static_cast<double>(w.build_substeps);
-    if (fill + w.list_rate_m * (S + 1.0) >= trigger) {
+    if (fill + w.list_rate_m * (S + 2.0) >= trigger) {
       // Its positions are where the masses will be when it goes live, at their velocities now.
       const double h = c.model.dt_s / static_cast<double>(c.model.substeps);
       build_begin(c, w.other(), true, (S - 1.0) * h);
+      if (w.build_substeps == 2) build_sort(c, w.other());
       w.building = true;
     }
   }

@@ -68,9 +68,15 @@ void solve_implicit(StepContext& c);
 void integrate_implicit(StepContext& c);
 
 // ---- contact_broad.cpp -----------------------------------------------------------------------
-/// Rebuilds the contact list when it is marked dirty; with advance (once a substep, after the mass
-/// pass) also starts, continues or swaps in a build spread over substeps.
-void contact_list_refresh(StepContext& c, bool advance);
+/// What contact_list_refresh may do besides a build the live list needs now.
+enum class ListWork : std::uint8_t {
+  kCheck,           ///< nothing more (before the forces of a substep)
+  kAdvance,         ///< continue a spread build, swap it in when done (after a mass pass)
+  kAdvanceOrStart,  ///< the same, or start one (after the mass pass of a tick's last substep)
+};
+/// Rebuilds the contact list when it is marked dirty, and does the spread build's work of this
+/// substep.
+void contact_list_refresh(StepContext& c, ListWork work);
 /// Merges the thread ranges' displacement bounds (scratch.range_count) into the list's and marks
 /// the list dirty when half their diagonal passes the trigger.
 void merge_displacements(Scratch& w);

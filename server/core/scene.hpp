@@ -80,7 +80,7 @@ struct ContactDesc {
   /// candidate pair within its contact distance plus the skin, and is rebuilt only when a mass
   /// moved more than half the skin or a spring broke (docs/model.md, "Contact"). It changes the
   /// cost of a step, never its result.
-  double skin_ratio = 0.5;
+  double skin_ratio = 0.75;
   /// The substeps a contact list build is spread over (docs/model.md, "Contact"): with 1 a build
   /// runs at once when the list must be rebuilt; with S > 1 the next list is built beside the live
   /// one from a snapshot taken when the live list has used half its trigger, its first substep

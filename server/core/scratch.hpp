@@ -29,10 +29,11 @@ struct IndexPair {
 
 /// One contact list (contact_broad.cpp): every pair of surface masses not joined by a spring
 /// within its contact distance plus the skin at list_position, and what keeps it complete.
-/// The bounds of the candidates' displacements since the build, per block of 4 x 4 x 4 cells: a
-/// pair's distance changed by at most the diagonal of the bounds of the blocks of its two masses
-/// (a shift they share changes none), so the list is rebuilt when half the diagonal of the union of
-/// two neighbouring blocks' bounds (or one block's) passes the trigger (0.45 skin).
+/// The bounds of the candidates' displacements from list_position, per block of 4 x 4 x 4 cells
+/// (of the last mass pass and the pushes since): a pair's distance differs from its listed one by
+/// at most the diagonal of the bounds of the blocks of its two masses (a shift they share changes
+/// none), so the list must be rebuilt when half the diagonal of the union of two neighbouring
+/// blocks' bounds (or one block's) passes the trigger (0.45 skin).
 struct ContactList {
   std::vector<Index> mass_block;                    // [n] a candidate's block, or kNoMass
   std::vector<std::uint64_t> block_key;             // [n] per block
@@ -76,6 +77,7 @@ struct ContactList {
   // is done, as contact_list_after_breaks adds them to the live list).
   std::vector<std::uint8_t> conn;                   // [ns]
   const std::uint8_t* search_conn = nullptr;        // conn, or the state's while a build runs at once
+  bool sorted = false;                              // the grid and the sorted candidates are made
   Index searched = 0;
   std::vector<Index> pending_breaks;                // [ns]
   std::size_t pending_count = 0;
@@ -148,8 +150,8 @@ struct Scratch {
   // ---- Contact lists (contact_broad.cpp -> contact_narrow.cpp, tool.cpp) ----------------------
   // The live list (lists[live_list]) and the one being built beside it; a build either runs at once
   // when the live list is dirty (a mass moved past the trigger, or the state was restored), or is
-  // spread over build_substeps substeps from a snapshot taken when the live list's displacement
-  // passed half its trigger, and swapped in when it is done (ContactList, above).
+  // spread over build_substeps substeps from a snapshot taken when the live list would reach its
+  // trigger within build_substeps + 2 substeps, and swapped in when it is done.
   bool list_dirty = true;
   bool bounds_pending = false;                      // the live list's bounds grew since the last check
   double list_trigger2_m2 = 0.0;                    // squared trigger distance

@@ -152,7 +152,7 @@ void World::step() {
     const double h = model_.dt_s / static_cast<double>(N);
     profile_.substeps = N;
     for (int k = 0; k < N; ++k) {
-      timed(profile_.contact_us, [&] { contact_list_refresh(c, false); });
+      timed(profile_.contact_us, [&] { contact_list_refresh(c, ListWork::kCheck); });
       timed(profile_.forces_us, [&] {
         center_of_mass_drives(c, false);
         tool_forces_substep(c, k);
@@ -160,7 +160,7 @@ void World::step() {
       });
       timed(profile_.integrate_us, [&] { integrate_symplectic(c, h); });
       timed(profile_.contact_us, [&] {
-        contact_list_refresh(c, true);
+        contact_list_refresh(c, k + 1 == N ? ListWork::kAdvanceOrStart : ListWork::kAdvance);
         contact_narrow(c);
         contact_resolve(c);
       });
@@ -169,13 +169,13 @@ void World::step() {
     profile_.substeps = 1;
     timed(profile_.forces_us, [&] {
       center_of_mass_drives(c, true);
-      contact_list_refresh(c, false);
+      contact_list_refresh(c, ListWork::kCheck);
       assemble_implicit(c);
     });
     timed(profile_.solve_us, [&] { solve_implicit(c); });
     timed(profile_.integrate_us, [&] { integrate_implicit(c); });
     timed(profile_.contact_us, [&] {
-      contact_list_refresh(c, true);
+      contact_list_refresh(c, ListWork::kAdvanceOrStart);
       contact_narrow(c);
       contact_resolve(c);
     });

@@ -72,7 +72,7 @@ dt: 0.0005
 duration: 1.5
 gravity: [0, 0, -9.81]
 floor: {enabled: false, height: -0.25}
-contact: {enabled: false, distance_ratio: 0.5, max_pairs_per_mass: 12, skin_ratio: 0.3}
+contact: {enabled: false, distance_ratio: 0.5, max_pairs_per_mass: 12, skin_ratio: 0.3, build_substeps: 6}
 solver: {integrator: implicit, substeps: 5, substep_safety: 0.7, max_substeps: 20, max_iterations: 80,
          tolerance: 1.0e-6}
 classifier:
@@ -124,6 +124,7 @@ TEST(ConfigSceneLoader, FullSceneTopLevelValues) {
   EXPECT_EQ(s.contact.distance_ratio, 0.5);
   EXPECT_EQ(s.contact.max_pairs_per_mass, 12);
   EXPECT_EQ(s.contact.skin_ratio, 0.3);
+  EXPECT_EQ(s.contact.build_substeps, 6);
   EXPECT_EQ(s.solver.integrator, core::Integrator::kImplicit);
   EXPECT_EQ(s.solver.substeps, 5);
   EXPECT_EQ(s.solver.substep_safety, 0.7);
@@ -239,6 +240,8 @@ TEST(ConfigSceneLoader, SolverIntegratorAndSubsteps) {
   expect_contains(error_of("solver: {substep_safety: 0}\nbodies: [{name: b, shape: {sphere: {radius: 0.02}}}]\n"), {"solver.substep_safety", "(0, 1]"});
   expect_contains(error_of("solver: {max_substeps: 0}\nbodies: [{name: b, shape: {sphere: {radius: 0.02}}}]\n"), {"solver.max_substeps", "[1, 1000]"});
   expect_contains(error_of("contact: {skin_ratio: 3}\nbodies: [{name: b, shape: {sphere: {radius: 0.02}}}]\n"), {"contact.skin_ratio", "[0, 2]"});
+  expect_contains(error_of("contact: {build_substeps: 0}\nbodies: [{name: b, shape: {sphere: {radius: 0.02}}}]\n"), {"contact.build_substeps", "[1, 16]"});
+  expect_contains(error_of("contact: {build_substeps: 17}\nbodies: [{name: b, shape: {sphere: {radius: 0.02}}}]\n"), {"contact.build_substeps", "[1, 16]"});
   expect_contains(error_of("classifier: {crush_min_shape_change: -0.1}\nbodies: [{name: b, shape: {sphere: {radius: 0.02}}}]\n"),
                   {"classifier.crush_min_shape_change", "[0, 10]"});
 }
@@ -723,6 +726,7 @@ TEST(ConfigSceneHelp, ListsEveryPathWithRangeAndDefault) {
                               "classifier.disunion_max_largest_share",
                               "classifier.crush_min_shape_change", "solver.integrator", "solver.substeps",
                               "solver.substep_safety", "solver.max_substeps", "contact.skin_ratio",
+                              "contact.build_substeps",
                               "bodies.NAME.drive.hold",
                               "classifier.stability_max_yielded", "bodies.NAME.material.k2",
                               "bodies.NAME.position", "bodies.NAME.drive.velocity"}) {
