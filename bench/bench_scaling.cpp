@@ -55,6 +55,8 @@ kudaku::core::SceneDesc scene_for(const Size& size, Case c) {
   if (const char* skin = std::getenv("KUDAKU_BENCH_SKIN")) s.contact.skin_ratio = std::atof(skin);
   // KUDAKU_BENCH_BUILD_SUBSTEPS: the substeps a list build is spread over (cost only, as the skin).
   if (const char* bs = std::getenv("KUDAKU_BENCH_BUILD_SUBSTEPS")) s.contact.build_substeps = std::atoi(bs);
+  // KUDAKU_BENCH_BUILD_SUBSTEPS: the substeps a list build is spread over (cost only, as the skin).
+  if (const char* bs = std::getenv("KUDAKU_BENCH_BUILD_SUBSTEPS")) s.contact.build_substeps = std::atoi(bs);
   if (const char* bs = std::getenv("KUDAKU_BENCH_BUILD_SUBSTEPS")) s.contact.build_substeps = std::atoi(bs);
   kudaku::core::BodyDesc b;
   b.name = "body";

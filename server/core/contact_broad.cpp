@@ -554,8 +554,9 @@ void sort_tool_pairs(ContactList& L) {
 
 bool add_breaks(StepContext& c, ContactList& L, const Index* springs, std::size_t count);
 
-// The largest half diagonal (squared) of list N's bounds of where its masses are now (every block
-// has a mass).
+// The largest half diagonal (squared) of list N's bounds of where its candidates are now (every
+// block has one). Before the breaks since its snapshot are added it has no late candidates, and
+// its candidates are still those of build_begin's cand_mass (no build began since).
 double fill_now2(StepContext& c, ContactList& N) {
   double* B = N.block_bounds.data();
   for (std::size_t k = 0; k < 8 * static_cast<std::size_t>(N.block_count); k += 8) {
@@ -565,9 +566,10 @@ double fill_now2(StepContext& c, ContactList& N) {
     }
   }
   const Vec3* x = c.state.position_m.data();
-  for (Index i = 0; i < c.model.mass_count(); ++i) {
-    const Index b = N.mass_block[i];
-    if (b != Scratch::kNoMass) add_bound(B + 8 * static_cast<std::size_t>(b), x[i] - N.list_position[i]);
+  const Index* cand = c.scratch.cand_mass.data();
+  for (Index q = 0; q < N.cand_count; ++q) {
+    const Index i = cand[q];
+    add_bound(B + 8 * static_cast<std::size_t>(N.mass_block[i]), x[i] - N.list_position[i]);
   }
   return largest_half_diagonal2(c.scratch, N);
 }
