@@ -41,12 +41,13 @@ struct StepRecord {
   int cg_iterations = 0;
   double cg_relative_residual = 0;
   core::Index candidates = 0, pairs = 0, contacts = 0, floor_contacts = 0, broken = 0,
-              yielded = 0, overflow = 0, builds = 0;
+              yielded = 0, overflow = 0, builds = 0, spread = 0;
 
   bool same_counters(const StepRecord& o) const {
     return tick == o.tick && cg_iterations == o.cg_iterations && candidates == o.candidates &&
            pairs == o.pairs && contacts == o.contacts && floor_contacts == o.floor_contacts &&
-           broken == o.broken && yielded == o.yielded && overflow == o.overflow && builds == o.builds;
+           broken == o.broken && yielded == o.yielded && overflow == o.overflow && builds == o.builds &&
+           spread == o.spread;
   }
 };
 
@@ -72,6 +73,7 @@ std::vector<StepRecord> run_once(const core::SceneDesc& scene, std::uint64_t ste
     r.yielded = p.springs_yielded;
     r.overflow = p.contact_overflow;
     r.builds = p.contact_list_builds;
+    r.spread = p.contact_list_spread;
     out.push_back(r);
   }
   if (!world.all_finite()) std::fprintf(stderr, "kudaku-trace: the state is not finite at the end\n");
@@ -177,14 +179,15 @@ int main(int argc, char** argv) {
     std::fprintf(f, "tick,time_s");
     for (const char* n : kTimeNames) std::fprintf(f, ",%s", n);
     std::fprintf(f, ",cg_iterations,cg_relative_residual,contact_candidates,contact_pairs,contacts,"
-                    "floor_contacts,springs_yielded,springs_broken,contact_overflow,contact_list_builds\n");
+                    "floor_contacts,springs_yielded,springs_broken,contact_overflow,contact_list_builds,"
+                    "contact_list_spread\n");
     for (const StepRecord& r : rec) {
       std::fprintf(f, "%llu,%.6f", static_cast<unsigned long long>(r.tick), r.time_s);
       for (double v : r.us) std::fprintf(f, ",%.3f", v);
-      std::fprintf(f, ",%d,%.3e,%u,%u,%u,%u,%u,%u,%u,%u\n", r.cg_iterations, r.cg_relative_residual,
+      std::fprintf(f, ",%d,%.3e,%u,%u,%u,%u,%u,%u,%u,%u,%u\n", r.cg_iterations, r.cg_relative_residual,
                    unsigned(r.candidates), unsigned(r.pairs), unsigned(r.contacts),
                    unsigned(r.floor_contacts), unsigned(r.yielded), unsigned(r.broken),
-                   unsigned(r.overflow), unsigned(r.builds));
+                   unsigned(r.overflow), unsigned(r.builds), unsigned(r.spread));
     }
     std::fclose(f);
   }

@@ -562,7 +562,7 @@ int main(int argc, char** argv) {
   bool non_finite = false;
   double cg_sum = 0;
   int cg_max = 0;
-  std::uint64_t contacts = 0, overflow = 0, list_builds = 0;
+  std::uint64_t contacts = 0, overflow = 0, list_builds = 0, list_spread = 0;
   core::StepProfile phase_sum;
   // --sample-every: the time series.
   const std::uint64_t sample_every =
@@ -608,6 +608,7 @@ int main(int argc, char** argv) {
     phase_sum.fragments_us += p.fragments_us;
     overflow += p.contact_overflow;
     list_builds += p.contact_list_builds;
+    list_spread += p.contact_list_spread;
     if (sample_every && world.state().tick % sample_every == 0) take_sample();
     if (snapshots) take_snapshots();
     if (!world.all_finite()) {
@@ -659,6 +660,7 @@ int main(int argc, char** argv) {
                     {"safety", scene.solver.substep_safety}};
   j["cg_iterations"] = {{"mean", done ? cg_sum / done : 0.0}, {"max", cg_max}};
   j["contact_list_builds"] = list_builds;
+  j["contact_list_spread"] = list_spread;
   j["contacts"] = contacts;
   j["contact_overflow"] = overflow;
   j["state_hash"] = hash;
