@@ -121,7 +121,12 @@ inline double half_diagonal2(const double* a, const double* b) {
 }
 
 // The largest half diagonal (squared) over the list's blocks and their neighbours; it stops at
-// the first one past the trigger (the list must be rebuilt then, whatever the rest).
+// the first one past the trigger (the list must be rebuilt then, whatever the rest). Blocks that
+// were no neighbours at the build (a block or more between them) held masses more than 4 r apart
+// (cells of edge r, blocks of 4 cells): such a pair touches only after its masses moved 3 r apart,
+// so the union of all blocks' bounds must keep half its diagonal under 1.4 r as well. That union
+// is what sees two pieces that each move as one closing on each other from far away (their own
+// bounds do not grow); it is scaled onto the trigger so that one measure says how used a list is.
 double largest_half_diagonal2(Scratch& w, ContactList& L) {
   const double* B = L.block_bounds.data();
   const double trigger2 = w.list_trigger2_m2;
@@ -130,8 +135,17 @@ double largest_half_diagonal2(Scratch& w, ContactList& L) {
     fill2 = std::max(fill2, half_diagonal2(a, b));
     return fill2 > trigger2;
   };
+  double all[8];
+  for (int j = 0; j < 4; ++j) {
+    all[j] = Scratch::kInf;
+    all[4 + j] = -Scratch::kInf;
+  }
   for (Index b = 0; b < L.block_count; ++b) {
     const double* bb = B + 8 * static_cast<std::size_t>(b);
+    for (int j = 0; j < 3; ++j) {
+      all[j] = std::min(all[j], bb[j]);
+      all[4 + j] = std::max(all[4 + j], bb[4 + j]);
+    }
     if (look(bb, bb)) return fill2;
     if (b < L.built_blocks) {
       for (Index q = L.block_nbr_offset[b]; q < L.block_nbr_offset[b + 1]; ++q) {
@@ -150,7 +164,12 @@ double largest_half_diagonal2(Scratch& w, ContactList& L) {
       }
     }
   }
-  return fill2;
+  if (L.block_count == 0) return fill2;
+  const double r = std::max(L.list_r_mass, L.list_r_tool);
+  const double far2 = 1.96 * r * r;  // (1.4 r)^2
+  const double all2 = half_diagonal2(all, all);
+  if (all2 > far2) return std::max(fill2, 4.0 * trigger2 + all2);  // past the trigger, whatever it is
+  return std::max(fill2, trigger2 * all2 / far2);
 }
 
 void check_trigger(Scratch& w) {

@@ -98,5 +98,40 @@ TEST(ContactList, ARestoreDuringASpreadBuildStepsAsAFreshWorld) {
   EXPECT_GT(spread, 0u) << "some of the restores should have been between two spread builds";
 }
 
+
+// Two bodies in free flight, without gravity, closing on each other from far apart: every mass of
+// a body moves alike, so no block's own bounds grow, and at the build their blocks were no
+// neighbours. They must still meet, as with a list rebuilt every substep (skin 0).
+TEST(ContactList, RigidBodiesClosingFromFarApartStillMeet) {
+  SceneDesc s;
+  s.gravity_m_per_s2 = Vec3::Zero();
+  s.floor.enabled = false;
+  for (const double side : {-1.0, 1.0}) {
+    BodyDesc b;
+    b.name = side < 0 ? "left" : "right";
+    b.material.yield_ratio = 1.02;
+    b.material.break_ratio = 1.05;
+    b.shape = Shape::box_by_masses(4, 4, 4);
+    b.position_m = Vec3(side * 0.15, 0.0, 0.0);
+    b.velocity_m_per_s = Vec3(-side * 1.0, 0.0, 0.0);
+    s.bodies.push_back(b);
+  }
+  for (const int substeps : {1, 4}) {
+    s.contact.build_substeps = substeps;
+    s.contact.skin_ratio = 0.75;
+    World w(s);
+    s.contact.skin_ratio = 0.0;
+    World ref(s);
+    Index contacts = 0;
+    for (int k = 0; k < 200; ++k) {
+      w.step();
+      ref.step();
+      ASSERT_TRUE(w.state() == ref.state()) << substeps << " substeps, step " << k;
+      contacts += ref.profile().contacts;
+    }
+    EXPECT_GT(contacts, 10u) << "the bodies should have met";
+  }
+}
+
 }  // namespace
 }  // namespace kudaku::core
