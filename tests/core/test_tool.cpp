@@ -123,5 +123,34 @@ TEST(Tool, TheForceStaysSmoothWhilePressing) {
   }
 }
 
+
+// A tool brought down from 15 cm above the box at 0.1 m/s: the tool moves as one piece, so its
+// blocks' own displacement bounds do not grow, and at the contact list's build its blocks were no
+// neighbours of the box's. It must still meet the box and push back, exactly as with a list
+// rebuilt every substep (skin 0).
+TEST(Tool, ATouchFromFarAboveIsFeltAsWithAListRebuiltEverySubstep) {
+  SceneDesc s = tool_over_box(0.2);
+  World probe(s);
+  const double top = box_top(probe);
+  const double below_origin = 0.2 - probe.body_stats(1).bounds_min_m.z();
+  const double z_touch = top + below_origin;
+  ASSERT_GT(0.2 - z_touch, 0.1) << "the tool should start far above the box";
+  World w(s);
+  s.contact.skin_ratio = 0.0;
+  World ref(s);
+  const Vec3 start = w.state().tool_target_position_m[0];
+  double force_max = 0.0;
+  for (int k = 1; k <= 1700; ++k) {
+    const double z = std::max(z_touch - 0.004, start.z() - 0.1e-3 * k);  // down at 0.1 m/s, hold 4 mm in
+    w.set_tool_target(0, Vec3(start.x(), start.y(), z), Quat::Identity());
+    ref.set_tool_target(0, Vec3(start.x(), start.y(), z), Quat::Identity());
+    w.step();
+    ref.step();
+    ASSERT_TRUE(w.state() == ref.state()) << "step " << k;
+    force_max = std::max(force_max, w.tool_wrench(0).force_n.z());
+  }
+  EXPECT_GT(force_max, 0.05) << "the box should push the tool back";
+}
+
 }  // namespace
 }  // namespace kudaku::core
