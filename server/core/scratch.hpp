@@ -33,7 +33,8 @@ struct IndexPair {
 /// (of the last mass pass and the pushes since): a pair's distance differs from its listed one by
 /// at most the diagonal of the bounds of the blocks of its two masses (a shift they share changes
 /// none), so the list must be rebuilt when half the diagonal of the union of two neighbouring
-/// blocks' bounds (or one block's) passes the trigger (0.45 skin).
+/// blocks' bounds (or one block's) passes the trigger (0.45 skin), or half that of the union of
+/// all blocks' bounds passes 1.4 r (blocks that were no neighbours: contact_broad.cpp).
 struct ContactList {
   std::vector<Index> mass_block;                    // [n] a candidate's block, or kNoMass
   std::vector<std::uint64_t> block_key;             // [n] per block
@@ -42,7 +43,7 @@ struct ContactList {
   std::vector<std::uint64_t> block_map_key;         // [map]
   Index block_count = 0, built_blocks = 0;          // blocks; those of the build (the rest: late)
   std::vector<Index> block_nbr_offset, block_nbr;   // the build's blocks' half-shell neighbours (CSR)
-  std::vector<Vec3> list_position;                  // [n] positions at the build
+  std::vector<Vec3> list_position;                  // [n] its positions (at the build; spread: predicted)
   // The dense grid of the build (contact_broad.cpp, grid_box): the box of the candidates' cells
   // with one cell of padding, at most grid_capacity cells (beyond, cells are clamped to the box),
   // z fastest; the candidates sorted by cell (mass order in a cell) with their mass, cell and
@@ -155,7 +156,8 @@ struct Scratch {
   bool list_dirty = true;
   bool bounds_pending = false;                      // the live list's bounds grew since the last check
   double list_trigger2_m2 = 0.0;                    // squared trigger distance
-  double list_fill2_m2 = 0.0;                       // the live list's largest half diagonal, squared
+  double list_fill2_m2 = 0.0;                       // the live list's largest half diagonal, squared (or
+                                                    // the far bound's, scaled onto the trigger)
   double list_fill_before_m = 0.0;                  // its half diagonal at the substep before
   double list_rate_m = 0.0;                         // its last growth in a substep
   int build_substeps = 1;                           // 1: every build at once
