@@ -223,13 +223,15 @@ TEST(Threads, StepOnTwoThreadsDoesNotAllocate) {
   w.step();  // the workers are running
   g_allocations = 0;
   g_counting = true;
-  Index broken = 0;
+  Index broken = 0, spread = 0;
   for (int k = 0; k < 300; ++k) {
     w.step();
     broken += w.profile().springs_broken;
+    spread += w.profile().contact_list_spread;
   }
   g_counting = false;
   ASSERT_GT(broken, 0u);
+  ASSERT_GT(spread, 0u);  // contact lists built over substeps, searched on both threads
   EXPECT_EQ(g_allocations.load(), 0);
 }
 

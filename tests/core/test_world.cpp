@@ -139,13 +139,16 @@ TEST_P(WorldTest, StepDoesNotAllocate) {
   World w(s);
   g_allocations = 0;
   g_counting = true;
-  Index broken = 0;
+  Index broken = 0, spread = 0;
   for (int k = 0; k < 300; ++k) {
     w.step();
     broken += w.profile().springs_broken;
+    spread += w.profile().contact_list_spread;
   }
   g_counting = false;
   ASSERT_GT(broken, 0u);  // the run exercised breaking and fragment updates
+  // ... and, with symplectic Euler, contact lists built over substeps beside the live one.
+  if (GetParam() == Integrator::kSymplectic) ASSERT_GT(spread, 0u);
   EXPECT_EQ(g_allocations.load(), 0);
 }
 
