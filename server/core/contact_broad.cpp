@@ -86,6 +86,16 @@ inline std::uint64_t block_of_key(std::uint64_t key) {
   return (((key >> 42) & f) >> 2) << 42 | (((key >> 21) & f) >> 2) << 21 | ((key & f) >> 2);
 }
 
+// Empty bounds (min +inf, max -inf) for `blocks` blocks of 8 doubles from b on.
+void clear_bounds(double* b, std::size_t blocks) {
+  for (std::size_t k = 0; k < 8 * blocks; k += 8) {
+    for (int j = 0; j < 4; ++j) {
+      b[k + j] = Scratch::kInf;
+      b[k + 4 + j] = -Scratch::kInf;
+    }
+  }
+}
+
 // The block id of a block key, created when missing (open addressing, linear probing).
 Index block_id(const Scratch& w, ContactList& L, std::uint64_t bkey, bool create) {
   std::uint32_t h = bucket_of(bkey, w.bucket_bits);
@@ -97,11 +107,7 @@ Index block_id(const Scratch& w, ContactList& L, std::uint64_t bkey, bool create
       L.block_map_id[h] = nid;
       L.block_map_key[h] = bkey;
       L.block_key[nid] = bkey;
-      double* b = L.block_bounds.data() + 8 * static_cast<std::size_t>(nid);
-      for (int j = 0; j < 4; ++j) {
-        b[j] = Scratch::kInf;
-        b[4 + j] = -Scratch::kInf;
-      }
+      clear_bounds(L.block_bounds.data() + 8 * static_cast<std::size_t>(nid), 1);
       return nid;
     }
     if (L.block_map_key[h] == bkey) return id;
@@ -136,10 +142,7 @@ double largest_half_diagonal2(Scratch& w, ContactList& L) {
     return fill2 > trigger2;
   };
   double all[8];
-  for (int j = 0; j < 4; ++j) {
-    all[j] = Scratch::kInf;
-    all[4 + j] = -Scratch::kInf;
-  }
+  clear_bounds(all, 1);
   for (Index b = 0; b < L.block_count; ++b) {
     const double* bb = B + 8 * static_cast<std::size_t>(b);
     for (int j = 0; j < 3; ++j) {
@@ -249,12 +252,7 @@ void merge_displacements(Scratch& w) {
   ContactList& L = w.live();
   double* B = L.block_bounds.data();
   const std::size_t end = 8 * static_cast<std::size_t>(L.block_count);
-  for (std::size_t k = 0; k < end; k += 8) {
-    for (int j = 0; j < 4; ++j) {
-      B[k + j] = Scratch::kInf;
-      B[k + 4 + j] = -Scratch::kInf;
-    }
-  }
+  clear_bounds(B, L.block_count);
   for (std::vector<double>& tb : w.thread_bounds) {
     for (std::size_t k = 0; k < end; k += 8) {
       for (int j = 0; j < 4; ++j) {
@@ -578,12 +576,7 @@ bool add_breaks(StepContext& c, ContactList& L, const Index* springs, std::size_
 // its candidates are still those of build_begin's cand_mass (no build began since).
 double fill_now2(StepContext& c, ContactList& N) {
   double* B = N.block_bounds.data();
-  for (std::size_t k = 0; k < 8 * static_cast<std::size_t>(N.block_count); k += 8) {
-    for (int j = 0; j < 4; ++j) {
-      B[k + j] = Scratch::kInf;
-      B[k + 4 + j] = -Scratch::kInf;
-    }
-  }
+  clear_bounds(B, N.block_count);
   const Vec3* x = c.state.position_m.data();
   const Index* cand = c.scratch.cand_mass.data();
   for (Index q = 0; q < N.cand_count; ++q) {
