@@ -3,6 +3,7 @@
 // written with Foxglove's own libraries (check_bridge.cjs: @foxglove/ws-protocol over `ws`,
 // Foxglove's OMG IDL decoder and published schemas): one that subscribes to everything and
 // decodes it, one that sends what it must not, and one that stops reading while another reads.
+#include "test_files.hpp"
 #include "child_process.hpp"
 #include "node_packages.hpp"
 
@@ -21,6 +22,8 @@
 
 namespace kudaku::bridge::test {
 namespace {
+
+using kudaku::test::slurp;
 
 namespace fs = std::filesystem;
 using ::kudaku::test::Child;
@@ -42,12 +45,6 @@ void ensure_node() {
                                         {"@foxglove/schemas", "2.1.0"}});
 }
 
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 // A live session: server, a tool poking for `seconds`, and the bridge with `bridge_args`.
 struct Session {

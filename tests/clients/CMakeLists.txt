@@ -16,6 +16,7 @@ kudaku_add_test(test_clients
   test_summary.cpp
   test_tool_e2e.cpp)
 target_link_libraries(test_clients PRIVATE kudaku_tool_lib kudaku_fake_server_lib)
+target_include_directories(test_clients PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 target_compile_definitions(test_clients PRIVATE
   KUDAKU_CYCLONEDDS_XML="${PROJECT_SOURCE_DIR}/config/cyclonedds.xml"
   KUDAKU_TOOL_BIN="$<TARGET_FILE:kudaku-tool>")

@@ -3,6 +3,7 @@
 // are right, stdin lines are parsed and bad ones reported, the dead-man switch and Ctrl-C end in
 // disengaged commands. In process (run_tool) and as the real program (kudaku-tool, spawned).
 // Waits are on conditions with generous timeouts; nothing passes or fails on timing.
+#include "test_files.hpp"
 #include "fake_server.hpp"
 #include "fixture.hpp"
 
@@ -36,6 +37,8 @@ extern char** environ;
 
 namespace kudaku::client::test {
 namespace {
+
+using kudaku::test::slurp;
 
 namespace kd = kudaku::dds;
 using tool::ToolOptions;
@@ -387,12 +390,6 @@ std::string temp_path(const std::string& name) {
   return ::testing::TempDir() + "kudaku_tool_" + name + "_" + std::to_string(getpid());
 }
 
-std::string slurp(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
 
 struct ProgramFixture {
   explicit ProgramFixture(TestDomain d)

@@ -4,6 +4,7 @@
 // once by the clock that sent it; with --no-phase-lock it never uses a slot. Everything is
 // counted (commands, trace rows, applied seqs), nothing is bounded by a wall-clock figure
 // (docs/haptics.md has the measured latencies). Domain ids 192 and 193.
+#include "test_files.hpp"
 #include "child_process.hpp"
 
 #include <gtest/gtest.h>
@@ -18,18 +19,14 @@
 
 namespace {
 
+using kudaku::test::slurp;
+
 using kudaku::test::Child;
 using nlohmann::json;
 
 std::string xml() { return std::string(KUDAKU_SOURCE_DIR) + "/config/cyclonedds.xml"; }
 std::string tmp(const std::string& name) {
   return testing::TempDir() + "kudaku_hand_lock_" + std::to_string(getpid()) + "_" + name;
-}
-std::string slurp(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
 }
 
 // The trace CSV's rows by column name.

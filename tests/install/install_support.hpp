@@ -1,6 +1,8 @@
 // Shared by tests/install: shell commands with their output, files, and waiting for a log line.
 #pragma once
 
+#include "support/test_files.hpp"
+
 #include <sys/wait.h>
 
 #include <chrono>
@@ -31,12 +33,6 @@ inline RunResult run(const std::string& command) {
   return r;
 }
 
-inline std::string slurp(const std::filesystem::path& path) {
-  std::ifstream f(path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
 
 /// Single-quoted for /bin/sh.
 inline std::string sh_quote(const std::string& s) {

@@ -3,6 +3,7 @@
 // count, every latency is >= 0, and the median is far below a generous bound. Nothing here
 // compares the modes or depends on the machine being quiet (docs/latency.md has the figures).
 // Domain ids 40-49.
+#include "test_files.hpp"
 #include "child_process.hpp"
 
 #include <gtest/gtest.h>
@@ -17,18 +18,14 @@
 
 namespace {
 
+using kudaku::test::slurp;
+
 using kudaku::test::Child;
 using nlohmann::json;
 
 std::string xml() { return std::string(KUDAKU_SOURCE_DIR) + "/config/cyclonedds.xml"; }
 std::string tmp(const std::string& name) {
   return testing::TempDir() + "kudaku_latency_" + std::to_string(getpid()) + "_" + name;
-}
-std::string slurp(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
 }
 
 // The server's own tick count from its exit summary ("kudaku-server: N ticks ...").

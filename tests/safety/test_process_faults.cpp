@@ -4,6 +4,7 @@
 // stopped (SIGSTOP) for 10 s, and a 2 s network partition between device and server (network
 // namespaces joined by a veth pair, 10.x addresses inside them only). Every bound is a count of
 // ticks or a generous timeout; the wall-clock figures are printed for docs/safety.md.
+#include "test_files.hpp"
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -30,6 +31,8 @@
 namespace kudaku::test {
 namespace {
 
+using kudaku::test::slurp;
+
 namespace kd = kudaku::dds;
 namespace fs = std::filesystem;
 
@@ -39,12 +42,6 @@ std::string src(const std::string& rel) { return std::string(KUDAKU_SOURCE_DIR) 
 std::string xml() { return src("config/cyclonedds.xml"); }
 std::string tmp(const std::string& name) {
   return testing::TempDir() + "kudaku_faults_" + std::to_string(getpid()) + "_" + name;
-}
-std::string slurp(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
 }
 double secs_since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();

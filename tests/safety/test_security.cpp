@@ -3,6 +3,7 @@
 // device's commands are applied; a participant without an identity is never matched; a viewer
 // identity cannot write ToolCommand; kudaku-tool, kudaku-record, kudaku-latency and kudaku-view
 // work in it.
+#include "test_files.hpp"
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -26,17 +27,13 @@
 namespace kudaku::test {
 namespace {
 
+using kudaku::test::slurp;
+
 namespace fs = std::filesystem;
 
 std::string src(const std::string& rel) { return std::string(KUDAKU_SOURCE_DIR) + "/" + rel; }
 std::string tmp(const std::string& name) {
   return testing::TempDir() + "kudaku_secure_" + std::to_string(getpid()) + "_" + name;
-}
-std::string slurp(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
 }
 
 // The identities, once per test program; the environment every secure process gets.

@@ -1,6 +1,7 @@
 // kudaku-snapshot end to end against a real kudaku-server (domain 231, a discovery tag of this
 // test in a copy of config/cyclonedds.xml): two PNGs of the size asked with elastic (cyan)
 // springs; a clear error and exit code 3 without a server and for a tick already past.
+#include "test_files.hpp"
 #include <cairo.h>
 #include <gtest/gtest.h>
 #include <fcntl.h>
@@ -24,6 +25,8 @@
 
 namespace {
 
+using kudaku::test::slurp;
+
 namespace fs = std::filesystem;
 const std::string kSrc = KUDAKU_SOURCE_DIR;
 // The last id config/cyclonedds.xml has ports for; shared with tests/viewer and tests/replay,
@@ -32,12 +35,6 @@ constexpr int kDomain = 231;
 
 using kudaku::test::Child;
 
-std::string slurp(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
 
 std::vector<std::string> lines(const std::string& text) {
   std::vector<std::string> out;

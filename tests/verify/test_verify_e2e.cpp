@@ -2,6 +2,7 @@
 // config/scenes/poke.yaml on loopback domain 50, kudaku-record --reset, kudaku-tool poking the
 // block; then a second recording started mid-generation without --reset. Each test verifies the
 // live file or a copy of it altered in one known place.
+#include "test_files.hpp"
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
@@ -23,17 +24,13 @@
 
 namespace {
 
+using kudaku::test::slurp;
+
 namespace fs = std::filesystem;
 using kudaku::test::Child;
 const std::string kSrc = KUDAKU_SOURCE_DIR;
 constexpr int kDomain = 50;  // tests/verify owns domain ids 50-54
 
-std::string slurp(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
 
 std::vector<std::string> dds_args() {
   return {"--domain", std::to_string(kDomain), "--dds-config", kSrc + "/config/cyclonedds.xml"};

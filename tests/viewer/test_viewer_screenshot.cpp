@@ -2,6 +2,7 @@
 // not blank and shows elastic (cyan) springs for the poke scene and yielded (red) springs for the
 // crush drop; without a server it shows the waiting state and no springs. Fails (never skips)
 // when Xvfb is missing.
+#include "test_files.hpp"
 #include <cairo.h>
 #include <gtest/gtest.h>
 #include <fcntl.h>
@@ -26,6 +27,8 @@
 
 namespace {
 
+using kudaku::test::slurp;
+
 namespace fs = std::filesystem;
 const std::string kSrc = KUDAKU_SOURCE_DIR;
 
@@ -36,12 +39,6 @@ constexpr int kDomainPoke = 230, kDomainCrush = 231;
 
 using kudaku::test::Child;
 
-std::string slurp(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
 
 // An Xvfb on the first free display number from `first` (no TCP, software GL via Mesa).
 struct Xvfb {
