@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <sstream>
 #include <string>
+#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -98,12 +99,31 @@ int main(int argc, char** argv) {
       } catch (const std::exception& e) {
         std::fprintf(stderr, "kudaku-map-image: %s\n", e.what());
         failed = true;
+      } catch (...) {
+        std::fprintf(stderr, "kudaku-map-image: cell %zu: unknown exception\n", k);
+        failed = true;
       }
     }
   };
-  std::vector<std::thread> pool;
-  for (unsigned t = 0; t < threads; ++t) pool.emplace_back(work);
-  for (auto& t : pool) t.join();
+  {
+    // Joined on every way out of this block: a thread that cannot be created (std::system_error)
+    // leaves the ones already started to finish the cells, never a joinable std::thread behind.
+    std::vector<std::thread> pool;
+    struct JoinAll {
+      std::vector<std::thread>& pool;
+      ~JoinAll() {
+        for (auto& t : pool)
+          if (t.joinable()) t.join();
+      }
+    } join_all{pool};
+    try {
+      for (unsigned t = 0; t < threads; ++t) pool.emplace_back(work);
+    } catch (const std::system_error& e) {
+      std::fprintf(stderr, "kudaku-map-image: %zu of %u threads started (%s)\n", pool.size(), threads,
+                   e.what());
+      if (pool.empty()) work();  // this thread does the cells
+    }
+  }
   if (failed) return 2;
 
   // Layout.

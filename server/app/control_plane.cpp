@@ -7,6 +7,7 @@
 #include <ctime>
 #include <filesystem>
 #include <new>
+#include <system_error>
 
 #include "app/server_loop.hpp"
 #include "config/scene_loader.hpp"
@@ -461,13 +462,22 @@ void ControlPlane::start_load(const kudaku_SimControlRequest& req, bool reset) {
   job->profile = profile_;
   job->req = req;
   if (loader_.joinable()) loader_.join();
+  pending_.push_back(Pending{0, req, {}, 1});
   loop_.loading_.store(true);
   job_ = job;
-  loader_ = std::thread([job] {
-    rt::set_thread_name("kudaku-loader");
-    job->run();
-  });
-  pending_.push_back(Pending{0, req, {}, 1});
+  try {
+    loader_ = std::thread([job] {
+      rt::set_thread_name("kudaku-loader");
+      job->run();  // noexcept: every failure becomes the job's error
+    });
+  } catch (const std::system_error& e) {
+    // No loader thread (the system is out of threads): the request fails, nothing waits for it.
+    job_.reset();
+    pending_.pop_back();
+    loop_.loading_.store(false);
+    reply(req, false, std::string("cannot start the scene loader: ") + e.what(), 0,
+          loop_.shared_generation_.load());
+  }
 }
 
 void ControlPlane::finish_load() {

@@ -1,8 +1,16 @@
 // Multi-threaded stepping (core/world.hpp, WorldOptions): one thread and two threads give
 // bit-identical states at every step, and a step on two threads does not allocate.
 #include <gtest/gtest.h>
+#include <pthread.h>
+#include <sys/resource.h>
+#include <unistd.h>
 
 #include <atomic>
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+#include <string>
+#include <system_error>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -10,6 +18,7 @@
 #include <new>
 #include <thread>
 
+#include "core/worker_pool.hpp"
 #include "core/world.hpp"
 
 #include "count_new.hpp"  // step() must not allocate: g_allocations, g_counting
@@ -233,6 +242,113 @@ TEST(Threads, StepOnTwoThreadsDoesNotAllocate) {
   ASSERT_GT(broken, 0u);
   ASSERT_GT(spread, 0u);  // contact lists built over substeps, searched on both threads
   EXPECT_EQ(g_allocations.load(), 0);
+}
+
+// ---- The pool's threads on the ways out (no thread left joinable, nothing leaves a thread) ----
+
+int threads_of_this_process() {
+  int n = 0;
+  for ([[maybe_unused]] const auto& e : std::filesystem::directory_iterator("/proc/self/task")) ++n;
+  return n;
+}
+
+TEST(WorkerPoolFailures, AStartHookThatThrowsIsReportedByNameAndEveryWorkerIsJoined) {
+  const int before = threads_of_this_process();
+  std::atomic<int> calls{0};
+  const std::function<void()> hook = [&] {
+    if (calls.fetch_add(1) == 1) throw std::runtime_error("no real-time priority");
+  };
+  try {
+    WorkerPool pool(4, hook);
+    ADD_FAILURE() << "the constructor returned";
+  } catch (const std::runtime_error& e) {
+    EXPECT_TRUE(std::string(e.what()).find("of 4: its start hook failed: no real-time priority") !=
+                std::string::npos)
+        << e.what();
+    EXPECT_EQ(std::string(e.what()).rfind("worker thread ", 0), 0u) << e.what();
+  }
+  EXPECT_EQ(calls.load(), 3);  // every worker ran its hook, then was stopped and joined
+  EXPECT_EQ(threads_of_this_process(), before);
+  // Through World: the scene's constructor throws the same, and no step thread is left.
+  WorldOptions o = threads(3);
+  o.on_worker_start = [] { throw std::runtime_error("affinity refused"); };
+  EXPECT_THROW(World(drop_scene(), o), std::runtime_error);
+  EXPECT_EQ(threads_of_this_process(), before);
+}
+
+TEST(WorkerPoolFailures, ATaskThatThrowsOnAWorkerIsRethrownByRunAndThePoolGoesOn) {
+  WorkerPool pool(3, {});
+  std::atomic<int> ran{0};
+  struct Ctx {
+    std::atomic<int>* ran;
+    int throw_on;
+  };
+  auto task = [](void* c, int t) {
+    auto* ctx = static_cast<Ctx*>(c);
+    ctx->ran->fetch_add(1);
+    if (t == ctx->throw_on) throw std::logic_error("bad phase");
+  };
+  Ctx on_worker{&ran, 2};
+  try {
+    pool.run(task, &on_worker);
+    ADD_FAILURE() << "run() returned";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()), "worker thread 2 of 3: a task failed: bad phase");
+  }
+  EXPECT_EQ(ran.load(), 3);  // run() waited for all three
+  // The caller's own share throwing: its exception, after the workers are done.
+  Ctx on_caller{&ran, 0};
+  EXPECT_THROW(pool.run(task, &on_caller), std::logic_error);
+  EXPECT_EQ(ran.load(), 6);
+  // And the pool works on.
+  Ctx none{&ran, -1};
+  pool.run(task, &none);
+  EXPECT_EQ(ran.load(), 9);
+}
+
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define KUDAKU_UNDER_SANITIZER 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define KUDAKU_UNDER_SANITIZER 1
+#endif
+#endif
+
+// In a child process whose address space has room for two more thread stacks only: the third
+// worker cannot be created (std::system_error from std::thread). The constructor joins the two it
+// started and throws; without that, their joinable std::threads would end the process in
+// std::terminate (SIGABRT).
+// The child's side: 0 when the pool's constructor threw std::system_error with no thread left.
+int pool_in_a_small_address_space() {
+  constexpr std::size_t kStack = std::size_t{64} << 20;
+  pthread_attr_t attr;
+  pthread_attr_init(&attr);
+  pthread_attr_setstacksize(&attr, kStack);
+  if (pthread_setattr_default_np(&attr) != 0) return 10;
+  long pages = 0;
+  std::ifstream("/proc/self/statm") >> pages;
+  const auto used = static_cast<rlim_t>(pages) * static_cast<rlim_t>(sysconf(_SC_PAGESIZE));
+  rlimit lim{};
+  lim.rlim_cur = lim.rlim_max = used + 2 * kStack + kStack / 2;
+  if (setrlimit(RLIMIT_AS, &lim) != 0) return 11;
+  std::atomic<int> started{0};
+  const int before = threads_of_this_process();
+  try {
+    WorkerPool pool(6, [&] { started.fetch_add(1); });
+    return 12;  // all five were created: the limit did not hold
+  } catch (const std::system_error&) {
+  }
+  if (started.load() < 1) return 13;
+  return threads_of_this_process() == before ? 0 : 14;
+}
+
+TEST(WorkerPoolFailures, AThreadThatCannotBeCreatedLeavesNoThreadBehind) {
+#ifdef KUDAKU_UNDER_SANITIZER
+  GTEST_SKIP() << "the sanitizers reserve more address space than the limit this test sets";
+#else
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  EXPECT_EXIT(std::_Exit(pool_in_a_small_address_space()), ::testing::ExitedWithCode(0), "");
+#endif
 }
 
 }  // namespace

@@ -23,6 +23,15 @@ target_compile_definitions(test_process_faults PRIVATE
   KUDAKU_DEVICE_PROBE_BIN="$<TARGET_FILE:device_probe>")
 add_dependencies(test_process_faults kudaku-server kudaku-record kudaku-replay device_probe)
 
+# The driver template (client_examples/driver_template/driver.cpp) is installed as source and
+# built against the kudaku-dev package by tests/install; built here from the same file against the
+# tree's libraries, so test_security can refuse its identity too.
+find_package(Threads REQUIRED)
+add_executable(driver_template_in_tree ${PROJECT_SOURCE_DIR}/client_examples/driver_template/driver.cpp)
+target_link_libraries(driver_template_in_tree PRIVATE kudaku_client_common kudaku_dds kudaku_idl
+                      Threads::Threads)
+target_compile_features(driver_template_in_tree PRIVATE cxx_std_20)
+
 # DDS Security with identities made by scripts/security/make-identities.sh (openssl).
 find_program(KUDAKU_XVFB_FOR_SECURITY Xvfb)
 kudaku_add_serial_test(test_security test_security.cpp)
@@ -39,6 +48,11 @@ target_compile_definitions(test_security PRIVATE
   KUDAKU_REPLAY_BIN="$<TARGET_FILE:kudaku-replay>"
   KUDAKU_BRIDGE_BIN="$<TARGET_FILE:kudaku-bridge>"
   KUDAKU_SNAPSHOT_BIN="$<TARGET_FILE:kudaku-snapshot>"
+  KUDAKU_DRIVER_TEMPLATE_BIN="$<TARGET_FILE:driver_template_in_tree>"
+  KUDAKU_SIM_BIN="$<TARGET_FILE:kudaku-sim>"
+  KUDAKU_SCENE_PNG_BIN="$<TARGET_FILE:kudaku-scene-png>"
+  KUDAKU_INSTALL_CMAKE="${PROJECT_SOURCE_DIR}/cmake/KudakuInstall.cmake"
   KUDAKU_XVFB="${KUDAKU_XVFB_FOR_SECURITY}")
 add_dependencies(test_security kudaku-server kudaku-record kudaku-tool kudaku-latency kudaku-view
-                 kudaku-replay kudaku-bridge kudaku-snapshot device_probe)
+                 kudaku-replay kudaku-bridge kudaku-snapshot device_probe driver_template_in_tree
+                 kudaku-sim kudaku-scene-png)

@@ -3,8 +3,9 @@
 // device's commands are applied; a participant without an identity is never matched; a viewer
 // identity cannot write ToolCommand; kudaku-tool, kudaku-record, kudaku-latency and kudaku-view
 // work in it; the demo's tool resets the scene under the operator identity; and every program
-// refused an entity by DDS Security says which topic, identity and permission, and exits with its
-// documented DDS error code (never std::terminate).
+// refused an entity by DDS Security (every installed one, and the driver template built from its
+// installed source) says which topic, identity and permission, and exits with its documented DDS
+// error code (never std::terminate).
 #include "test_files.hpp"
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -15,7 +16,9 @@
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
+#include <algorithm>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <regex>
 #include <nlohmann/json.hpp>
@@ -258,6 +261,9 @@ class SecureRefusal : public Secure, public ::testing::WithParamInterface<Refusa
       return {KUDAKU_BRIDGE_BIN, "--port", "0", "--domain", d, "--dds-config", x, "--duration", "1"};
     if (program == "kudaku-snapshot")
       return {KUDAKU_SNAPSHOT_BIN, "--out", tmp("denied_shots"), "--count", "1", "--domain", d, "--dds-config", x};
+    // The template's driver.cpp, built in the tree (tests/safety/CMakeLists.txt).
+    if (program == "kudaku-driver-template")
+      return {KUDAKU_DRIVER_TEMPLATE_BIN, "--domain", d, "--dds-config", x, "--duration", "1", "--wait-server", "1"};
     ADD_FAILURE() << "no arguments for " << program;
     return {};
   }
@@ -298,12 +304,56 @@ INSTANTIATE_TEST_SUITE_P(
                       RefusalCase{"kudaku-replay", SecureDomain::kRefusedReplay, 3},
                       RefusalCase{"kudaku-latency", SecureDomain::kRefusedLatency, 2},
                       RefusalCase{"kudaku-bridge", SecureDomain::kRefusedBridge, 3},
-                      RefusalCase{"kudaku-snapshot", SecureDomain::kRefusedSnapshot, 2}),
+                      RefusalCase{"kudaku-snapshot", SecureDomain::kRefusedSnapshot, 2},
+                      RefusalCase{"kudaku-driver-template", SecureDomain::kRefusedDriverTemplate, 3}),
     [](const ::testing::TestParamInfo<RefusalCase>& i) {
-      std::string n = i.param.name + 7;  // after "kudaku-"
-      n[0] = static_cast<char>(std::toupper(static_cast<unsigned char>(n[0])));
+      // "kudaku-driver-template" -> "DriverTemplate"
+      std::string n;
+      bool upper = true;
+      for (const char* c = i.param.name + 7; *c != '\0'; ++c) {  // after "kudaku-"
+        if (*c == '-') {
+          upper = true;
+          continue;
+        }
+        n += upper ? static_cast<char>(std::toupper(static_cast<unsigned char>(*c))) : *c;
+        upper = false;
+      }
       return n;
     });
+
+// Every program the project installs (cmake/KudakuInstall.cmake's kudaku_programs, the .deb's
+// bin/) is refused above, or opens no DDS entity at all: its binary does not even import
+// Cyclone's dds_create_participant, so no refusal can reach it.
+TEST(SecureRefusals, CoverEveryInstalledProgram) {
+  const std::string install = slurp(KUDAKU_INSTALL_CMAKE);
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(install, m, std::regex(R"(set\(kudaku_programs([^)]*)\))"))) << install;
+  std::vector<std::string> installed;
+  {
+    std::istringstream words(m[1].str());
+    for (std::string w; words >> w;) installed.push_back(w);
+  }
+  ASSERT_GE(installed.size(), 8u) << m[1].str();
+  const std::vector<std::string> refused = {"kudaku-server", "kudaku-tool",     "kudaku-view",
+                                            "kudaku-record", "kudaku-replay",   "kudaku-latency",
+                                            "kudaku-bridge", "kudaku-snapshot", "kudaku-driver-template"};
+  const std::map<std::string, std::string> without_dds = {{"kudaku-sim", KUDAKU_SIM_BIN},
+                                                          {"kudaku-scene-png", KUDAKU_SCENE_PNG_BIN}};
+  for (const std::string& p : installed) {
+    if (std::find(refused.begin(), refused.end(), p) != refused.end()) continue;
+    const auto it = without_dds.find(p);
+    if (it == without_dds.end()) {
+      ADD_FAILURE() << p << " is installed but has no refusal case in SecureRefusal";
+      continue;
+    }
+    const std::string binary = slurp(it->second);
+    ASSERT_GT(binary.size(), 1000u) << it->second;
+    EXPECT_EQ(binary.find("dds_create_participant"), std::string::npos)
+        << p << " imports dds_create_participant: it needs a refusal case";
+  }
+  // The one program of the refusal list that is not in kudaku_programs is installed as source.
+  EXPECT_NE(install.find("driver_template"), std::string::npos);
+}
 
 }  // namespace
 }  // namespace kudaku::test

@@ -77,10 +77,27 @@ enum class SecureDomain : dds_domainid_t {
   kRefusedLatency,
   kRefusedBridge,
   kRefusedSnapshot,
+  kRefusedDriverTemplate,
   kEnd
 };
 static_assert(static_cast<dds_domainid_t>(SecureDomain::kEnd) <= 39, "ids 20..38 only (39: scripts/latency_report.sh)");
 
 inline dds_domainid_t id(SecureDomain d) { return static_cast<dds_domainid_t>(d); }
+
+// DDS domain ids 40..41: the DDS intake fuzz targets of tests/fuzz (server_fuzz_rig.hpp), apart
+// from every other test's, so a fuzz run beside ctest hears no test and no test hears it.
+enum class FuzzDomain : dds_domainid_t {
+  kFirst = 40,
+  kToolCommand = kFirst,
+  kControlRequest,
+  kEnd
+};
+static_assert(static_cast<dds_domainid_t>(FuzzDomain::kEnd) <= 42, "ids 40..41 only");
+static_assert(static_cast<dds_domainid_t>(FuzzDomain::kFirst) > 39,
+              "above the refusal tests' 20..38 and scripts/latency_report.sh's 39");
+static_assert(static_cast<dds_domainid_t>(FuzzDomain::kEnd) <= static_cast<dds_domainid_t>(Domain::kFirst),
+              "below tests/safety's 131..169");
+
+constexpr dds_domainid_t id(FuzzDomain d) { return static_cast<dds_domainid_t>(d); }
 
 }  // namespace kudaku::test
