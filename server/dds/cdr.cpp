@@ -4,6 +4,7 @@
 
 #include <bit>
 #include <cstdio>
+#include <cstring>
 #include <vector>
 
 namespace kudaku::dds {
@@ -46,6 +47,33 @@ bool decode_cdr(std::span<const std::uint8_t> bytes, const dds_topic_descriptor_
     error = "malformed " + std::string(descriptor.m_typename) + " (" + std::to_string(size) +
             "-byte body, XCDR" + std::to_string(xcdr) + ")";
     return false;
+  }
+  // An @appendable type (XCDR2, its ops begin with DLC) whose DHEADER ends before its last member:
+  // the normaliser accepts it (an older, shorter version of the type may send that), but
+  // Cyclone 0.10.2's dds_stream_read then fills the missing members with defaults, and for a
+  // missing member of a nested @appendable type (LoopStats' DurationHistogram and DropCounts)
+  // it meets that type's DLC in dds_stream_skip_default and calls abort(). kudaku's types never
+  // grow by appending (a change bumps PROTOCOL_VERSION), so a sample without all its members
+  // comes from no kudaku program: refused. The check normalises the DHEADER's content once more
+  // with the type's member list alone (ops + 1: the same instructions without the DLC, their
+  // relative jumps unchanged), which requires every member to be there. The nested @appendable
+  // types (DurationHistogram, DropCounts) hold no @appendable member themselves, so a nested
+  // DHEADER that leaves members out is harmless (Cyclone sets them to zero).
+  if (xcdr == 2 && DDS_OP(descriptor.m_ops[0]) == DDS_OP_DLC) {
+    std::uint32_t members_size = 0;
+    std::memcpy(&members_size, body.data(), sizeof members_size);  // normalised: native order
+    bool whole = members_size > 0 && members_size <= size - 4;
+    if (whole) {
+      std::vector<char> members(body.begin() + 4, body.begin() + 4 + members_size);
+      std::uint32_t at = 0;
+      whole = dds_stream_normalize_data(members.data(), &at, members_size, false, xcdr,
+                                        descriptor.m_ops + 1) != nullptr;
+    }
+    if (!whole) {
+      error = "malformed " + std::string(descriptor.m_typename) + ": its DHEADER (" +
+              std::to_string(members_size) + " bytes) leaves members of the type out";
+      return false;
+    }
   }
   dds_istream_t is;
   dds_istream_init(&is, size, body.data(), xcdr);

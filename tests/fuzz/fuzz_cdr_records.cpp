@@ -38,11 +38,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     case 7: decode_as<kudaku_SimControlReply>(bytes); break;
     case 8: decode_as<kudaku_SceneInfo>(bytes); break;
     case 9: decode_as<kudaku_ToolInput>(bytes); break;
-    // Open (docs/checks.md, "Open findings"): Cyclone 0.10.2's dds_stream_read aborts on a
-    // LoopStats whose DHEADER leaves its members out (normalising accepts it), e.g. the body
-    // 00 00 00 00. Left out of the fuzzing until decode_cdr guards it, so the smoke run stays
-    // a check of everything else.
-    case 10: break;
+    // A LoopStats whose DHEADER leaves members out made Cyclone 0.10.2's dds_stream_read
+    // abort() (regressions/fuzz_cdr_records/loopstats-short-dheader); decode_cdr refuses it.
+    case 10: decode_as<kudaku_LoopStats>(bytes); break;
     case 11: decode_as<kudaku_WorldSnapshot>(bytes); break;
   }
   return 0;

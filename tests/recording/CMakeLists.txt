@@ -29,6 +29,12 @@ target_compile_definitions(test_recording PRIVATE
   KUDAKU_NODE_PREFIX="${CMAKE_CURRENT_BINARY_DIR}/node"
   KUDAKU_IDL_PATH="${PROJECT_SOURCE_DIR}/idl/kudaku.idl"
   KUDAKU_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
-add_dependencies(test_recording kudaku-record kudaku-server kudaku-tool)
+# A client that deserialises LoopStats (dds_take), beside kudaku-record (dds_takecdr), for the
+# hostile-LoopStats test.
+add_executable(typed_loopstats_reader typed_loopstats_reader.cpp)
+target_link_libraries(typed_loopstats_reader PRIVATE kudaku_dds kudaku_idl)
+target_compile_definitions(test_recording PRIVATE
+  KUDAKU_TYPED_LOOPSTATS_READER_BIN="$<TARGET_FILE:typed_loopstats_reader>")
+add_dependencies(test_recording kudaku-record kudaku-server kudaku-tool typed_loopstats_reader)
 # The e2e tests share the npm install directory: RUN_SERIAL keeps two from installing at once.
 gtest_discover_tests(test_recording DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)

@@ -3,17 +3,21 @@
 // live session of kudaku-server and kudaku-tool whose every message is decoded by the MCAP
 // tools' OMG IDL decoder (@foxglove/omgidl-serialization).
 #include "child_process.hpp"
+#include "dds/cdr.hpp"
 #include "dds/kudaku_dds.hpp"
 #include "mcap/reader.hpp"
 #include "node_packages.hpp"
+#include "test_files.hpp"
 
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <dds/ddsi/ddsi_serdata.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <array>
 #include <fstream>
 #include <map>
@@ -32,7 +36,7 @@ namespace {
 namespace fs = std::filesystem;
 
 // Loopback domain ids of tests/recording: 220..229.
-enum class TestDomain : dds_domainid_t { kSigint = 220, kKill9 = 221, kLive = 222 };
+enum class TestDomain : dds_domainid_t { kSigint = 220, kKill9 = 221, kLive = 222, kHostileLoopStats = 223 };
 // The derived scene channels' test (docs/foxglove.md): 170 (of 170..179).
 constexpr int kSceneDomain = 170;
 // Compression and splitting: 180..182 (of 180..189).
@@ -179,6 +183,96 @@ TEST(RecordE2e, Kill9RecordingIsRecovered) {
   std::printf("%s", out.c_str());
   out.clear();
   EXPECT_EQ(check_with_node(fixed, kExpect, out), 0) << out;
+}
+
+// A hostile participant on the domain sends a LoopStats whose DHEADER leaves every member out
+// (XCDR2 little endian, DHEADER 0, then stray bytes: what fuzz_cdr_records found, docs/checks.md).
+// Cyclone's receive path normalises it (accepted: an older, shorter version of the type) and
+// stores it; a reader that deserialises it (dds_take) dies in Cyclone 0.10.2's dds_stream_read
+// (abort(): a nested @appendable member that is not there). kudaku's readers of LoopStats,
+// kudaku-record and kudaku-bridge, take serialised data (dds_takecdr) and never deserialise it:
+// kudaku-record records the sample as received and ends normally, and decoding the recorded
+// message (kudaku-sim --verify, kudaku-replay's tests, dds::decode) refuses it.
+TEST(RecordE2e, AHostileShortLoopStatsIsRecordedNotFatal) {
+  const auto domain = static_cast<dds_domainid_t>(TestDomain::kHostileLoopStats);
+  dds::Domain dom(domain, dds::loopback_config());
+  dds::Participant participant(dom);
+  dds::Topic<kudaku_LoopStats> topic(participant);
+  dds::Writer<kudaku_LoopStats> writer(topic);
+  // The topic's sertype, from a well-formed sample taken back serialised (as tests/fuzz does).
+  const dds_entity_t probe = dds_create_reader(participant.handle(), topic.handle(), nullptr, nullptr);
+  ASSERT_GT(probe, 0);
+  dds::Sample<kudaku_LoopStats> good;
+  ASSERT_EQ(writer.write(good.get()), DDS_RETCODE_OK);
+  const struct ddsi_sertype* sertype = nullptr;
+  for (int i = 0; i < 200 && sertype == nullptr; ++i) {
+    struct ddsi_serdata* sd = nullptr;
+    dds_sample_info_t info;
+    if (dds_takecdr(probe, &sd, 1, &info, DDS_ANY_STATE) == 1) {
+      sertype = sd->type;
+      ddsi_serdata_unref(sd);
+    } else {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  }
+  ASSERT_NE(sertype, nullptr);
+  ASSERT_EQ(dds_delete(probe), DDS_RETCODE_OK);
+
+  const std::string file = tmp_path("hostile_loopstats.mcap");
+  fs::remove(file);
+  const pid_t rec = start_recorder(domain, file, {"--topics", "kudaku/LoopStats"});
+  ASSERT_GT(rec, 0);
+  const std::string typed_out = tmp_path("typed_loopstats_reader.txt");
+  ::kudaku::test::Child typed({KUDAKU_TYPED_LOOPSTATS_READER_BIN, std::to_string(domain), "8"}, typed_out);
+  ASSERT_TRUE(writer.wait_for_readers(2, DDS_SECS(30)));  // the recorder and the typed reader
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+
+  const std::vector<std::uint8_t> hostile = {0x00, 0x09, 0x01, 0x2c, 0x00, 0x00, 0x00,
+                                             0x00, 0x00, 0x00, 0x00, 0x80, 0xcb, 0x00};
+  int sent = 0;
+  for (int i = 0; i < 20; ++i) {
+    ddsrt_iovec_t iov;
+    iov.iov_base = const_cast<std::uint8_t*>(hostile.data());
+    iov.iov_len = static_cast<ddsrt_iov_len_t>(hostile.size());
+    struct ddsi_serdata* sd = ddsi_serdata_from_ser_iov(sertype, SDK_DATA, 1, &iov, hostile.size());
+    ASSERT_NE(sd, nullptr) << "Cyclone's normaliser refused the bytes";  // accepted, as over the wire
+    sd->timestamp.v = dds_time();
+    ASSERT_EQ(dds_writecdr(writer.handle(), sd), DDS_RETCODE_OK);
+    ++sent;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+
+  // The hazard: the deserialising reader is killed by Cyclone (when a Cyclone update reads the
+  // sample instead, this says so and docs/checks.md can drop the guard's reason).
+  (void)typed.wait(30);
+  EXPECT_TRUE(WIFSIGNALED(typed.status()) && WTERMSIG(typed.status()) == SIGABRT)
+      << typed.status() << ": " << ::kudaku::test::slurp(typed_out);
+
+  // kudaku-record took every sample serialised, is still running, and ends normally.
+  ASSERT_EQ(::waitpid(rec, nullptr, WNOHANG), 0) << "kudaku-record ended";
+  ASSERT_EQ(::kill(rec, SIGINT), 0);
+  int st = 0;
+  ASSERT_EQ(::waitpid(rec, &st, 0), rec);
+  ASSERT_TRUE(WIFEXITED(st)) << st;
+  EXPECT_EQ(WEXITSTATUS(st), 0);
+
+  mcap::Reader reader(file);
+  mcap::MessageView m;
+  int recorded = 0, refused = 0;
+  while (reader.next(m)) {
+    if (reader.channel(m.channel_id).topic != "kudaku/LoopStats") continue;
+    dds::Sample<kudaku_LoopStats> s;
+    std::string error;
+    ++recorded;
+    // The body as sent (the wire pads it to a multiple of 4 and says so in the header's options).
+    ASSERT_GE(m.data.size(), hostile.size());
+    EXPECT_TRUE(std::equal(hostile.begin() + 4, hostile.end(), m.data.begin() + 4));
+    if (!dds::decode(m.data, s, error) && error.find("leaves members of the type out") != std::string::npos)
+      ++refused;
+  }
+  EXPECT_EQ(recorded, sent);
+  EXPECT_EQ(refused, recorded);
 }
 
 int stop(pid_t pid, int sig) {

@@ -40,6 +40,8 @@ class Child {
   Child& operator=(const Child&) = delete;
 
   pid_t pid() const noexcept { return pid_; }
+  /// The waitpid status of the ended child (WIFSIGNALED, WTERMSIG...), after running() or wait().
+  int status() const noexcept { return status_; }
 
   bool running() {
     if (pid_ <= 0) return false;

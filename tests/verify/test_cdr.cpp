@@ -114,4 +114,50 @@ TEST(DecodeCdr, AHeaderWithoutABodyIsRefused) {
   EXPECT_NE(error.find("no CDR body"), std::string::npos) << error;
 }
 
+// Found by tests/fuzz/fuzz_cdr_records (regressions/fuzz_cdr_records/loopstats-short-dheader):
+// a LoopStats whose DHEADER (0) leaves its members out passes Cyclone 0.10.2's normaliser, and its
+// dds_stream_read then abort()s on the missing nested @appendable DurationHistogram. Refused
+// with the reason; a whole LoopStats still decodes.
+TEST(DecodeCdr, AnAppendableSampleWithoutAllItsMembersIsRefusedNotAnAbort) {
+  std::string error;
+  dds::Sample<kudaku_LoopStats> out;
+  const std::uint8_t found[] = {0x00, 0x09, 0x01, 0x2c, 0x00, 0x00, 0x00,
+                                0x00, 0x00, 0x00, 0x00, 0x80, 0xcb, 0x00};
+  EXPECT_FALSE(dds::decode(std::span<const std::uint8_t>(found), out, error));
+  EXPECT_NE(error.find("LoopStats: its DHEADER (0 bytes) leaves members of the type out"), std::string::npos)
+      << error;
+  const std::uint8_t empty_body[] = {0x00, 0x09, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00};
+  EXPECT_FALSE(dds::decode(std::span<const std::uint8_t>(empty_body), out, error));
+
+  kudaku_LoopStats whole{};
+  whole.loop_ticks = 77;
+  whole.wake_lateness.count = 5;
+  whole.drops.write_failures = 3;
+  auto bytes = encode(whole, 2);
+  ASSERT_TRUE(dds::decode(bytes, out, error)) << error;
+  EXPECT_EQ(out->loop_ticks, 77u);
+  EXPECT_EQ(out->wake_lateness.count, 5u);
+  EXPECT_EQ(out->drops.write_failures, 3u);
+
+  // The same sample with its DHEADER cut after one of the scalars before the first histogram
+  // (loop_ticks 8, world_tick 8, generation 4, period_ns, overruns, skipped_slots 8 each; XCDR2
+  // aligns 8-byte values to 4): the normaliser accepts it, decode_cdr does not.
+  std::uint32_t dheader = 0;
+  std::memcpy(&dheader, bytes.data() + 4, 4);
+  ASSERT_GT(dheader, 44u);
+  for (const std::uint32_t cut : {8u, 16u, 20u, 28u, 44u}) {
+    auto shorter = bytes;
+    std::memcpy(shorter.data() + 4, &cut, 4);
+    dds::Sample<kudaku_LoopStats> s;
+    EXPECT_FALSE(dds::decode(shorter, s, error)) << cut;
+    EXPECT_NE(error.find("leaves members of the type out"), std::string::npos) << cut << ": " << error;
+  }
+
+  // Other @appendable topics alike: a SimControlRequest of its DHEADER alone.
+  const std::uint8_t request[] = {0x00, 0x09, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00};
+  dds::Sample<kudaku_SimControlRequest> r;
+  EXPECT_FALSE(dds::decode(std::span<const std::uint8_t>(request), r, error));
+  EXPECT_NE(error.find("SimControlRequest: its DHEADER (0 bytes)"), std::string::npos) << error;
+}
+
 }  // namespace
