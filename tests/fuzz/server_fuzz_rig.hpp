@@ -16,12 +16,14 @@
 #include "config/server_config.hpp"
 #include "dds/kudaku_dds.hpp"
 #include "fuzz_support.hpp"
+#include "test_domains.hpp"
 
 namespace kudaku::fuzz {
 
-/// Loopback domain ids of tests/fuzz: 36 and 37 (docs/protocol.md, "Domain and configuration").
-inline constexpr dds_domainid_t kToolCommandDomain = 36;
-inline constexpr dds_domainid_t kControlRequestDomain = 37;
+/// Loopback domain ids of tests/fuzz: 40 and 41, a range of their own
+/// (tests/support/test_domains.hpp; docs/protocol.md, "Domain and configuration").
+inline constexpr dds_domainid_t kToolCommandDomain = test::id(test::FuzzDomain::kToolCommand);
+inline constexpr dds_domainid_t kControlRequestDomain = test::id(test::FuzzDomain::kControlRequest);
 
 template <typename T>
 struct ServerFuzzRig {
