@@ -75,6 +75,7 @@ std::uint8_t extent_code(core::StateExtent e) {
     case core::StateExtent::kMasses: return kudaku_STATE_EXTENT_MASSES;
     case core::StateExtent::kSprings: return kudaku_STATE_EXTENT_SPRINGS;
     case core::StateExtent::kTools: return kudaku_STATE_EXTENT_TOOLS;
+    case core::StateExtent::kAnchors: return kudaku_STATE_EXTENT_ANCHORS;
   }
   return 255;
 }
@@ -85,6 +86,7 @@ const char* extent_name(std::uint8_t e) {
     case kudaku_STATE_EXTENT_MASSES: return "per mass";
     case kudaku_STATE_EXTENT_SPRINGS: return "per spring";
     case kudaku_STATE_EXTENT_TOOLS: return "per tool";
+    case kudaku_STATE_EXTENT_ANCHORS: return "per friction anchor";
   }
   return "unknown";
 }
@@ -174,8 +176,8 @@ WorldSnapshotData decode_snapshot(const kudaku_WorldSnapshot& in) {
     fail("it has " + std::to_string(in.fields._length) + " state fields, this build's state list has " +
          std::to_string(core::state_field_count()) + " (docs/model.md, \"State\")");
 
-  std::uint64_t extent_count[4] = {1, 0, 0, 0};
-  bool extent_seen[4] = {true, false, false, false};
+  std::uint64_t extent_count[5] = {1, 0, 0, 0, 0};
+  bool extent_seen[5] = {true, false, false, false, false};
   std::uint32_t index = 0;
   core::for_each_state_field(d.state, [&](const core::StateField& f, auto& value) {
     const kudaku_StateFieldValues& fv = in.fields._buffer[index];
@@ -272,7 +274,8 @@ WorldSnapshotData decode_snapshot_cdr(std::span<const std::uint8_t> cdr) {
   return decode_snapshot(*s);
 }
 
-std::uint64_t snapshot_state_bytes(std::uint64_t masses, std::uint64_t springs, std::uint64_t tools) {
+std::uint64_t snapshot_state_bytes(std::uint64_t masses, std::uint64_t springs, std::uint64_t tools,
+                                   std::uint64_t anchors) {
   std::uint64_t bytes = 0;
   core::State probe;
   core::for_each_state_field(probe, [&](const core::StateField& f, const auto& value) {
@@ -280,6 +283,7 @@ std::uint64_t snapshot_state_bytes(std::uint64_t masses, std::uint64_t springs, 
     const std::uint64_t n = f.extent == core::StateExtent::kMasses    ? masses
                             : f.extent == core::StateExtent::kSprings ? springs
                             : f.extent == core::StateExtent::kTools   ? tools
+                            : f.extent == core::StateExtent::kAnchors ? anchors
                                                                       : 1;
     std::uint64_t per = sizeof(E);
     if constexpr (requires { ValueCodec<E>::doubles; }) per = ValueCodec<E>::doubles * sizeof(double);

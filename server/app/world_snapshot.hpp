@@ -58,7 +58,8 @@ WorldSnapshotData decode_snapshot(const kudaku_WorldSnapshot& in);
 WorldSnapshotData decode_snapshot_cdr(std::span<const std::uint8_t> cdr);
 
 /// Payload bytes of a snapshot of a scene of these sizes (the state alone; the scene's text comes
-/// on top): docs/protocol.md gives it per mass and spring.
-std::uint64_t snapshot_state_bytes(std::uint64_t masses, std::uint64_t springs, std::uint64_t tools);
+/// on top): docs/protocol.md gives it per mass and spring. `anchors`: Model::friction_anchor_count().
+std::uint64_t snapshot_state_bytes(std::uint64_t masses, std::uint64_t springs, std::uint64_t tools,
+                                   std::uint64_t anchors = 0);
 
 }  // namespace kudaku::server

@@ -692,6 +692,9 @@ constexpr Range kLossFrequency = Range::open_closed(0, 1e5);
 constexpr Range kYieldStrain = Range::open(0, 9);             // y_p = 1 + yield strain
 constexpr Range kFractureStrain = Range::open_closed(0, 99);  // and above yield_strain
 constexpr Range kPostYieldRatio = Range::closed(0, 1);
+// Coulomb friction of the tool's surface contact (docs/model.md, "Friction"): no material pair a
+// lab would render reaches 5 (rubber on dry rock is about 1).
+constexpr Range kFriction = Range::closed(0, 5);  // friction_dynamic: and at most friction_static
 constexpr Range kRadius = Range::open_closed(0, 10);
 constexpr Range kCylinderLength = Range::open_closed(0, 10);
 constexpr Range kCapsuleLength = Range::closed(0, 10);
@@ -763,7 +766,27 @@ struct MaterialSpec {
   core::Material lattice;
   PhysicalMaterial properties;
   std::optional<Field> field;  ///< the material's map, for messages about the conversion
+  double friction_static = 0.0, friction_dynamic = 0.0;  ///< either kind (core::Material's defaults)
 };
+
+/// friction_static and friction_dynamic: neither lattice constants nor physical properties, read
+/// the same in a material of either kind.
+void read_friction(const MapFields& m, MaterialSpec& spec) {
+  const core::Material def;
+  spec.friction_static = def.friction_static;
+  spec.friction_dynamic = def.friction_dynamic;
+  const Field fs = m.get("friction_static");
+  const Field fd = m.get("friction_dynamic");
+  if (fs.present()) spec.friction_static = fs.number(kFriction);
+  if (fd.present()) spec.friction_dynamic = fd.number(kFriction);
+  if (spec.friction_dynamic > spec.friction_static) {
+    // Blame the key that was written; when both are, friction_dynamic (its range is the relative one).
+    if (fd.present()) {
+      fail_relative(fd, kFriction, false, false, "friction_static", spec.friction_static, fs, "");
+    }
+    fail_relative(fs, kFriction, true, false, "friction_dynamic", spec.friction_dynamic, fd, "");
+  }
+}
 
 core::Material read_lattice_material(const MapFields& m) {
   core::Material mat;  // keys left out keep core::Material's defaults
@@ -820,11 +843,13 @@ PhysicalMaterial read_physical_material(const Field& f, const MapFields& m) {
 MaterialSpec read_material(const Field& f) {
   const MapFields m = f.map({"mass", "k1", "k2", "gamma", "yield_ratio", "break_ratio",
                              "youngs_modulus", "density", "loss_factor", "loss_frequency",
-                             "yield_strain", "fracture_strain", "post_yield_modulus_ratio"});
+                             "yield_strain", "fracture_strain", "post_yield_modulus_ratio",
+                             "friction_static", "friction_dynamic"});
   // One or the other: a lattice constant beside a physical property would be converted with a
   // spacing it was not written for.
   std::optional<Field> lattice_key, physical_key;
   for (const auto& [key, value] : m.entries()) {
+    if (key == "friction_static" || key == "friction_dynamic") continue;  // either kind
     const bool physical =
         std::find(kPhysicalKeys.begin(), kPhysicalKeys.end(), key) != kPhysicalKeys.end();
     std::optional<Field>& slot = physical ? physical_key : lattice_key;
@@ -846,6 +871,9 @@ MaterialSpec read_material(const Field& f) {
   } else {
     spec.lattice = read_lattice_material(m);
   }
+  read_friction(m, spec);
+  spec.lattice.friction_static = spec.friction_static;
+  spec.lattice.friction_dynamic = spec.friction_dynamic;
   return spec;
 }
 
@@ -855,7 +883,9 @@ MaterialSpec read_material(const Field& f) {
 core::Material material_for_spacing(const MaterialSpec& spec, double spacing_m,
                                     const std::string& spacing_origin) {
   if (!spec.physical) return spec.lattice;
-  const core::Material mat = lattice_material(spec.properties, spacing_m);
+  core::Material mat = lattice_material(spec.properties, spacing_m);
+  mat.friction_static = spec.friction_static;
+  mat.friction_dynamic = spec.friction_dynamic;
   const MapFields m = spec.field->map_any();
   const auto check = [&](double value, const Range& range, std::string_view constant,
                          std::string_view unit, std::string_view key) {
@@ -1534,6 +1564,12 @@ std::vector<std::string> scene_paths_help() {
     h.push_back(help_line(prefix + ".post_yield_modulus_ratio",
                           num(kPostYieldRatio, "", phys.post_yield_modulus_ratio) +
                               "; tangent modulus after yield / E"));
+    // Either kind of material.
+    h.push_back(help_line(prefix + ".friction_static",
+                          num(kFriction, "", mat.friction_static) +
+                              "; Coulomb mu_s of a capsule tool's surface contact (pair: the larger)"));
+    h.push_back(help_line(prefix + ".friction_dynamic",
+                          num(kFriction, "", mat.friction_dynamic) + ", <= friction_static; mu_d"));
   };
   material_lines("materials.NAME");
   const std::string body = "bodies.NAME";  // or bodies.INDEX

@@ -18,6 +18,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 
 #include "core/phases.hpp"
 
@@ -51,12 +52,143 @@ constexpr Rule make_rule() {
 
 constexpr Rule kRule = make_rule();
 
+// ---- Friction (docs/model.md, "Friction") -----------------------------------------------------
+// One stick anchor per tool and body: a point on the body's surface (a face and barycentric
+// weights on its three masses, so it moves and deforms with the body) and a point on the tool
+// (an offset from the handle's centroid, so it moves with the handle, where the force goes: a
+// point carried by the fitted motion moves the other way when a sideways push on the handle tips
+// the tool, and the spring measured there pumped a growing whirl), joined by a tangential spring-damper
+// (Model::friction_k, friction_c). While its force is inside the cone mu N it sticks; beyond it,
+// the force is put back on the cone (the direction of the trial force) and both points move: the
+// tool's to the contact point, the body's so that the spring alone carries that force. The limit
+// is mu_d + (mu_s - mu_d) w times N: the static share w falls with the slip (to 0 over
+// Model::friction_slip_m) and heals while stuck (to 1 over Model::friction_heal_s), so the fall
+// from the static to the dynamic force takes a slip, not a substep (no force step).
+
+struct FrictionFrame {
+  Vec3 cen;       // the fitted motion's centre (the couple is summed about it, as the normal force's)
+  Vec3 ch, vch;   // the handle's centroid and its velocity: where the force goes
+};
+
+// The face among the body's touched triangles whose plane holds `p` best (the largest smallest
+// barycentric weight of p's projection, the first on ties); its weights on Model::face_mass.
+bool anchor_on_surface(const Model& m, const Scratch& w, const Vec3* x, Index body, const Vec3& p,
+                       std::uint64_t& face, Vec3& bary) {
+  const Index first = w.friction_first[body], count = w.friction_count[body];
+  double best = -std::numeric_limits<double>::infinity();
+  for (Index j = first; j < first + count; ++j) {
+    const Index f = w.surface_tri[w.friction_touched[j]].face;
+    const std::array<Index, 3>& fm = m.face_mass[f];
+    const Vec3 e0 = x[fm[1]] - x[fm[0]], e1 = x[fm[2]] - x[fm[0]], d = p - x[fm[0]];
+    const double d00 = e0.dot(e0), d01 = e0.dot(e1), d11 = e1.dot(e1), d20 = d.dot(e0), d21 = d.dot(e1);
+    const double den = d00 * d11 - d01 * d01;
+    if (!(den > 0.0)) continue;
+    const double b1 = (d11 * d20 - d01 * d21) / den, b2 = (d00 * d21 - d01 * d20) / den;
+    const double b0 = 1.0 - b1 - b2;
+    const double score = std::min({b0, b1, b2});
+    if (score > best) {
+      best = score;
+      face = f;
+      bary = Vec3(b0, b1, b2);
+    }
+  }
+  return best > -std::numeric_limits<double>::infinity();
+}
+
+// The friction of tool t against every body, after its normal contact: the tangential forces on
+// the bodies' anchored masses, their opposite into force_sum and H (as the normal force's), and
+// the anchors' new state.
+void tool_friction(StepContext& c, std::size_t t, const FrictionFrame& fr, Vec3& force_sum, Mat3& H) {
+  const Model& m = c.model;
+  Scratch& w = c.scratch;
+  State& st = c.state;
+  const Vec3* x = st.position_m.data();
+  const Vec3* v = st.velocity_m_per_s.data();
+  const std::size_t nb = m.bodies.size();
+  const double h = m.dt_s / static_cast<double>(m.substeps);
+  for (std::size_t b = 0; b < nb; ++b) {
+    const std::size_t a = t * nb + b;
+    const double mus = m.friction_static[a], mud = m.friction_dynamic[a];
+    if (!(mus > 0.0 || mud > 0.0)) continue;
+    const double N = w.friction_normal[b].norm();
+    if (!(N > 0.0) || !(w.friction_weight[b] > 0.0)) {  // no contact: released, static again
+      st.friction_face[a] = kNoAnchor;
+      st.friction_static_share[a] = 1.0;
+      continue;
+    }
+    const Vec3 n = w.friction_normal[b] / N;  // out of the body, onto the tool
+    const Vec3 yc = w.friction_moment[b] / w.friction_weight[b];  // the contact point
+    const Index body = static_cast<Index>(b);
+    if (st.friction_face[a] == kNoAnchor) {
+      // First touch: both points at the contact point, no stretch, fully static.
+      std::uint64_t face = 0;
+      Vec3 bary;
+      if (!anchor_on_surface(m, w, x, body, yc, face, bary)) continue;
+      st.friction_face[a] = face;
+      st.friction_body_point[a] = bary;
+      st.friction_tool_point[a] = yc - fr.ch;
+      st.friction_static_share[a] = 1.0;
+      continue;
+    }
+    const std::array<Index, 3>& fm = m.face_mass[st.friction_face[a]];
+    const Vec3 bw = st.friction_body_point[a];
+    const Vec3 pa = bw[0] * x[fm[0]] + bw[1] * x[fm[1]] + bw[2] * x[fm[2]];
+    const Vec3 va = bw[0] * v[fm[0]] + bw[1] * v[fm[1]] + bw[2] * v[fm[2]];
+    const Vec3 q = fr.ch + st.friction_tool_point[a];
+    const Vec3& vq = fr.vch;
+    Vec3 s = q - pa;
+    s -= n * n.dot(s);
+    Vec3 u = vq - va;
+    u -= n * n.dot(u);
+    Vec3 f = -m.friction_k * s - m.friction_c * u;  // on the tool, at q
+    double share = st.friction_static_share[a];
+    const double limit = (mud + (mus - mud) * share) * N;
+    const double fl = f.norm();
+    if (fl <= limit) {
+      share = std::min(1.0, share + h / m.friction_heal_s);
+      if (w.face_surface_side[st.friction_face[a]] == 0) {
+        // The anchored face left the surface (a break): the same stretch, on a face still there.
+        std::uint64_t face = 0;
+        Vec3 bary;
+        if (anchor_on_surface(m, w, x, body, q - s, face, bary)) {
+          st.friction_face[a] = face;
+          st.friction_body_point[a] = bary;
+        }
+      }
+    } else {
+      // Slip: the force back on the cone; the tool's point to the contact point, the body's where
+      // the spring alone gives that force.
+      f *= limit / fl;
+      const Vec3 target = yc + f / m.friction_k;
+      std::uint64_t face = 0;
+      Vec3 bary;
+      if (anchor_on_surface(m, w, x, body, target, face, bary)) {
+        const std::array<Index, 3>& gm = m.face_mass[face];
+        const Vec3 pn = bary[0] * x[gm[0]] + bary[1] * x[gm[1]] + bary[2] * x[gm[2]];
+        share = std::max(0.0, share - (pn - pa).norm() / m.friction_slip_m[b]);
+        st.friction_face[a] = face;
+        st.friction_body_point[a] = bary;
+        st.friction_tool_point[a] = yc - fr.ch;
+      }
+    }
+    st.friction_static_share[a] = share;
+    w.ext_force[fm[0]] -= bw[0] * f;
+    w.ext_force[fm[1]] -= bw[1] * f;
+    w.ext_force[fm[2]] -= bw[2] * f;
+    force_sum += f;
+    // The pair acts at one point, the body's anchor on its surface (where the friction is), so
+    // the couple the hand is told is all the angular momentum it changes.
+    H.noalias() += f * (pa - fr.cen).transpose();
+  }
+}
+
 }  // namespace
 
 void tool_surface_contact(StepContext& c) {
   const Model& m = c.model;
   Scratch& w = c.scratch;
   const State& st = c.state;
+  const bool friction = m.friction_anchor_count() > 0;
   const Vec3* x = st.position_m.data();
   const Vec3* v = st.velocity_m_per_s.data();
   for (std::size_t t = 0; t < m.tools.size(); ++t) {
@@ -91,6 +223,13 @@ void tool_surface_contact(StepContext& c) {
     Vec3 force_sum = Vec3::Zero();
     Mat3 H = Mat3::Zero();  // sum of f (y - cen)^T over the points, force on the tool
     Index touching = 0;
+    Index friction_touched = 0;
+    if (friction) {
+      std::fill(w.friction_normal.begin(), w.friction_normal.end(), Vec3::Zero());
+      std::fill(w.friction_moment.begin(), w.friction_moment.end(), Vec3::Zero());
+      std::fill(w.friction_weight.begin(), w.friction_weight.end(), 0.0);
+      std::fill(w.friction_count.begin(), w.friction_count.end(), 0);
+    }
     for (std::size_t k = 0; k < w.surface_count; ++k) {
       const SurfaceTriangle& tri = w.surface_tri[k];
       const Index b = m.body_of_mass[tri.mass[0]];
@@ -123,6 +262,8 @@ void tool_surface_contact(StepContext& c) {
       if (!(fn > 0.0)) continue;
       face_n /= fn;
       Vec3 f0 = Vec3::Zero(), f1 = Vec3::Zero(), f2 = Vec3::Zero();
+      Vec3 moment = Vec3::Zero();  // friction: sum of p w y, and of p w
+      double weight = 0.0;
       bool touched = false;
       for (int q = 0; q < kPoints; ++q) {
         const std::array<double, 3>& bw = kRule.b[static_cast<std::size_t>(q)];
@@ -145,6 +286,8 @@ void tool_surface_contact(StepContext& c) {
         f2 += bw[2] * f;
         force_sum -= f;
         H.noalias() -= f * (y - cen).transpose();
+        moment += (p * wq) * y;
+        weight += p * wq;
         touched = true;
       }
       if (!touched) continue;
@@ -152,6 +295,24 @@ void tool_surface_contact(StepContext& c) {
       w.ext_force[tri.mass[1]] += f1;
       w.ext_force[tri.mass[2]] += f2;
       ++touching;
+      if (friction) {
+        if (w.friction_count[b] == 0) w.friction_first[b] = friction_touched;
+        ++w.friction_count[b];
+        w.friction_touched[friction_touched++] = static_cast<Index>(k);
+        w.friction_normal[b] -= f0 + f1 + f2;
+        w.friction_moment[b] += moment;
+        w.friction_weight[b] += weight;
+      }
+    }
+    if (friction) {
+      Vec3 fch = Vec3::Zero(), fvch = Vec3::Zero();
+      for (const Index i : tool.handle) {
+        fch += x[i];
+        fvch += v[i];
+      }
+      fch /= static_cast<double>(tool.handle.size());
+      fvch /= static_cast<double>(tool.handle.size());
+      tool_friction(c, t, FrictionFrame{cen, fch, fvch}, force_sum, H);
     }
     if (touching == 0) continue;
     // The reaction goes to the tool's handle masses, F / n_h each, where the coupling holds the

@@ -95,6 +95,21 @@ struct Model {
   std::vector<Tool> tools;
   std::vector<std::int32_t> tool_of_body;  // per body: tool index, or -1
 
+  // Friction of the surface contact (core/contact_tool_surface.cpp, docs/model.md, "Friction"):
+  // per tool t and body b, at t * bodies.size() + b, the pair's static and dynamic coefficients
+  // (the larger of the two materials' each). Empty when no tool contact has friction (no anchor,
+  // no state: the frictionless contact as it was). The stick spring's stiffness and damping
+  // (contact.tool_stiffness and contact.tool_damping), the slip over which the limit weakens from
+  // mu_s to mu_d (per body, kFrictionSlipRatio L) and the time it takes to heal back while stuck.
+  std::vector<double> friction_static, friction_dynamic;
+  std::vector<double> friction_slip_m;     // per body
+  double friction_k = 0.0;                 // [N/m]
+  double friction_c = 0.0;                 // [N s/m]
+  double friction_heal_s = 0.0;            // [s]
+  static constexpr double kFrictionSlipRatio = 0.1;
+  static constexpr double kFrictionHealS = 0.05;
+  Index friction_anchor_count() const { return static_cast<Index>(friction_static.size()); }
+
   // Adjacency (CSR): for mass i, entries [adj_offset[i], adj_offset[i+1]) hold a neighbour mass
   // and the spring joining them: first the springs whose end a is i (to [adj_a_end[i])), then
   // those whose end b is i, each group in ascending spring order. The force on i is summed in

@@ -188,6 +188,40 @@ void compile_model(const SceneDesc& scene, Model& model, State& state) {
   model.tool_contact_thickness_m = spaced ? scene.contact.tool_thickness_ratio * min_spacing : 0.0;
   state.solver_warm_start.assign(n, Vec3::Zero());
 
+  // Friction (docs/model.md, "Friction"): per tool carved from a capsule or sphere and body not a
+  // tool, the larger static and the larger dynamic coefficient of the two materials. No anchors
+  // at all when every pair is frictionless, so such a scene's state is what it was without them.
+  {
+    const std::size_t nb = model.bodies.size();
+    std::vector<double> mu_s(model.tools.size() * nb, 0.0), mu_d(model.tools.size() * nb, 0.0);
+    bool any = false;
+    for (std::size_t t = 0; t < model.tools.size(); ++t) {
+      const Model::Tool& tool = model.tools[t];
+      if (!tool.surface) continue;
+      const Material& tm = model.bodies[tool.body].material;
+      for (std::size_t b = 0; b < nb; ++b) {
+        if (model.tool_of_body[b] >= 0) continue;
+        const Material& bm = model.bodies[b].material;
+        mu_s[t * nb + b] = std::max(tm.friction_static, bm.friction_static);
+        mu_d[t * nb + b] = std::max(tm.friction_dynamic, bm.friction_dynamic);
+        any = any || mu_s[t * nb + b] > 0.0 || mu_d[t * nb + b] > 0.0;
+      }
+    }
+    if (any) {
+      model.friction_static = std::move(mu_s);
+      model.friction_dynamic = std::move(mu_d);
+      for (std::size_t b = 0; b < nb; ++b) model.friction_slip_m.push_back(Model::kFrictionSlipRatio * model.body_spacing_m[b]);
+      model.friction_k = model.tool_contact_k;
+      model.friction_c = model.tool_contact_c;
+      model.friction_heal_s = Model::kFrictionHealS;
+      const std::size_t na = model.friction_static.size();
+      state.friction_face.assign(na, kNoAnchor);
+      state.friction_body_point.assign(na, Vec3::Zero());
+      state.friction_tool_point.assign(na, Vec3::Zero());
+      state.friction_static_share.assign(na, 1.0);
+    }
+  }
+
   model.body_springs_uniform.assign(model.bodies.size(), 1);
   for (std::size_t b = 0; b < model.bodies.size(); ++b) {
     const BodyInfo& body = model.bodies[b];
@@ -483,6 +517,16 @@ void allocate_scratch(const Model& model, int threads, Index chunk_masses, Scrat
   w.cell_material.assign(model.cell_count(), 0);
   w.face_surface_side.assign(model.face_count(), 0);
   w.surface_tri.assign(model.face_count(), SurfaceTriangle{});
+  {
+    const bool friction = model.friction_anchor_count() > 0;
+    const std::size_t nb = friction ? model.bodies.size() : 0;
+    w.friction_touched.assign(friction ? model.face_count() : 0, 0);
+    w.friction_normal.assign(nb, Vec3::Zero());
+    w.friction_moment.assign(nb, Vec3::Zero());
+    w.friction_weight.assign(nb, 0.0);
+    w.friction_first.assign(nb, 0);
+    w.friction_count.assign(nb, 0);
+  }
   w.surface_count = 0;
 }
 

@@ -227,6 +227,16 @@ struct Scratch {
   std::vector<std::uint8_t> face_surface_side;      // [faces]
   std::vector<SurfaceTriangle> surface_tri;         // [faces]
   std::size_t surface_count = 0;
+  // The friction of the surface contact (contact_tool_surface.cpp): the surface triangles (indices
+  // into surface_tri) one body presses on the tool with in this substep. [faces] when the model
+  // has friction anchors, else empty.
+  std::vector<Index> friction_touched;
+  // Per body, for the tool at hand: its triangles' normal force on the tool, the sums of p w y and
+  // of p w over their points (the contact point), and its run in friction_touched. [bodies] with
+  // anchors, else empty.
+  std::vector<Vec3> friction_normal, friction_moment;
+  std::vector<double> friction_weight;
+  std::vector<Index> friction_first, friction_count;
 
   // ---- Output of the step (tool.cpp) -----------------------------------------------------------
   std::vector<ToolWrench> wrench;              // [tools]

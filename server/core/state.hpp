@@ -28,6 +28,8 @@ enum class StateExtent : std::uint8_t {
   kMasses,   ///< one entry per mass (Model::mass_count())
   kSprings,  ///< one entry per spring (Model::spring_count())
   kTools,    ///< one entry per tool (Model::tools.size())
+  kAnchors,  ///< one entry per friction anchor (Model::friction_anchor_count(): tools x bodies
+             ///< when a tool contact has friction, else none)
 };
 
 struct State {
@@ -43,6 +45,10 @@ struct State {
   std::vector<Vec3> tool_previous_position_m;
   std::vector<Quat> tool_target_orientation;
   std::vector<Quat> tool_previous_orientation;
+  std::vector<std::uint64_t> friction_face;
+  std::vector<Vec3> friction_body_point;
+  std::vector<Vec3> friction_tool_point;
+  std::vector<double> friction_static_share;
 };
 
 // X(name, extent, description): the fields of State in hash and serialisation order.
@@ -59,7 +65,16 @@ struct State {
   X(tool_target_position_m, kTools, "per tool: commanded position for the coming step [m]")       \
   X(tool_previous_position_m, kTools, "per tool: commanded position of the step before [m]")      \
   X(tool_target_orientation, kTools, "per tool: commanded orientation for the coming step")       \
-  X(tool_previous_orientation, kTools, "per tool: commanded orientation of the step before")
+  X(tool_previous_orientation, kTools, "per tool: commanded orientation of the step before")     \
+  X(friction_face, kAnchors,                                                                     \
+    "per tool and body: the surface face the stick anchor is on, or kNoAnchor (released)")       \
+  X(friction_body_point, kAnchors, "per tool and body: the anchor's barycentric weights on that face") \
+  X(friction_tool_point, kAnchors, "per tool and body: the anchor's point on the tool, from its handle masses' centroid [m]") \
+  X(friction_static_share, kAnchors,                                                             \
+    "per tool and body: w in [0, 1], the friction limit's share of (mu_s - mu_d) above mu_d")
+
+/// State::friction_face of a released anchor (no stick point: the tool does not touch the body).
+inline constexpr std::uint64_t kNoAnchor = ~std::uint64_t{0};
 
 /// Name, extent and description of one field of State.
 struct StateField {

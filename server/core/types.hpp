@@ -21,6 +21,10 @@ struct Material {
   double gamma_ns_per_m = 0.01;     ///< Kelvin-Voigt dashpot [N s/m] (docs/model.md, "Damping")
   double yield_ratio = 1.05;        ///< y_p: l/L at which a spring first yields (> 1)
   double break_ratio = 1.10;        ///< b_p: l/L at which a spring breaks (> y_p)
+  /// Coulomb friction of the tool's surface contact against this material (docs/model.md,
+  /// "Friction"): static mu_s and dynamic mu_d <= mu_s; 0 and 0 (the default): frictionless.
+  double friction_static = 0.0;
+  double friction_dynamic = 0.0;
 };
 
 }  // namespace kudaku::core

@@ -97,11 +97,13 @@ void World::refresh_drives() {
 }
 
 void World::set_state(const State& s) {
-  const std::size_t n = model_.mass_count(), ns = model_.spring_count(), nt = model_.tools.size();
+  const std::size_t n = model_.mass_count(), ns = model_.spring_count(), nt = model_.tools.size(),
+                    na = model_.friction_anchor_count();
   for_each_state_field(s, [&](const StateField& f, const auto& v) {
     if constexpr (requires { v.size(); }) {
       const std::size_t want = f.extent == StateExtent::kMasses    ? n
                                : f.extent == StateExtent::kSprings ? ns
+                               : f.extent == StateExtent::kAnchors ? na
                                                                    : nt;
       if (v.size() != want) {
         throw std::invalid_argument("state field " + std::string(f.name) + " has " +
@@ -110,6 +112,19 @@ void World::set_state(const State& s) {
       }
     }
   });
+  // A friction anchor is released or on a face of the model, with finite weights and a static
+  // share in [0, 1] (a hostile snapshot must not index past the faces).
+  for (std::size_t a = 0; a < na; ++a) {
+    const std::string at = " of anchor " + std::to_string(a);
+    if (s.friction_face[a] != kNoAnchor && s.friction_face[a] >= model_.face_count())
+      throw std::invalid_argument("state field friction_face" + at + " is " + std::to_string(s.friction_face[a]) +
+                                  ", the model has " + std::to_string(model_.face_count()) + " faces");
+    if (!s.friction_body_point[a].allFinite() || !s.friction_tool_point[a].allFinite())
+      throw std::invalid_argument("state field friction_body_point or friction_tool_point" + at + " is not finite");
+    if (!(s.friction_static_share[a] >= 0.0 && s.friction_static_share[a] <= 1.0))
+      throw std::invalid_argument("state field friction_static_share" + at + " is " +
+                                  std::to_string(s.friction_static_share[a]) + ", allowed [0, 1]");
+  }
   state_ = s;
   Scratch& w = *scratch_;
   // What is derived from the state: the drives' hold, the springs per mass, the fragments; the

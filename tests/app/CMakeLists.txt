@@ -10,6 +10,7 @@ add_dependencies(test_scenes kudaku-sim)
 # threads have the cores.
 kudaku_add_serial_test(test_golden test_golden.cpp)
 target_link_libraries(test_golden PRIVATE kudaku_core kudaku_common kudaku_config)
+target_include_directories(test_golden PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 target_compile_definitions(test_golden PRIVATE KUDAKU_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # What LOAD_SCENE estimates of a scene before building it (app/scene_catalog.cpp).

@@ -12,6 +12,7 @@
 #include "common/state_hash.hpp"
 #include "config/scene_loader.hpp"
 #include "core/world.hpp"
+#include "friction_scene.hpp"
 
 namespace kudaku {
 namespace {
@@ -57,6 +58,22 @@ TEST_P(GoldenHash, EveryShippedSceneEndsInItsPinnedState) {
     for (int k = 0; k < kTicks; ++k) w.step();
     EXPECT_EQ(hash_hex(state_hash(w.state())), g.hash) << g.scene << " " << g.overrides << ", " << threads << " threads";
   }
+}
+
+// The tool's surface contact without friction (friction 0, the default) ends in the state it did
+// before friction existed: the rig of tests/core/test_friction.cpp pressed and slid 1 cm, its
+// hash pinned from the build before (no shipped scene used the surface contact then).
+TEST_P(GoldenHash, TheFrictionlessSurfaceContactIsAsBeforeFriction) {
+  core::WorldOptions options;
+  options.threads = GetParam();
+  options.parallel_min_masses = 0;
+  core::World w(test::FrictionRig::scene(0.0, 0.0), options);
+  ASSERT_TRUE(w.model().tools[0].surface);
+  for (int k = 0; k < 800; ++k) {
+    w.set_tool_target(0, test::FrictionRig::target(k, 0.004, 0.01, 0.01), core::Quat::Identity());
+    w.step();
+  }
+  EXPECT_EQ(hash_hex(state_hash(w.state())), "f198937469a03e2c") << GetParam() << " threads";
 }
 
 INSTANTIATE_TEST_SUITE_P(Threads, GoldenHash, ::testing::Values(1, 2, 3));

@@ -495,6 +495,68 @@ TEST(ConfigSceneLoader, BreakRatioMustExceedYieldRatio) {
                    "allowed [smash_max_largest_share, 1] = [0.6, 1]"});
 }
 
+// Friction (docs/scenes.md, "Materials"): both coefficients in [0, 5], dynamic at most static, in
+// a material of either kind; each refusal names the key path, the value and the allowed range.
+TEST(ConfigSceneLoader, FrictionKeysAreReadInEitherKindOfMaterial) {
+  const core::SceneDesc s = load_scene_string(
+      "materials:\n"
+      "  rubber: {k1: 100, friction_static: 0.9, friction_dynamic: 0.7}\n"
+      "  steel: {youngs_modulus: 2e5, density: 1000, friction_static: 0.3, friction_dynamic: 0.2}\n"
+      "bodies:\n"
+      "  - {name: a, material: rubber, shape: {sphere: {radius: 0.04}}}\n"
+      "  - {name: b, material: steel, shape: {sphere: {radius: 0.04}}, position: [1, 0, 0]}\n"
+      "  - {name: c, shape: {sphere: {radius: 0.04}}, position: [2, 0, 0]}\n",
+      "f.yaml");
+  EXPECT_EQ(s.bodies[0].material.friction_static, 0.9);
+  EXPECT_EQ(s.bodies[0].material.friction_dynamic, 0.7);
+  EXPECT_EQ(s.bodies[0].material.k1_n_per_m, 100.0);
+  EXPECT_EQ(s.bodies[1].material.friction_static, 0.3);
+  EXPECT_EQ(s.bodies[1].material.friction_dynamic, 0.2);
+  EXPECT_EQ(s.bodies[2].material.friction_static, 0.0);  // the default: frictionless
+  EXPECT_EQ(s.bodies[2].material.friction_dynamic, 0.0);
+  // An override reaches them as every material key.
+  const core::SceneDesc o = load_scene_string(
+      "materials:\n  rubber: {k1: 100}\nbodies:\n  - {name: a, material: rubber, shape: {sphere: {radius: 0.04}}}\n",
+      "o.yaml", {"materials.rubber.friction_static=0.5", "materials.rubber.friction_dynamic=0.5"});
+  EXPECT_EQ(o.bodies[0].material.friction_static, 0.5);
+  EXPECT_EQ(o.bodies[0].material.friction_dynamic, 0.5);
+}
+
+TEST(ConfigSceneLoader, FrictionRefusesNegativeValues) {
+  expect_contains(error_of("materials:\n  clay: {friction_static: -0.1}\n" + kOneBody),
+                  {"test.yaml:2:27:", "materials.clay.friction_static = -0.1", "out of range, allowed [0, 5]"});
+  expect_contains(error_of("materials:\n  clay: {friction_static: 0.5, friction_dynamic: -0.2}\n" + kOneBody),
+                  {"materials.clay.friction_dynamic = -0.2", "out of range, allowed [0, 5]"});
+}
+
+TEST(ConfigSceneLoader, FrictionRefusesNaNAndInfinity) {
+  expect_contains(error_of("materials:\n  clay: {friction_static: nan}\n" + kOneBody),
+                  {"test.yaml:2:27:", "materials.clay.friction_static = nan", "expected a finite number"});
+  expect_contains(error_of("materials:\n  clay: {friction_dynamic: .inf}\n" + kOneBody),
+                  {"materials.clay.friction_dynamic = .inf", "expected a number"});
+}
+
+TEST(ConfigSceneLoader, FrictionRefusesAbsurdlyLargeValues) {
+  expect_contains(error_of("materials:\n  clay: {friction_static: 50, friction_dynamic: 40}\n" + kOneBody),
+                  {"materials.clay.friction_static = 50", "out of range, allowed [0, 5]"});
+}
+
+TEST(ConfigSceneLoader, FrictionRefusesDynamicAboveStatic) {
+  EXPECT_EQ(error_of("materials:\n  clay: {friction_static: 0.3, friction_dynamic: 0.5}\n" + kOneBody),
+            "test.yaml:2:50: materials.clay.friction_dynamic = 0.5: out of range, allowed "
+            "[0, friction_static] = [0, 0.3] (friction_static = 0.3 at test.yaml:2:27)");
+  // Dynamic alone, with static left at its default 0.
+  expect_contains(error_of("materials:\n  clay: {friction_dynamic: 0.2}\n" + kOneBody),
+                  {"materials.clay.friction_dynamic = 0.2", "[0, friction_static] = [0, 0]", "the default"});
+  // In a body's inline material, and in a material in physical units.
+  expect_contains(error_of("bodies:\n  - name: ball\n    material: {friction_static: 0.1, friction_dynamic: 0.2}\n"
+                           "    shape: {sphere: {radius: 0.04}}\n"),
+                  {"bodies[0].material.friction_dynamic = 0.2", "[0, friction_static] = [0, 0.1]"});
+  expect_contains(error_of("materials:\n  steel: {youngs_modulus: 2e5, density: 1000, friction_static: 0.1, "
+                           "friction_dynamic: 0.2}\n" + kOneBody),
+                  {"materials.steel.friction_dynamic = 0.2", "[0, friction_static] = [0, 0.1]"});
+}
+
 TEST(ConfigSceneLoader, BoxTakesExactlyOneOfMassesAndSize) {
   const std::string both =
       "bodies:\n"

@@ -8,7 +8,8 @@ kudaku_add_test(test_core
   test_kernels.cpp
   test_state.cpp
   test_stability.cpp
-  test_surface.cpp)
+  test_surface.cpp
+  test_friction.cpp)
 target_link_libraries(test_core PRIVATE kudaku_core)
 target_include_directories(test_core PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 # test_world.cpp replaces operator new/delete with malloc/free to count allocations

@@ -12,6 +12,7 @@
 #include <string>
 
 #include "busy_scene.hpp"
+#include "friction_scene.hpp"
 #include "core/world.hpp"
 
 namespace kudaku::core {
@@ -27,35 +28,46 @@ TEST(State, TheListNamesEveryFieldOnce) {
   EXPECT_EQ(names.size(), state_field_count());
   for (const char* n : {"tick", "position_m", "velocity_m_per_s", "spring_yield_ratio", "spring_plastic_m",
                         "spring_connected", "spring_loading", "solver_warm_start", "tool_target_position_m",
-                        "tool_previous_position_m", "tool_target_orientation", "tool_previous_orientation"}) {
+                        "tool_previous_position_m", "tool_target_orientation", "tool_previous_orientation",
+                        "friction_face", "friction_body_point", "friction_tool_point", "friction_static_share"}) {
     EXPECT_TRUE(names.count(n)) << n;
   }
 }
 
 // Changing any one value of any listed field is seen, and named, by first_difference and ==.
+// The busy scene has no friction, so its friction anchors are empty: those fields are checked in
+// the friction rig's state, mid-slide.
 TEST(State, EqualitySeesEveryField) {
   World w(busy_scene(Integrator::kImplicit));
   run(w, 30);
-  const State base = w.state();
-  EXPECT_TRUE(base == w.state());
-  EXPECT_TRUE(first_difference(base, w.state()).empty());
-  std::size_t checked = 0;
-  for (std::size_t k = 0; k < state_field_count(); ++k) {
-    State changed = base;
-    std::size_t i = 0;
-    std::string name;
-    for_each_state_field(changed, [&](const StateField& f, auto& v) {
-      if (i++ != k) return;
-      name = f.name;
-      const auto bytes = state_field_bytes_mut(v);
-      ASSERT_FALSE(bytes.empty()) << f.name;
-      bytes[bytes.size() / 2] ^= std::byte{0x01};
-    });
-    EXPECT_FALSE(changed == base) << name;
-    EXPECT_EQ(first_difference(base, changed), name);
-    ++checked;
+  World f(test::FrictionRig::scene(0.6, 0.4));
+  for (int k = 0; k < 700; ++k) {
+    f.set_tool_target(0, test::FrictionRig::target(k, 0.004, 0.01, 0.01), Quat::Identity());
+    f.step();
   }
-  EXPECT_EQ(checked, state_field_count());
+  std::size_t checked = 0;
+  for (const State& base : {w.state(), f.state()}) {
+    EXPECT_TRUE(base == base);
+    EXPECT_TRUE(first_difference(base, base).empty());
+    for (std::size_t k = 0; k < state_field_count(); ++k) {
+      State changed = base;
+      std::size_t i = 0;
+      std::string name;
+      bool empty = false;
+      for_each_state_field(changed, [&](const StateField& fd, auto& v) {
+        if (i++ != k) return;
+        name = fd.name;
+        const auto bytes = state_field_bytes_mut(v);
+        empty = bytes.empty();
+        if (!empty) bytes[bytes.size() / 2] ^= std::byte{0x01};
+      });
+      if (empty) continue;
+      EXPECT_FALSE(changed == base) << name;
+      EXPECT_EQ(first_difference(base, changed), name);
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 2 * state_field_count() - 4);  // all of the rig's, all but the anchors of the busy scene's
 }
 
 TEST(State, SetStateNamesTheFieldThatDoesNotFit) {

@@ -9,8 +9,10 @@
 #include <cstring>
 #include <new>
 #include <thread>
+#include <vector>
 
 #include "core/world.hpp"
+#include "friction_scene.hpp"
 
 #include "count_new.hpp"  // step() must not allocate: g_allocations, g_counting
 
@@ -233,6 +235,37 @@ TEST(Threads, StepOnTwoThreadsDoesNotAllocate) {
   ASSERT_GT(broken, 0u);
   ASSERT_GT(spread, 0u);  // contact lists built over substeps, searched on both threads
   EXPECT_EQ(g_allocations.load(), 0);
+}
+
+// The tool's friction (tests/core/test_friction.cpp): pressed and slid with stick-slip, on 1, 2
+// and 3 threads (the box split, however small), the same bits at every step and no heap call.
+TEST(Threads, FrictionIsTheSameOnOneTwoAndThreeThreadsAndDoesNotAllocate) {
+  const SceneDesc s = test::FrictionRig::scene(0.6, 0.3);
+  std::vector<State> end;
+  for (const int n : {1, 2, 3}) {
+    WorldOptions o = threads(n);
+    o.parallel_min_masses = 0;
+    World w(s, o);
+    ASSERT_EQ(w.step_threads(), n);
+    ASSERT_GT(w.model().friction_anchor_count(), 0u);
+    w.step();  // the workers are running
+    g_allocations = 0;
+    g_counting = true;
+    int slipped = 0;
+    Vec3 last = Vec3::Zero();
+    for (int k = 1; k < 1400; ++k) {
+      w.set_tool_target(0, test::FrictionRig::target(k, 0.004, 0.01, 0.008), Quat::Identity());
+      w.step();
+      slipped += w.state().friction_tool_point[0] != last;
+      last = w.state().friction_tool_point[0];
+    }
+    g_counting = false;
+    EXPECT_EQ(g_allocations.load(), 0) << n << " threads";
+    EXPECT_GT(slipped, 100) << n << " threads";  // it did slide
+    end.push_back(w.state());
+  }
+  EXPECT_EQ(first_difference(end[0], end[1]), "");
+  EXPECT_EQ(first_difference(end[0], end[2]), "");
 }
 
 }  // namespace

@@ -17,6 +17,7 @@
 #include "common/state_hash.hpp"
 #include "core/world.hpp"
 #include "dds/cdr.hpp"
+#include "friction_scene.hpp"
 
 namespace {
 
@@ -72,6 +73,40 @@ TEST_P(SnapshotRestore, ARestoredWorldHasTheHashAndStepsOnToTheSameBits) {
 
 INSTANTIATE_TEST_SUITE_P(BothIntegrators, SnapshotRestore,
                          ::testing::Values(Integrator::kSymplectic, Integrator::kImplicit));
+
+// The friction's stick anchors (docs/model.md, "Friction") are state: a snapshot taken mid-slide
+// carries them (extent "per friction anchor"), and the restored world slides on to the same bits.
+TEST(WorldSnapshot, CarriesTheFrictionAnchors) {
+  const core::SceneDesc scene = test::FrictionRig::scene(0.6, 0.4);
+  auto drive = [](core::World& w, int from, int ticks) {
+    for (int k = from; k < from + ticks; ++k) {
+      w.set_tool_target(0, test::FrictionRig::target(k, 0.004, 0.01, 0.01), core::Quat::Identity());
+      w.step();
+    }
+  };
+  core::World a(scene);
+  drive(a, 0, 700);
+  ASSERT_NE(a.state().friction_face[0], core::kNoAnchor);
+  const server::WorldSnapshotData d = server::decode_snapshot_cdr(snapshot_bytes(a.state()));
+  EXPECT_TRUE(d.state == a.state()) << core::first_difference(d.state, a.state());
+  core::World b(scene);
+  b.set_state(d.state);
+  drive(a, 700, 300);
+  drive(b, 700, 300);
+  EXPECT_TRUE(a.state() == b.state()) << core::first_difference(a.state(), b.state());
+  const core::Model& m = a.model();
+  dds::Sample<kudaku_WorldSnapshot> s;
+  server::encode_snapshot(a.state(), 0, kudaku_SNAPSHOT_PERIODIC, scene_info(), s);
+  std::uint64_t values = 0;
+  for (std::uint32_t k = 0; k < s->fields._length; ++k) {
+    const kudaku_StateFieldValues& f = s->fields._buffer[k];
+    values += f.u64._length * 8ull + f.f64._length * 8ull + f.u8._length;
+  }
+  EXPECT_EQ(server::snapshot_state_bytes(m.mass_count(), m.spring_count(), m.tools.size(),
+                                         m.friction_anchor_count()),
+            values);
+  EXPECT_EQ(m.friction_anchor_count(), 2u);  // one tool, two bodies (the tool's own is never touched)
+}
 
 TEST(WorldSnapshot, CarriesEveryFieldOfTheStateListByName) {
   core::World w(test::busy_scene(Integrator::kImplicit));
@@ -153,7 +188,7 @@ TEST(WorldSnapshot, HostileValuesAreRefusedNamingFieldElementAndValue) {
     std::snprintf(field(s, "spring_yield_ratio").name, 64, "%s", "spring_yield");
   }, {"field 3", "'spring_yield'", "'spring_yield_ratio'"});
   expect_refused([](kudaku_WorldSnapshot& s) { s.fields._length -= 1; },
-                 {"11 state fields", "12"});
+                 {"15 state fields", "16"});
   expect_refused([](kudaku_WorldSnapshot& s) { s.tick += 1; }, {"tick field says 10"});
   expect_refused([](kudaku_WorldSnapshot& s) { s.dt = -1; }, {"dt = -1"});
 }
