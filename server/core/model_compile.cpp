@@ -212,7 +212,11 @@ void compile_model(const SceneDesc& scene, Model& model, State& state) {
       model.friction_dynamic = std::move(mu_d);
       for (std::size_t b = 0; b < nb; ++b) model.friction_slip_m.push_back(Model::kFrictionSlipRatio * model.body_spacing_m[b]);
       model.friction_k = model.tool_contact_k;
-      model.friction_c = model.tool_contact_c;
+      // Damped over a tick (c_t = k_t dt): with the contact's own damping (0.05 N s/m) the tool,
+      // held by a stiff coupling (the Falcon's 2000 N/m), swung sideways across the slide, the
+      // friction's direction swinging by up to 25 degrees and the force against the motion 7 %
+      // short of mu_d N.
+      model.friction_c = model.tool_contact_k * model.dt_s;
       model.friction_heal_s = Model::kFrictionHealS;
       const std::size_t na = model.friction_static.size();
       state.friction_face.assign(na, kNoAnchor);
@@ -329,6 +333,10 @@ StabilityBound stability_bound(const Model& model, double safety) {
     if (tools) {
       lk += kToolContactsPerMass * model.tool_contact_k;
       lc += kToolContactsPerMass * model.tool_contact_c;
+    }
+    if (model.friction_anchor_count() > 0) {  // the stick spring-damper, on an anchored face's masses
+      lk += model.friction_k;
+      lc += model.friction_c;
     }
     const double w2 = (2.0 * lk + anchor_k[i]) * model.inv_mass[i];
     const double beta = (2.0 * lc + anchor_c[i]) * model.inv_mass[i];

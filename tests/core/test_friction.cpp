@@ -128,6 +128,10 @@ TEST(Friction, ZeroFrictionChangesNothing) {
   SceneDesc none = far;
   none.bodies[2].material.friction_static = 0.0;
   none.bodies[2].material.friction_dynamic = 0.0;
+  // With friction the stability bound allows for the stick spring (more substeps): both at the
+  // same count.
+  none.solver.substeps = World(far).model().substeps;
+  far.solver.substeps = none.solver.substeps;
   World a(far), b(none);
   EXPECT_GT(a.model().friction_anchor_count(), 0u);
   EXPECT_EQ(b.model().friction_anchor_count(), 0u);

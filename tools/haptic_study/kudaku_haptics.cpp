@@ -59,7 +59,9 @@ int main(int argc, char** argv) {
   run->add_option("--hold", ro.hold_s, "press: time at depth; poke: dwell [s]")->capture_default_str();
   run->add_option("--duration", ro.duration_s, "run length [s]; 0: the motion's");
   run->add_option("--csv", ro.csv, "write the trace as CSV");
-  run->add_option("--plot", ro.plot_prefix, "write PREFIX-time.png and PREFIX-force-depth.png");
+  run->add_option("--plot", ro.plot_prefix,
+                  "write PREFIX-time.png and PREFIX-force-depth.png (a sweep: PREFIX-slide.png too)");
+  run->add_option("--cycles", ro.cycles, "sweep: there-and-back cycles")->check(CLI::Range(1, 1000))->capture_default_str();
 
   std::string out_dir = "build/haptics";
   bool quick = false;

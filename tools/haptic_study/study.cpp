@@ -58,7 +58,7 @@ std::unique_ptr<tool::Motion> make_motion(const RunOptions& o) {
     p.from = o.start;
     p.to = o.target;
     p.speed = o.speed_m_per_s;
-    p.cycles = 1;
+    p.cycles = o.cycles;
     return tool::make_sweep(p);
   }
   throw std::invalid_argument("unknown motion '" + o.motion + "'");
@@ -75,7 +75,98 @@ LoopResult run_once(const RunOptions& o) {
     hand::plot_force_depth(hand::first_contact_episode(r.trace), "force against depth: " + title,
                            o.plot_prefix + "-force-depth.png");
   }
+  if (!o.plot_prefix.empty() && o.motion == "sweep") {
+    const std::string title = "slide, " + std::filesystem::path(o.scene).filename().string() + ", " + o.profile +
+                              ", " + (o.grip == "open" ? std::string("position-commanded") : o.grip + " grip");
+    plot_slide(r.trace, title, o.plot_prefix + "-slide.png");
+  }
   return r;
+}
+
+SlideFigures slide_figures(const hand::Trace& t) {
+  SlideFigures f;
+  // The level passes of the aim in contact: runs of ticks whose aim moves level (its z change
+  // under 1 % of its travel) in one direction; each pass's second half counts (its first half holds
+  // the turn: the stick spring and the coupling stretched the other way first).
+  std::vector<std::size_t> pass;
+  double sideways = 0, normal = 0;
+  auto close_pass = [&] {
+    for (std::size_t j = pass.size() / 2; j < pass.size(); ++j) {
+      const std::size_t i = pass[j];
+      const client::Vec3 v = t[i].reference_m - t[i - 1].reference_m;
+      const double against = -client::dot(t[i].force_n, v) / client::norm(v);
+      sideways += against;
+      normal += t[i].force_n.z;
+      f.ratio_min = std::min(f.ratio_min, against / t[i].force_n.z);
+      f.ratio_max = std::max(f.ratio_max, against / t[i].force_n.z);
+      ++f.ticks;
+    }
+    pass.clear();
+  };
+  client::Vec3 dir{};
+  for (std::size_t i = 1; i < t.size(); ++i) {
+    const client::Vec3 v = t[i].reference_m - t[i - 1].reference_m;
+    const double sv = client::norm(v);
+    const bool level = sv > 0 && std::abs(v.z) <= 0.01 * sv && t[i].contacts > 0 && t[i].force_n.z > 0;
+    if (!level || (!pass.empty() && client::dot(v, dir) <= 0)) close_pass();
+    if (!level) continue;
+    if (pass.empty()) {
+      ++f.passes;
+      dir = v;
+    }
+    pass.push_back(i);
+  }
+  close_pass();
+  // The energy delivered to the hand after the aim's first return to where it started: over whole
+  // closed cycles, without the start's settling (the sweep starts pressed into the face).
+  bool away = false;
+  for (std::size_t i = 1; i < t.size(); ++i) {
+    const double d = client::norm(t[i].reference_m - t[0].reference_m);
+    if (d > 1e-4) away = true;
+    if (away && d < 1e-7) {
+      f.later_cycles = true;
+      f.later_cycles_energy_j = t.back().energy_j - t[i].energy_j;
+      f.later_cycles_max_energy_j = 0;
+      for (std::size_t j = i; j < t.size(); ++j)
+        f.later_cycles_max_energy_j = std::max(f.later_cycles_max_energy_j, t[j].energy_j - t[i].energy_j);
+      break;
+    }
+  }
+  if (f.ticks > 0) {
+    f.mean_sideways_n = sideways / static_cast<double>(f.ticks);
+    f.mean_normal_n = normal / static_cast<double>(f.ticks);
+    f.ratio = sideways / normal;
+  }
+  return f;
+}
+
+void plot_slide(const hand::Trace& trace, const std::string& title, const std::string& path) {
+  using namespace kudaku::chart;
+  LineChart c;
+  c.title = title;
+  c.x.label = "time [s]";
+  c.height_px = 700;
+  c.panels = {Panel{.y = {.label = "x [mm]"}}, Panel{.y = {.label = "force [N]"}},
+              Panel{.y = {.label = "sideways / normal"}, .height_weight = 0.7}};
+  Series ref{.name = "reference (hand's aim)", .dashed = true}, pos{.name = "handle"};
+  Series fx{.name = "F_x (sideways)", .panel = 1}, fz{.name = "F_z (normal)", .panel = 1};
+  Series ratio{.name = "-F_x / F_z", .panel = 2};
+  for (const hand::TraceRow& r : trace) {
+    ref.x.push_back(r.t_s);
+    ref.y.push_back(r.reference_m.x * 1e3);
+    pos.x.push_back(r.t_s);
+    pos.y.push_back(r.position_m.x * 1e3);
+    fx.x.push_back(r.t_s);
+    fx.y.push_back(r.force_n.x);
+    fz.x.push_back(r.t_s);
+    fz.y.push_back(r.force_n.z);
+    if (r.contacts > 0 && r.force_n.z > 0.05) {
+      ratio.x.push_back(r.t_s);
+      ratio.y.push_back(-r.force_n.x / r.force_n.z);
+    }
+  }
+  c.series = {ref, pos, fx, fz, ratio};
+  write_png(c, path);
 }
 
 std::string describe(const LoopResult& r) {
@@ -101,6 +192,21 @@ std::string describe(const LoopResult& r) {
     double sum = 0;
     for (std::size_t i = b; i < b + 1000; ++i) sum += r.kinetic_j[i];
     std::snprintf(buf, sizeof buf, " %.3g", sum / 1000 * 1e6);
+    out += buf;
+  }
+  // A level slide in contact (a sweep): the friction's figures.
+  const SlideFigures sf = slide_figures(r.trace);
+  if (sf.ticks > 0) {
+    std::snprintf(buf, sizeof buf,
+                  "\nsliding (the second halves of %zu level passes in contact, %zu ticks): force against the "
+                  "motion / normal force %.4f (mean %.4f N / %.4f N; per tick %.4f .. %.4f)",
+                  sf.passes, sf.ticks, sf.ratio, sf.mean_sideways_n, sf.mean_normal_n, sf.ratio_min, sf.ratio_max);
+    out += buf;
+  }
+  if (sf.ticks > 0 && sf.later_cycles) {
+    std::snprintf(buf, sizeof buf,
+                  "\nenergy delivered to the hand after the first cycle (closed cycles): %.4f mJ (largest running value %.4f mJ)",
+                  sf.later_cycles_energy_j * 1e3, sf.later_cycles_max_energy_j * 1e3);
     out += buf;
   }
   return out;
