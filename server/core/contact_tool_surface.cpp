@@ -140,7 +140,7 @@ void tool_friction(StepContext& c, std::size_t t, const FrictionFrame& fr, Vec3&
     s -= n * n.dot(s);
     Vec3 u = vq - va;
     u -= n * n.dot(u);
-    Vec3 f = -m.friction_k * s - m.friction_c * u;  // on the tool, at q
+    Vec3 f = -m.friction_k * s - m.friction_c * u;  // on the tool
     double share = st.friction_static_share[a];
     const double limit = (mud + (mus - mud) * share) * N;
     const double fl = f.norm();

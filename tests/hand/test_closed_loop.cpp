@@ -295,5 +295,41 @@ TEST(ClosedLoop, AFirmPressHoldsLongerWithTheSurfaceContact) {
   }
 }
 
+// Friction (docs/haptics.md, "Friction"): slid across the firm block's flat top at constant
+// height, position-commanded, the force against the motion over the normal force is mu_d within
+// 5 % (measured 0.194 and 0.595 on the Touch); in the relaxed hand over closed back-and-forth
+// slides the hand gets no energy after the first cycle (measured -4.26 mJ), while the
+// frictionless face gives next to no sideways force.
+RunOptions friction_slide(double mu_s, double mu_d, const char* grip, double x) {
+  RunOptions o;
+  o.scene = kDemo;
+  o.overrides = kRubber;
+  o.overrides.push_back("contact.tool_surface=true");
+  o.overrides.push_back("materials.brittle.friction_static=" + std::to_string(mu_s));
+  o.overrides.push_back("materials.brittle.friction_dynamic=" + std::to_string(mu_d));
+  o.grip = grip;
+  o.motion = "sweep";
+  o.start = {-x, -0.0013, 0.056};
+  o.target = {x, -0.0013, 0.056};
+  o.speed_m_per_s = 0.01;
+  return o;
+}
+
+TEST(ClosedLoop, FrictionSlidesAtTheDynamicCoefficientAndTakesEnergy) {
+  for (const double mu : {0.2, 0.6}) {
+    const LoopResult r = run_once(friction_slide(1.25 * mu, mu, "open", 0.015));
+    const SlideFigures f = slide_figures(r.trace);
+    ASSERT_GT(f.ticks, 1000u);
+    EXPECT_NEAR(f.ratio, mu, 0.05 * mu);
+    EXPECT_EQ(r.broken, 0u);
+  }
+  EXPECT_LT(std::abs(slide_figures(run_once(friction_slide(0, 0, "open", 0.015)).trace).ratio), 0.02);
+  RunOptions closed = friction_slide(0.6, 0.3, "relaxed", 0.01);
+  closed.cycles = 3;
+  const SlideFigures c = slide_figures(run_once(closed).trace);
+  ASSERT_TRUE(c.later_cycles);
+  EXPECT_LT(c.later_cycles_energy_j, -1e-3);
+}
+
 }  // namespace
 }  // namespace kudaku::haptics_study
