@@ -268,5 +268,37 @@ TEST(Threads, FrictionIsTheSameOnOneTwoAndThreeThreadsAndDoesNotAllocate) {
   EXPECT_EQ(first_difference(end[0], end[2]), "");
 }
 
+// The same with a brittle box that breaks under the sliding tool: anchors moved off faces that
+// left the surface, 1, 2 and 3 threads bit-identical, no heap call.
+TEST(Threads, FrictionOnABreakingBodyIsTheSameOnEveryThreadCountAndDoesNotAllocate) {
+  SceneDesc s = test::FrictionRig::scene(0.8, 0.6);
+  s.bodies[0].material.k2_n_per_m = 8;
+  s.bodies[0].material.yield_ratio = 1.01;
+  s.bodies[0].material.break_ratio = 1.02;
+  std::vector<State> end;
+  for (const int n : {1, 2, 3}) {
+    World w(s, threads(n));
+    w.step();
+    g_allocations = 0;
+    g_counting = true;
+    int faces = 0;
+    std::uint64_t last = kNoAnchor;
+    for (int k = 1; k < 2400; ++k) {
+      w.set_tool_target(0, test::FrictionRig::target(k, 0.008, 0.02, 0.03), Quat::Identity());
+      w.step();
+      faces += w.state().friction_face[0] != last;
+      last = w.state().friction_face[0];
+    }
+    g_counting = false;
+    EXPECT_EQ(g_allocations.load(), 0) << n << " threads";
+    EXPECT_GT(w.body_stats(0).broken, 20u) << n << " threads";
+    EXPECT_GT(faces, 10) << n << " threads";  // the anchor moved from face to face
+    EXPECT_TRUE(w.all_finite());
+    end.push_back(w.state());
+  }
+  EXPECT_EQ(first_difference(end[0], end[1]), "");
+  EXPECT_EQ(first_difference(end[0], end[2]), "");
+}
+
 }  // namespace
 }  // namespace kudaku::core
