@@ -17,9 +17,11 @@
 #include <cstring>
 #include <new>
 #include <thread>
+#include <vector>
 
 #include "core/worker_pool.hpp"
 #include "core/world.hpp"
+#include "friction_scene.hpp"
 
 #include "count_new.hpp"  // step() must not allocate: g_allocations, g_counting
 
@@ -349,6 +351,69 @@ TEST(WorkerPoolFailures, AThreadThatCannotBeCreatedLeavesNoThreadBehind) {
   GTEST_FLAG_SET(death_test_style, "threadsafe");
   EXPECT_EXIT(std::_Exit(pool_in_a_small_address_space()), ::testing::ExitedWithCode(0), "");
 #endif
+}
+
+// The tool's friction (tests/core/test_friction.cpp): pressed and slid with stick-slip, on 1, 2
+// and 3 threads (the box split, however small), the same bits at every step and no heap call.
+TEST(Threads, FrictionIsTheSameOnOneTwoAndThreeThreadsAndDoesNotAllocate) {
+  const SceneDesc s = test::FrictionRig::scene(0.6, 0.3);
+  std::vector<State> end;
+  for (const int n : {1, 2, 3}) {
+    WorldOptions o = threads(n);
+    o.parallel_min_masses = 0;
+    World w(s, o);
+    ASSERT_EQ(w.step_threads(), n);
+    ASSERT_GT(w.model().friction_anchor_count(), 0u);
+    w.step();  // the workers are running
+    g_allocations = 0;
+    g_counting = true;
+    int slipped = 0;
+    Vec3 last = Vec3::Zero();
+    for (int k = 1; k < 1400; ++k) {
+      w.set_tool_target(0, test::FrictionRig::target(k, 0.004, 0.01, 0.008), Quat::Identity());
+      w.step();
+      slipped += w.state().friction_tool_point[0] != last;
+      last = w.state().friction_tool_point[0];
+    }
+    g_counting = false;
+    EXPECT_EQ(g_allocations.load(), 0) << n << " threads";
+    EXPECT_GT(slipped, 100) << n << " threads";  // it did slide
+    end.push_back(w.state());
+  }
+  EXPECT_EQ(first_difference(end[0], end[1]), "");
+  EXPECT_EQ(first_difference(end[0], end[2]), "");
+}
+
+// The same with a brittle box that breaks under the sliding tool: anchors moved off faces that
+// left the surface, 1, 2 and 3 threads bit-identical, no heap call.
+TEST(Threads, FrictionOnABreakingBodyIsTheSameOnEveryThreadCountAndDoesNotAllocate) {
+  SceneDesc s = test::FrictionRig::scene(0.8, 0.6);
+  s.bodies[0].material.k2_n_per_m = 8;
+  s.bodies[0].material.yield_ratio = 1.01;
+  s.bodies[0].material.break_ratio = 1.02;
+  std::vector<State> end;
+  for (const int n : {1, 2, 3}) {
+    World w(s, threads(n));
+    w.step();
+    g_allocations = 0;
+    g_counting = true;
+    int faces = 0;
+    std::uint64_t last = kNoAnchor;
+    for (int k = 1; k < 2400; ++k) {
+      w.set_tool_target(0, test::FrictionRig::target(k, 0.008, 0.02, 0.03), Quat::Identity());
+      w.step();
+      faces += w.state().friction_face[0] != last;
+      last = w.state().friction_face[0];
+    }
+    g_counting = false;
+    EXPECT_EQ(g_allocations.load(), 0) << n << " threads";
+    EXPECT_GT(w.body_stats(0).broken, 20u) << n << " threads";
+    EXPECT_GT(faces, 10) << n << " threads";  // the anchor moved from face to face
+    EXPECT_TRUE(w.all_finite());
+    end.push_back(w.state());
+  }
+  EXPECT_EQ(first_difference(end[0], end[1]), "");
+  EXPECT_EQ(first_difference(end[0], end[2]), "");
 }
 
 }  // namespace
