@@ -83,6 +83,10 @@ LoadedScene load_scene_text_for_device(std::string yaml, const std::string& sour
                           number_text(profile.coupling_stiffness_n_per_m));
     s.overrides.push_back("bodies." + b.name + ".tool.damping=" +
                           number_text(profile.coupling_damping_ns_per_m));
+    // The coupling never pushes the tool harder than the device renders (docs/haptics.md,
+    // "Beyond the clamp").
+    if (profile.max_force_n > 0.0)
+      s.overrides.push_back("bodies." + b.name + ".tool.max_force=" + number_text(profile.max_force_n));
   }
   // The user's overrides last: they win.
   s.overrides.insert(s.overrides.end(), user_overrides.begin(), user_overrides.end());

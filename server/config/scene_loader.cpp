@@ -708,6 +708,7 @@ constexpr Range kDriveDuration = Range::closed(0, 86400);
 constexpr Range kToolHandleFraction = Range::open_closed(0, 1);
 constexpr Range kToolStiffness = Range::open_closed(0, 1e6);
 constexpr Range kToolDamping = Range::closed(0, 1e4);
+constexpr Range kToolMaxForce = Range::closed(0, 1e4);
 
 /// More masses than this (estimated before building anything) is refused as a likely typo.
 constexpr long long kMaxSceneMasses = 2'000'000;
@@ -1224,11 +1225,12 @@ core::BodyDesc read_body(const Field& f, const NamedMaterials& materials, ShapeC
     }
   }
   if (const Field v = m.get("tool"); v.present()) {
-    const MapFields tool = v.map({"handle_fraction", "stiffness", "damping"});
+    const MapFields tool = v.map({"handle_fraction", "stiffness", "damping", "max_force"});
     b.tool.enabled = true;
     tool.read("handle_fraction", b.tool.handle_fraction, kToolHandleFraction);
     tool.read("stiffness", b.tool.stiffness_n_per_m, kToolStiffness, "N/m");
     tool.read("damping", b.tool.damping_ns_per_m, kToolDamping, "N s/m");
+    tool.read("max_force", b.tool.max_force_n, kToolMaxForce, "N");
     if (b.drive_handle_fraction > 0.0 || b.drive_center_of_mass) {
       v.fail("a body cannot have both a drive and a tool coupling");
     }
@@ -1595,6 +1597,8 @@ std::vector<std::string> scene_paths_help() {
                             "; the key 'tool' makes the body a haptic tool"));
   h.push_back(help_line(body + ".tool.stiffness", num(kToolStiffness, "N/m", b.tool.stiffness_n_per_m)));
   h.push_back(help_line(body + ".tool.damping", num(kToolDamping, "N s/m", b.tool.damping_ns_per_m)));
+  h.push_back(help_line(body + ".tool.max_force", num(kToolMaxForce, "N", b.tool.max_force_n) +
+                                                     "; 0: no limit (the server sets the device's clamp)"));
   return h;
 }
 

@@ -2,8 +2,8 @@
 // capsule or a sphere touches every other body's surface triangles (core/surface.cpp) with that
 // analytic shape. On the calling thread, after the tool contact springs of tool.cpp.
 //
-// The capsule is carried by the tool's masses: each substep the affine motion x = c + A (x0 - c0)
-// that fits the masses best (least squares; exact for a rigid motion) moves its axis. Against each
+// The capsule is carried rigidly by the tool's handle masses, where the reaction acts: each
+// substep the rigid motion x = c + R (x0 - c0) that fits them best (Kabsch) moves its axis. Against each
 // surface triangle near it, the penetration is integrated over the triangle by a fixed rule
 // (kSubdivisions^2 points, the centroids of the triangle's regular subdivision, each with the
 // share of the triangle's rest area): a pressure p = k_p depth + c_p (rate of depth), compression
@@ -18,6 +18,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+
+#include <Eigen/SVD>
 
 #include "core/phases.hpp"
 
@@ -62,26 +64,36 @@ void tool_surface_contact(StepContext& c) {
   for (std::size_t t = 0; t < m.tools.size(); ++t) {
     const Model::Tool& tool = m.tools[t];
     if (!tool.surface) continue;
-    const Index n = tool.mass_count, first = tool.first_mass;
-    // The fitted affine motion and its rate.
+    // The capsule's pose: the rigid motion that fits the fit masses best (Kabsch), where the
+    // reaction acts (the handle). A pose sensed where the force does not act (the affine fit of all
+    // the tool's masses, as before) feeds the lattice's own vibration back through the contact.
+    const std::size_t n = tool.fit_mass.size();
     Vec3 cen = Vec3::Zero(), vcen = Vec3::Zero();
-    for (Index j = 0; j < n; ++j) {
-      cen += x[first + j];
-      vcen += v[first + j];
+    for (const Index i : tool.fit_mass) {
+      cen += x[i];
+      vcen += v[i];
     }
     cen /= static_cast<double>(n);
     vcen /= static_cast<double>(n);
-    Mat3 A = Mat3::Zero(), Ad = Mat3::Zero();
-    for (Index j = 0; j < n; ++j) {
-      A.noalias() += (x[first + j] - cen) * tool.rest_g[j].transpose();
-      Ad.noalias() += (v[first + j] - vcen) * tool.rest_g[j].transpose();
+    Mat3 Hc = Mat3::Zero(), J = Mat3::Zero();
+    Vec3 L = Vec3::Zero();
+    for (std::size_t j = 0; j < n; ++j) {
+      const Index i = tool.fit_mass[j];
+      const Vec3 r = x[i] - cen;
+      Hc.noalias() += r * tool.fit_offset[j].transpose();
+      L += r.cross(v[i] - vcen);
+      J += r.squaredNorm() * Mat3::Identity() - r * r.transpose();
     }
-    const double det = A.determinant();
-    if (!(std::abs(det) > 1e-12)) continue;  // a tool crushed flat: no frame to carry the capsule
-    const Mat3 Ai = A.inverse();
-    const Mat3 B = Ad * Ai;  // velocity of a point carried by the motion: vcen + B (y - cen)
-    const Vec3 p0 = cen + A * (tool.rest_p0 - tool.rest_centroid);
-    const Vec3 p1 = cen + A * (tool.rest_p1 - tool.rest_centroid);
+    const Eigen::JacobiSVD<Mat3> svd(Hc, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    const Vec3 sv = svd.singularValues();
+    // A tool crushed onto a line: no frame to carry the capsule.
+    if (!(sv(1) > 1e-6 * sv(0)) || !(std::abs(J.determinant()) > 0.0)) continue;
+    Mat3 U = svd.matrixU();
+    if ((U * svd.matrixV().transpose()).determinant() < 0.0) U.col(2) = -U.col(2);
+    const Mat3 Rf = U * svd.matrixV().transpose();
+    const Vec3 omega = J.inverse() * L;  // the fit masses' angular velocity (least squares)
+    const Vec3 p0 = cen + Rf * (tool.rest_p0 - tool.rest_centroid);
+    const Vec3 p1 = cen + Rf * (tool.rest_p1 - tool.rest_centroid);
     const Vec3 d = p1 - p0;
     const double dd = d.squaredNorm();
     const double reach = tool.radius_m + m.tool_contact_thickness_m;
@@ -135,7 +147,7 @@ void tool_surface_contact(StepContext& c) {
         if (dist < kMinSpringLength) continue;
         const Vec3 nrm = r / dist;
         const Vec3 vy = bw[0] * v0 + bw[1] * v1 + bw[2] * v2;
-        const Vec3 vt = vcen + B * (y - cen);
+        const Vec3 vt = vcen + omega.cross(y - cen);
         const double rate = -nrm.dot(vy - vt);
         const double p = kp * (reach - dist) + cp * rate;
         if (!(p > 0.0)) continue;

@@ -79,18 +79,21 @@ struct Model {
     std::vector<Vec3> handle_offset_m;   // their positions in the body frame
     double k_per_mass = 0.0;             // [N/m]
     double c_per_mass = 0.0;             // [N s/m]
+    double max_force_n = 0.0;            // the coupling's total force limit [N]; 0: none
     // The surface contact (core/contact_tool_surface.cpp): the capsule (a sphere: p0 = p1) the tool
-    // was carved from, carried by the affine motion fitted to its masses. Its masses are
-    // [first_mass, first_mass + mass_count); at rest their centroid is rest_centroid, the
-    // capsule's axis runs from rest_p0 to rest_p1 (world, the scene's placement), and
-    // rest_g[j] = C0^-1 (x0_j - c0) with C0 = sum (x0_j - c0)(x0_j - c0)^T. false: the tool's
-    // masses touch bodies through the mass contact springs (a tool of another shape, implicit
-    // Euler, or contact.tool_surface: false).
+    // was carved from, carried rigidly by the tool's handle masses (the rigid motion that fits them
+    // best, Kabsch), where the contact's reaction acts. Its masses are
+    // [first_mass, first_mass + mass_count); the fit's masses are fit_mass (the handle, or all the
+    // tool's masses when the handle's lie on a line), at rest fit_offset[j] from their centroid
+    // rest_centroid; the capsule's axis runs from rest_p0 to rest_p1 (world, the scene's
+    // placement). false: the tool's masses touch bodies through the mass contact springs (a tool
+    // of another shape, implicit Euler, or contact.tool_surface: false).
     bool surface = false;
     Index first_mass = 0, mass_count = 0;
     Vec3 rest_centroid = Vec3::Zero(), rest_p0 = Vec3::Zero(), rest_p1 = Vec3::Zero();
     double radius_m = 0.0;
-    std::vector<Vec3> rest_g;
+    std::vector<Index> fit_mass;
+    std::vector<Vec3> fit_offset;
   };
   std::vector<Tool> tools;
   std::vector<std::int32_t> tool_of_body;  // per body: tool index, or -1

@@ -112,22 +112,37 @@ void compile_model(const SceneDesc& scene, Model& model, State& state) {
         tool.handle.push_back(info.first_mass + order[k]);
         tool.handle_offset_m.push_back(lat.positions_m[order[k]]);
       }
-      // The surface contact's capsule: a tool carved from one capsule or sphere, with enough masses
-      // (not all in a plane) to fit an affine motion to.
+      // The surface contact's capsule: a tool carved from one capsule or sphere, carried by the
+      // rigid motion fitted to its handle masses (or to all its masses when those of the handle lie
+      // on a line); the fit needs masses not all on a line.
       const bool capsule = bd.shape.kind == Shape::Kind::kCapsule || bd.shape.kind == Shape::Kind::kSphere;
       if (scene.contact.tool_surface && scene.solver.integrator == Integrator::kSymplectic && capsule &&
-          lat.positions_m.size() >= 4) {
-        Vec3 c0 = Vec3::Zero();
-        for (const Vec3& p : lat.positions_m) c0 += bd.position_m + R * p;
-        c0 /= static_cast<double>(lat.positions_m.size());
-        Mat3 C = Mat3::Zero();
-        for (const Vec3& p : lat.positions_m) {
-          const Vec3 d = bd.position_m + R * p - c0;
-          C += d * d.transpose();
+          lat.positions_m.size() >= 3) {
+        // Masses (lattice indices) whose rest positions span a plane at least: their centroid and
+        // offsets, or false.
+        const auto spans = [&](const std::vector<Index>& which, Vec3& c0, std::vector<Vec3>& off) {
+          c0 = Vec3::Zero();
+          for (const Index i : which) c0 += bd.position_m + R * lat.positions_m[i];
+          c0 /= static_cast<double>(which.size());
+          Mat3 C = Mat3::Zero();
+          off.clear();
+          for (const Index i : which) {
+            off.push_back(bd.position_m + R * lat.positions_m[i] - c0);
+            C += off.back() * off.back().transpose();
+          }
+          const Eigen::SelfAdjointEigenSolver<Mat3> eig(C, Eigen::EigenvaluesOnly);
+          return which.size() >= 3 && eig.eigenvalues()(1) > 1e-6 * eig.eigenvalues()(2);
+        };
+        std::vector<Index> which(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(count));
+        Vec3 c0;
+        std::vector<Vec3> off;
+        bool ok = spans(which, c0, off);
+        if (!ok) {
+          which.resize(lat.positions_m.size());
+          for (Index i = 0; i < which.size(); ++i) which[i] = i;
+          ok = spans(which, c0, off);
         }
-        const double scale = C.trace();
-        if (scale > 0.0 && std::abs(C.determinant()) > 1e-9 * scale * scale * scale) {
-          const Mat3 Ci = C.inverse();
+        if (ok) {
           tool.surface = true;
           tool.first_mass = info.first_mass;
           tool.mass_count = info.mass_count;
@@ -137,11 +152,13 @@ void compile_model(const SceneDesc& scene, Model& model, State& state) {
           tool.rest_p0 = bd.position_m + R * (bd.shape.offset_m - axis);
           tool.rest_p1 = bd.position_m + R * (bd.shape.offset_m + axis);
           tool.radius_m = bd.shape.radius_m;
-          for (const Vec3& p : lat.positions_m) tool.rest_g.push_back(Ci * (bd.position_m + R * p - c0));
+          for (const Index i : which) tool.fit_mass.push_back(info.first_mass + i);
+          tool.fit_offset = off;
         }
       }
       tool.k_per_mass = bd.tool.stiffness_n_per_m / static_cast<double>(count);
       tool.c_per_mass = bd.tool.damping_ns_per_m / static_cast<double>(count);
+      tool.max_force_n = bd.tool.max_force_n;
       model.tool_of_body.back() = static_cast<std::int32_t>(model.tools.size());
       model.tools.push_back(std::move(tool));
       state.tool_target_position_m.push_back(bd.position_m);

@@ -25,6 +25,9 @@ struct ToolCouplingDesc {
   double handle_fraction = 0.3;
   double stiffness_n_per_m = 300.0;   ///< total linear stiffness of the coupling [N/m]
   double damping_ns_per_m = 1.0;      ///< total linear damping of the coupling [N s/m]
+  /// Largest force the coupling exerts on the tool [N]; 0: no limit. The server sets it to the
+  /// device's force clamp, so the tool never pushes harder than the device renders.
+  double max_force_n = 0.0;
 };
 
 struct BodyDesc {

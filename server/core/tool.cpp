@@ -100,10 +100,24 @@ void tool_forces_substep(StepContext& c, int k) {
     const Model::Tool& tool = m.tools[t];
     const Vec3 centre = st.tool_previous_position_m[t] +
                         phi * (st.tool_target_position_m[t] - st.tool_previous_position_m[t]);
+    // The coupling's total force saturates at tool.max_force_n (the device's clamp): each handle
+    // mass's force scaled by the same share, so the tool is never pushed harder than the device
+    // renders and cannot be driven through a body by a hand that goes on past the clamp.
+    double scale = 1.0;
+    if (tool.max_force_n > 0.0) {
+      Vec3 total = Vec3::Zero();
+      for (std::size_t j = 0; j < tool.handle.size(); ++j) {
+        const Index i = tool.handle[j];
+        const Vec3 target = w.handle_target0_m[h + j] + phi * (w.handle_target1_m[h + j] - w.handle_target0_m[h + j]);
+        total += tool.k_per_mass * (target - x[i]) + tool.c_per_mass * (w.handle_target_velocity[h + j] - v[i]);
+      }
+      const double mag = total.norm();
+      if (mag > tool.max_force_n) scale = tool.max_force_n / mag;
+    }
     for (std::size_t j = 0; j < tool.handle.size(); ++j, ++h) {
       const Index i = tool.handle[j];
       const Vec3 target = w.handle_target0_m[h] + phi * (w.handle_target1_m[h] - w.handle_target0_m[h]);
-      const Vec3 f = tool.k_per_mass * (target - x[i]) + tool.c_per_mass * (w.handle_target_velocity[h] - v[i]);
+      const Vec3 f = scale * (tool.k_per_mass * (target - x[i]) + tool.c_per_mass * (w.handle_target_velocity[h] - v[i]));
       w.ext_force[i] += f;
       w.wrench_force_sum[t] -= f;
       w.wrench_torque_sum[t] -= (target - centre).cross(f);

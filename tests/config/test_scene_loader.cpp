@@ -193,7 +193,7 @@ contact: {tool_distance_ratio: 0.9, tool_stiffness: 250, tool_damping: 0.1}
 bodies:
   - name: probe
     shape: {capsule: {radius: 0.01, length: 0.04}}
-    tool: {handle_fraction: 0.4, stiffness: 150, damping: 0.5}
+    tool: {handle_fraction: 0.4, stiffness: 150, damping: 0.5, max_force: 3.3}
   - name: pusher
     shape: {sphere: {radius: 0.02}}
     drive: {handle_fraction: 0.5, velocity: [0, 0, -0.1], duration: 0.25}
@@ -207,6 +207,8 @@ bodies:
   EXPECT_DOUBLE_EQ(s.bodies[0].tool.handle_fraction, 0.4);
   EXPECT_DOUBLE_EQ(s.bodies[0].tool.stiffness_n_per_m, 150);
   EXPECT_DOUBLE_EQ(s.bodies[0].tool.damping_ns_per_m, 0.5);
+  EXPECT_DOUBLE_EQ(s.bodies[0].tool.max_force_n, 3.3);
+  EXPECT_DOUBLE_EQ(core::BodyDesc{}.tool.max_force_n, 0.0);  // no limit by default
   EXPECT_FALSE(s.bodies[1].tool.enabled);
   EXPECT_DOUBLE_EQ(s.bodies[1].drive_duration_s, 0.25);
   EXPECT_TRUE(std::isinf(core::BodyDesc{}.drive_duration_s));
@@ -226,6 +228,12 @@ TEST(ConfigSceneLoader, ToolErrors) {
     tool: {handle_fraction: 0}
 )";
   expect_contains(error_of(zero), {"test.yaml:4", "bodies[0].tool.handle_fraction", "(0, 1]"});
+  const std::string negative = R"(bodies:
+  - name: b
+    shape: {sphere: {radius: 0.02}}
+    tool: {max_force: -1}
+)";
+  expect_contains(error_of(negative), {"test.yaml:4", "bodies[0].tool.max_force", "allowed"});
 }
 
 TEST(ConfigSceneLoader, SolverIntegratorAndSubsteps) {

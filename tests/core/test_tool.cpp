@@ -101,6 +101,47 @@ TEST(Tool, InContactTheForcePushesBackAndGrowsWithDepth) {
   }
 }
 
+// Beyond the device's clamp (docs/haptics.md, "Beyond the clamp"): with tool.max_force the
+// coupling's total force saturates there, so a pose commanded 40 mm into a firm block (the hand
+// going on past the clamp) presses it with at most that force and the tool stays on its face;
+// without the limit the same command drives the tool through the block.
+TEST(Tool, TheCouplingSaturatesAtItsMaxForceSoThePoseCannotDriveTheToolThrough) {
+  const auto press = [](double max_force, double* lowest_tool_z, double* top) {
+    SceneDesc s = tool_over_box(0.2);
+    s.bodies[0].material.k1_n_per_m = 800.0;
+    s.bodies[0].material.mass_kg = 1e-3;
+    s.bodies[0].material.gamma_ns_per_m = 0.1;
+    s.bodies[0].drive_handle_fraction = 0.25;
+    s.bodies[1].tool.max_force_n = max_force;
+    World probe(s);
+    *top = box_top(probe);
+    const double z_touch = *top + 0.03 + probe.model().tool_contact_thickness_m;
+    s.bodies[1].position_m.z() = z_touch + 0.002;
+    World w(s);
+    const Vec3 start = w.state().tool_target_position_m[0];
+    double z = start.z(), peak = 0;
+    for (int k = 0; k < 2500; ++k) {
+      z = std::max(z_touch - 0.04, z - 0.02e-3);  // down at 0.02 m/s, then hold
+      w.set_tool_target(0, Vec3(start.x(), start.y(), z), Quat::Identity());
+      w.step();
+      peak = std::max(peak, w.tool_wrench(0).force_n.norm());
+    }
+    *lowest_tool_z = w.body_stats(1).bounds_min_m.z();
+    EXPECT_TRUE(w.all_finite());
+    return peak;
+  };
+  double lowest = 0, top = 0;
+  const double limited = press(1.5, &lowest, &top);
+  EXPECT_LE(limited, 1.5 * (1 + 1e-9));
+  EXPECT_GT(limited, 1.4);
+  EXPECT_GT(lowest, top - 0.005);  // the tool's lowest mass stays above the (dented) top layer
+  // The check can fail: unlimited, the coupling pushes harder and further in.
+  double lowest_free = 0;
+  const double free = press(0.0, &lowest_free, &top);
+  EXPECT_GT(free, 3.0);
+  EXPECT_LT(lowest_free, lowest - 0.002);
+}
+
 // The force the device renders stays smooth while the tool presses into the block at a steady
 // 0.05 m/s (the live demo's poke): no change between two ticks above 0.05 N, a twentieth of the
 // default device profile's rate limit (1000 N/s, 1 N a tick). Measured: 0.020 N with symplectic
