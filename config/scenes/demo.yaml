@@ -1,21 +1,21 @@
 # The demo scene (scripts/demo.sh, docs/haptics.md): a firm, brittle block clamped to the table by
 # its bottom layer, and the haptic tool 3 mm above it. Pressed a few millimetres it dents, cracks
-# and breaks, and the force the device renders drops when it does.
+# and breaks, and the force the device renders drops when it does (peak 1.76 N, 97 % less within
+# 20 ms, docs/haptics.md, "The demo").
 name: demo
 contact:
-  # Stiffer tool contact springs than the default 500 N/m: with 500 the tool slips through the
-  # firm block's surface lattice at about 1.75 N without breaking anything; with 2000 at about 3.2 N
-  # (docs/haptics.md, "Tunnelling").
+  # The tool touches the block with the capsule it was carved from (the surface contact, the
+  # default): a flat face feels flat and a firm press holds to the device's clamp
+  # (docs/haptics.md, "Surface contact"). tool_stiffness is its pressure stiffness per mass of a
+  # flat layer.
   tool_stiffness: 2000
-  # The demo keeps the mass contact springs for now: with the capsule's surface contact
-  # (contact.tool_surface, the default elsewhere) the load spreads over the face and this block
-  # dents and yields but no longer breaks with a drop (docs/haptics.md, "Surface contact").
-  tool_surface: false
 dt: 0.001
 duration: 10.0
 floor: {enabled: true, height: 0.0}
 materials:
-  brittle: {mass: 1.0e-3, k1: 800, k2: 8, gamma: 0.1, yield_ratio: 1.01, break_ratio: 1.02}
+  # k1 400 N/m: the capsule spreads the load over the face, and the block of k1 800 dented and
+  # yielded at 2.6 N but broke only 3 springs below the Touch's 3.3 N clamp (docs/haptics.md).
+  brittle: {mass: 1.0e-3, k1: 400, k2: 8, gamma: 0.1, yield_ratio: 1.01, break_ratio: 1.02}
   # The tool: stiff enough not to bend at the device's 3.3 N, light enough (0.3 g a mass, about
   # 9 g in all) that moving it in free space is hardly felt: 0.030 N RMS at 0.3 m/s, where a
   # 1 g-a-mass stylus gave 0.094 N (docs/haptics.md, "Free-space drag").

@@ -14,9 +14,9 @@ namespace {
 const std::string kDemo = std::string(KUDAKU_SOURCE_DIR) + "/config/scenes/demo.yaml";
 const std::string kPoke = std::string(KUDAKU_SOURCE_DIR) + "/config/scenes/poke.yaml";
 
-// demo.yaml's block made rubber-like: firm, no breaking at these depths.
-const std::vector<std::string> kRubber = {
-    "materials.brittle.k2=80", "materials.brittle.break_ratio=1.6", "materials.brittle.yield_ratio=1.3"};
+// demo.yaml's block made rubber-like: firm (k1 800 N/m), no breaking at these depths.
+const std::vector<std::string> kRubber = {"materials.brittle.k1=800", "materials.brittle.k2=80",
+                                          "materials.brittle.break_ratio=1.6", "materials.brittle.yield_ratio=1.3"};
 
 RunOptions demo_poke(const char* profile, const char* grip) {
   RunOptions o;
@@ -169,10 +169,13 @@ TEST(ClosedLoop, NoSustainedOscillationWithTheStiffGripAtTheShippedCoupling) {
 }
 
 TEST(ClosedLoop, AStiffCouplingWithTheRelaxedGripDoesOscillate) {
-  // The check above can fail: ten times the Touch's coupling stiffness rings with a relaxed hand.
+  // The check above can fail: ten times the Touch's coupling stiffness rings with a relaxed hand
+  // on the mass contact springs. (On the surface contact the same press does not ring: 3e-7 N
+  // peak to peak over the last second.)
   RunOptions o;
   o.scene = kDemo;
   o.overrides = kRubber;
+  o.overrides.push_back("contact.tool_surface=false");
   o.grip = "relaxed";
   o.coupling_stiffness = 5000;
   o.motion = "press";
