@@ -33,7 +33,11 @@ LoopResult run_closed_loop(const LoopSetup& s, const tool::Motion& motion) {
     }
     break;
   }
-  core::World world(scene.desc);
+  if (s.threads < 1 || s.threads > 64)
+    throw std::invalid_argument("threads " + std::to_string(s.threads) + ": allowed [1, 64]");
+  core::WorldOptions wo;
+  wo.threads = s.threads;
+  core::World world(scene.desc, wo);
   const core::Model& m = world.model();
   if (m.tools.size() != 1) throw std::invalid_argument(s.scene_path + ": needs exactly one tool body");
   const double dt = m.dt_s;
@@ -63,6 +67,8 @@ LoopResult run_closed_loop(const LoopSetup& s, const tool::Motion& motion) {
   std::deque<client::Vec3> in_flight;  // forces computed, not yet rendered
   double energy_open_j = 0;
   double step_sum_us = 0;
+  std::vector<double> step_us;
+  step_us.reserve(ticks);
   core::Index yielded = 0, broken = 0;
   std::int64_t fragments = -1;
   for (std::size_t k = 0; k < ticks; ++k) {
@@ -72,6 +78,7 @@ LoopResult run_closed_loop(const LoopSetup& s, const tool::Motion& motion) {
     const core::StepProfile& p = world.profile();
     step_sum_us += p.total_us;
     r.max_step_us = std::max(r.max_step_us, p.total_us);
+    step_us.push_back(p.total_us);
     // The bodies' counts change only in a step that yielded or broke a spring.
     if (p.springs_yielded > 0 || p.springs_broken > 0 || fragments < 0) {
       yielded = broken = 0;
@@ -124,6 +131,13 @@ LoopResult run_closed_loop(const LoopSetup& s, const tool::Motion& motion) {
   }
   r.figures = hand::figures(r.trace);
   r.mean_step_us = ticks > 0 ? step_sum_us / static_cast<double>(ticks) : 0.0;
+  r.step_threads = world.step_threads();
+  if (!step_us.empty()) {
+    std::sort(step_us.begin(), step_us.end());
+    const auto at = [&](double q) { return step_us[static_cast<std::size_t>(q * static_cast<double>(step_us.size() - 1))]; };
+    r.p50_step_us = at(0.5);
+    r.p99_step_us = at(0.99);
+  }
   r.finite = world.all_finite();
   for (std::size_t b = 0; b < m.bodies.size(); ++b) {
     const core::BodyStats st = world.body_stats(static_cast<core::Index>(b));

@@ -29,6 +29,7 @@ struct LoopSetup {
   int delay_ticks = 1;                       ///< >= 0
   double duration_s = 0;                     ///< 0: the motion's duration (it must be finite)
   int hand_substeps = 10;
+  int threads = 1;                           ///< WorldOptions::threads (>= 1)
 };
 
 struct LoopResult {
@@ -37,6 +38,8 @@ struct LoopResult {
   int substeps = 0;                          ///< the world's symplectic substeps per tick
   double max_step_us = 0;                    ///< largest StepProfile::total_us (timing: a report only)
   double mean_step_us = 0;
+  double p50_step_us = 0, p99_step_us = 0;   ///< of StepProfile::total_us over the run (a report only)
+  int step_threads = 1;                      ///< World::step_threads()
   core::Index springs = 0, yielded = 0, broken = 0, fragments = 0;  ///< non-tool bodies at the end
   core::Index tool_yielded = 0, tool_broken = 0;  ///< of the tool body at the end
   std::vector<double> kinetic_j;            ///< the world's kinetic energy after each tick

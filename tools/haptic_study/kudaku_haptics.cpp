@@ -58,6 +58,9 @@ int main(int argc, char** argv) {
   run->add_option("--speed", ro.speed_m_per_s, "speed [m/s]")->capture_default_str();
   run->add_option("--hold", ro.hold_s, "press: time at depth; poke: dwell [s]")->capture_default_str();
   run->add_option("--duration", ro.duration_s, "run length [s]; 0: the motion's");
+  run->add_option("--threads", ro.threads, "threads that step the world (WorldOptions::threads)")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
   run->add_option("--csv", ro.csv, "write the trace as CSV");
   run->add_option("--plot", ro.plot_prefix, "write PREFIX-time.png and PREFIX-force-depth.png");
 

@@ -28,6 +28,7 @@ LoopSetup make_setup(const RunOptions& o) {
     if (!s.grip) throw std::invalid_argument("unknown grip '" + o.grip + "'");
   }
   s.delay_ticks = o.delay_ticks;
+  s.threads = o.threads;
   s.duration_s = o.duration_s;
   return s;
 }
@@ -88,12 +89,12 @@ std::string describe(const LoopResult& r) {
                 "contact in %zu of %zu ticks\n"
                 "springs %u: yielded %u, broken %u; fragments %u; tool springs yielded %u, broken %u; world finite %s; largest kinetic "
                 "energy %.3g J\n"
-                "substeps %d; step mean %.1f us, max %.1f us (this machine, not a benchmark)",
+                "substeps %d; step mean %.1f us, p50 %.1f us, p99 %.1f us, max %.1f us on %d thread(s) (this machine, not a benchmark)",
                 f.peak_force_n, f.peak_t_s, f.peak_depth_m * 1e3, f.largest_drop_n,
                 100 * f.largest_drop_share, f.largest_drop_t_s, f.energy_delivered_j * 1e3,
                 f.max_energy_delivered_j * 1e3, f.rms_force_n, f.contact_ticks, r.trace.size(),
                 r.springs, r.yielded, r.broken, r.fragments, r.tool_yielded, r.tool_broken, r.finite ? "yes" : "NO",
-                r.body_kinetic_max_j, r.substeps, r.mean_step_us, r.max_step_us);
+                r.body_kinetic_max_j, r.substeps, r.mean_step_us, r.p50_step_us, r.p99_step_us, r.max_step_us, r.step_threads);
   std::string out = buf;
   // The world's kinetic energy, mean per second of the run: energy pumped in shows as growth.
   out += "\nkinetic energy per second [uJ]:";

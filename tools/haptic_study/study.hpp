@@ -20,6 +20,7 @@ struct RunOptions {
   std::string grip = "relaxed";             ///< relaxed, stiff, open
   std::optional<double> coupling_stiffness, coupling_damping;
   int delay_ticks = 1;
+  int threads = 1;
   std::string motion = "poke";              ///< poke, press, sweep
   client::Vec3 start{0.0021, -0.0013, 0.07}, target{0.0021, -0.0013, 0.049};
   double depth_m = 0.005, speed_m_per_s = 0.02, hold_s = 0.5, duration_s = 0;
