@@ -2,7 +2,7 @@
 # README command (1): set up and build, then the live demo: kudaku-server steps the demo scene
 # (config/scenes/demo.yaml: a capsule tool above a firm, brittle block clamped to the table) at
 # 1 kHz, and kudaku-tool plays a hand holding a Touch (--hand stiff: the closed-loop hand model of
-# docs/haptics.md) that pokes the block until it dents, cracks and breaks (about 1.2 N, then a
+# docs/haptics.md) that pokes the block until it dents, cracks and breaks (about 1.5 N, then a
 # drop of about 90 % within 20 ms); the scene is reset between pokes. The live status line shows
 # the force, contacts, latency and names the events (contact, dent, crack, broken pieces).
 # Ctrl-C ends both cleanly; then the tool's summary (ending with the force-depth PNG of the

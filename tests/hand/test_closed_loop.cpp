@@ -14,9 +14,10 @@ namespace {
 const std::string kDemo = std::string(KUDAKU_SOURCE_DIR) + "/config/scenes/demo.yaml";
 const std::string kPoke = std::string(KUDAKU_SOURCE_DIR) + "/config/scenes/poke.yaml";
 
-// demo.yaml's block made rubber-like: firm (k1 800 N/m), no breaking at these depths.
+// demo.yaml's block made rubber-like: firm (k1 800 N/m), no breaking at these depths, frictionless.
 const std::vector<std::string> kRubber = {"materials.brittle.k1=800", "materials.brittle.k2=80",
-                                          "materials.brittle.break_ratio=1.6", "materials.brittle.yield_ratio=1.3"};
+                                          "materials.brittle.break_ratio=1.6", "materials.brittle.yield_ratio=1.3",
+                                          "materials.brittle.friction_static=0", "materials.brittle.friction_dynamic=0"};
 
 RunOptions demo_poke(const char* profile, const char* grip) {
   RunOptions o;
@@ -257,9 +258,9 @@ TEST(ClosedLoop, AFlatFaceFeelsFlatWithTheSurfaceContact) {
 }
 
 // A firm press with the surface contact, centred, off-centre, over an edge and over a corner:
-// it reaches the device's clamp with nothing broken, and the first collapse (a fall of 30 % within
-// 20 ms) comes above 2.3 N (measured 2.33 to 2.67 N, Touch); with the mass springs it came at 1.17
-// (the corner) to 2.63 N. Not held: the aim of no collapse at all below the clamp
+// it reaches the device's clamp with nothing broken, and the first fall of 30 % within 20 ms comes
+// above 2.3 N (with the mass springs: 1.17 N at the corner to 2.63 N). Centred and off-centre
+// there is no fall at all; over an edge or a corner the frictionless capsule slides off sideways
 // (docs/haptics.md, "Surface contact").
 double first_collapse_n(const hand::Trace& t) {
   for (std::size_t i = 0; i < t.size(); ++i) {
@@ -295,7 +296,36 @@ TEST(ClosedLoop, AFirmPressHoldsLongerWithTheSurfaceContact) {
     ASSERT_LT(clamp, r.trace.size()) << xy[0] << " " << xy[1] << ": the press must reach the clamp";
     EXPECT_EQ(r.trace[clamp].broken, 0) << xy[0] << " " << xy[1];
     EXPECT_GT(first_collapse_n(r.trace), 2.3) << xy[0] << " " << xy[1];
+    if (&xy - spots < 2) {
+      // Centred and off-centre: no fall at all, up to the clamp and held there (the capsule
+      // carried by the handle's rigid fit; with the affine fit of all the stylus's masses the
+      // force fell by a third at 2.66 N).
+      EXPECT_EQ(first_collapse_n(r.trace), 1e9) << xy[0] << " " << xy[1];
+      EXPECT_EQ(r.broken, 0u) << xy[0] << " " << xy[1];
+    }
   }
+}
+
+// Beyond the clamp: the coupling saturates at the device's clamp, so a hand that goes on 60 mm
+// past the contact (Falcon, stiff grip) presses the firm block with 8 N and no more, nothing
+// breaks and the tool is not driven through it.
+TEST(ClosedLoop, APressPastTheFalconsClampHoldsThereWithoutBreaking) {
+  RunOptions o;
+  o.scene = kDemo;
+  o.overrides = kRubber;
+  o.profile = "falcon";
+  o.grip = "stiff";
+  o.motion = "poke";
+  o.start = {0.0025, 0.0014, 0.062};
+  o.target = {0.0025, 0.0014, 0.059};
+  o.depth_m = 0.06;
+  o.speed_m_per_s = 0.005;
+  o.hold_s = 0.2;
+  const LoopResult r = run_once(o);
+  EXPECT_NEAR(r.figures.peak_force_n, 8.0, 1e-6);
+  EXPECT_EQ(first_collapse_n(r.trace), 1e9);
+  EXPECT_EQ(r.broken, 0u);
+  EXPECT_LT(r.body_kinetic_max_j, 1e-5);
 }
 
 }  // namespace
