@@ -53,7 +53,11 @@ ShapedOutput OutputShaper::shape(const Vec3& force_n, const Vec3& torque_nm,
     t = {0, 0, 0};
     out.flags |= kFlagClamped;
   }
-  if (clamp_length(f, profile_.max_force_n)) out.flags |= kFlagClamped;
+  // At the clamp counts as clamped: the server's coupling saturates there (tool.max_force), so a
+  // press held by the clamp arrives at it, not above it.
+  if (clamp_length(f, profile_.max_force_n) ||
+      (profile_.max_force_n > 0.0 && norm(f) >= (1.0 - 1e-9) * profile_.max_force_n))
+    out.flags |= kFlagClamped;
   if (profile_.max_torque_nm <= 0.0) {
     // A device without torque output (3-DOF: Touch, Omni, Falcon): the torque is dropped; that is
     // what the device is, not a clamp to report every tick.
