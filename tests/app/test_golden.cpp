@@ -62,7 +62,9 @@ TEST_P(GoldenHash, EveryShippedSceneEndsInItsPinnedState) {
 
 // The tool's surface contact without friction (friction 0, the default) ends in the state it did
 // before friction existed: the rig of tests/core/test_friction.cpp pressed and slid 1 cm, its
-// hash pinned from the build before (no shipped scene used the surface contact then).
+// hash pinned from the build before (no shipped scene used the surface contact then), and pinned
+// again when the capsule came to be carried by the rigid fit of the tool's handle masses (its
+// pose sensed where the reaction acts: docs/model.md, "Tool contact against surfaces").
 TEST_P(GoldenHash, TheFrictionlessSurfaceContactIsAsBeforeFriction) {
   core::WorldOptions options;
   options.threads = GetParam();
@@ -73,7 +75,7 @@ TEST_P(GoldenHash, TheFrictionlessSurfaceContactIsAsBeforeFriction) {
     w.set_tool_target(0, test::FrictionRig::target(k, 0.004, 0.01, 0.01), core::Quat::Identity());
     w.step();
   }
-  EXPECT_EQ(hash_hex(state_hash(w.state())), "f198937469a03e2c") << GetParam() << " threads";
+  EXPECT_EQ(hash_hex(state_hash(w.state())), "d98e69630704a763") << GetParam() << " threads";
 }
 
 INSTANTIATE_TEST_SUITE_P(Threads, GoldenHash, ::testing::Values(1, 2, 3));
