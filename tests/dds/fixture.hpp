@@ -45,14 +45,18 @@ enum class TestDomain : dds_domainid_t {
   kHotPathSequences,
   kHotPathWrite,
   kCrossProcess,
-  kPooledBytesFeedback,
+  kFirstBlockEnd,  // ids 100..130 (docs/protocol.md); tests/safety starts at 131
+  // The pooled sertype's tests: 174..178 (100..130 are full; 170..173 are tests/recording's and
+  // tests/bridge's).
+  kPooledBytesFeedback = 174,
   kPooledBytesStatus,
   kPooledInstances,
   kPooledRefusal,
   kPooledHeap,
   kEnd
 };
-static_assert(static_cast<dds_domainid_t>(TestDomain::kEnd) <= 232);
+static_assert(static_cast<dds_domainid_t>(TestDomain::kFirstBlockEnd) <= 131, "ids 100..130, below tests/safety's 131..169");
+static_assert(static_cast<dds_domainid_t>(TestDomain::kEnd) <= 179, "ids 174..178, below tests/recording's 180..182");
 
 inline dds_domainid_t id(TestDomain d) { return static_cast<dds_domainid_t>(d); }
 

@@ -84,19 +84,20 @@ static_assert(static_cast<dds_domainid_t>(SecureDomain::kEnd) <= 39, "ids 20..38
 
 inline dds_domainid_t id(SecureDomain d) { return static_cast<dds_domainid_t>(d); }
 
-// DDS domain ids 40..41: the DDS intake fuzz targets of tests/fuzz (server_fuzz_rig.hpp), apart
-// from every other test's, so a fuzz run beside ctest hears no test and no test hears it.
+// DDS domain ids 55..56: the DDS intake fuzz targets of tests/fuzz (server_fuzz_rig.hpp), apart
+// from every other test's, so a fuzz run beside ctest hears no test and no test hears it (between
+// tests/verify's 50..54 and tests/integration's 60..99; tests/latency has 40..49).
 enum class FuzzDomain : dds_domainid_t {
-  kFirst = 40,
+  kFirst = 55,
   kToolCommand = kFirst,
   kControlRequest,
   kEnd
 };
-static_assert(static_cast<dds_domainid_t>(FuzzDomain::kEnd) <= 42, "ids 40..41 only");
-static_assert(static_cast<dds_domainid_t>(FuzzDomain::kFirst) > 39,
-              "above the refusal tests' 20..38 and scripts/latency_report.sh's 39");
-static_assert(static_cast<dds_domainid_t>(FuzzDomain::kEnd) <= static_cast<dds_domainid_t>(Domain::kFirst),
-              "below tests/safety's 131..169");
+static_assert(static_cast<dds_domainid_t>(FuzzDomain::kEnd) <= 57, "ids 55..56 only");
+static_assert(static_cast<dds_domainid_t>(FuzzDomain::kFirst) > 54,
+              "above the refusal tests' 20..38, scripts/latency_report.sh's 39, tests/latency's 40..49 "
+              "and tests/verify's 50..54");
+static_assert(static_cast<dds_domainid_t>(FuzzDomain::kEnd) <= 60, "below tests/integration's 60..99");
 
 constexpr dds_domainid_t id(FuzzDomain d) { return static_cast<dds_domainid_t>(d); }
 
