@@ -115,6 +115,15 @@ namespace {
 
 constexpr uint8_t kSingleMessage = 255;
 
+// Where part `part` of the split recording `f` belongs to should be: beside `f`, named from the
+// recording's -o name (its kudaku.split "base"); from f's own name when the base is missing.
+std::string missing_part_path(const FileInfo& f, unsigned part) {
+  if (f.split_base.empty()) return "part " + std::to_string(part) + " beside " + f.path;
+  const std::filesystem::path dir = std::filesystem::path(f.path).parent_path();
+  const std::string name = std::filesystem::path(f.split_base).filename().string();
+  return split_part_path((dir / name).string(), part);
+}
+
 void read_at(int fd, uint64_t offset, std::span<uint8_t> out, const std::string& path) {
   std::size_t done = 0;
   while (done < out.size()) {
@@ -199,7 +208,7 @@ Reader::Reader(std::vector<std::string> paths) {
     for (const std::size_t k : order) {
       for (; expect < files_[k].split_part; ++expect)
         warnings_.push_back("part " + std::to_string(expect) + " of the split recording (" +
-                            split_part_path(files_[k].path, static_cast<unsigned>(expect)) +
+                            missing_part_path(files_[k], static_cast<unsigned>(expect)) +
                             ") is not among the files");
       expect = files_[k].split_part + 1;
     }

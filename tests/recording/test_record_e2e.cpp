@@ -384,6 +384,13 @@ TEST(RecordE2e, SplitRecordingIsCompleteFilesReadAsOneSession) {
   EXPECT_TRUE(r.warnings().empty());
   EXPECT_FALSE(r.truncated());
   expect_one_session(r, true);
+  // A later part alone: the missing ones are named as the recorder wrote them, not from the
+  // name of the part that was given (split-0002-0000.mcap).
+  ::kudaku::mcap::Reader last({parts.back()});
+  ASSERT_EQ(last.warnings().size(), parts.size() - 1);
+  for (std::size_t k = 0; k + 1 < parts.size(); ++k)
+    EXPECT_EQ(last.warnings()[k], "part " + std::to_string(k) + " of the split recording (" +
+                                      parts[k] + ") is not among the files");
 }
 
 // kill -9 while splitting: the finished parts are complete files; the last one is cut, read up
