@@ -139,12 +139,15 @@ RULES = [
     Rule("docs/recording.md", "kudaku-record --reset -o session.mcap", interrupt=15,
          setup=("build/server/app/kudaku-server --log-level warn --state-every 1 --set snapshot_every=2 &", SETTLE,
                 "build/client_examples/tool/kudaku-tool -q --tool-id 1 --wait-server 20 poke --repeat 100 &")),
-    # A split recording of 2 MiB parts (about 0.6 s each) with WorldSnapshots in each (every
-    # 0.1 s: the two parts alone verify from theirs). With 1 MiB parts (0.3 s) a loaded machine,
-    # where the server overruns and skips ticks, left parts 3 and 4 without a usable snapshot.
+    # A split recording of 0.5 s parts (16 in 8 s; a quiet body compresses to a few hundred KiB
+    # a second, so size parts would be few) with WorldSnapshots in each (every 0.1 s: the two
+    # parts alone verify from theirs), of its own server on domain 1: the session
+    # server above still runs on domain 0 until the end of the block, and a recorder beside both
+    # would interleave two servers' ticks (parts 3 and 4 then failed to verify on a loaded
+    # machine).
     Rule("docs/recording.md", "kudaku-sim --verify split.mcap", setup=(
-        "build/server/app/kudaku-server --log-level warn --state-every 1 --set snapshot_every=0.1 &", SETTLE,
-        "build/client_examples/recorder/kudaku-record -q --split-size 2M --duration 8 -o split.mcap",)),
+        "build/server/app/kudaku-server --domain 1 --log-level warn --state-every 1 --set snapshot_every=0.1 &", SETTLE,
+        "build/client_examples/recorder/kudaku-record --domain 1 -q --split-duration 0.5 --duration 8 -o split.mcap",)),
     Rule("docs/recording.md", "kudaku-sim --from-snapshot session.mcap --from-tick 20000", sub=(("--from-tick 20000", "--from-tick 2000"),)),
     Rule("docs/recording.md", "scripts/long_session.sh 2", skip="more than a minute (two minutes; ctest's LongSession.TwoMinutes runs it)"),
     Rule("docs/recording.md", "kudaku-replay session.mcap --topics 'Sim*' --topics BodyState --loop", interrupt=3),
