@@ -420,17 +420,32 @@ def main():
     ap.add_argument("--rules", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), "doc_rules.py"))
     ap.add_argument("--docs", action="append", default=[], help="pages to read instead of README.md and docs/*.md")
     ap.add_argument("--only", action="append", default=[], help="run only these pages (e.g. docs/recording.md)")
+    ap.add_argument("--except", dest="skip_pages", action="append", default=[],
+                    help="run every page but these (ctest runs README.md and docs/recording.md as tests of their own)")
     ap.add_argument("--list", action="store_true", help="list the commands and what would happen; run nothing")
     ap.add_argument("--keep", action="store_true", help="keep the scratch directories")
     a = ap.parse_args()
     source, build = os.path.abspath(a.source), os.path.abspath(a.build)
     pages = a.docs or (["README.md"] + sorted(os.path.relpath(p, source) for p in glob.glob(os.path.join(source, "docs", "*.md"))))
+    for rel in a.only + a.skip_pages:
+        if rel not in pages:
+            print(f"doc-test: --only/--except {rel}: not a page (pages: {', '.join(pages)})", file=sys.stderr)
+            return 2
     commands = []
     for rel in pages:
         commands += extract(os.path.join(source, rel), rel)
     stale = apply_rules(commands, load_rules(a.rules))
+
+    # The pages this run owns (all, or --only's, less --except's): it runs, lists and judges
+    # theirs; the others are read only for what repeats across pages.
+    def mine(rel):
+        return (not a.only or rel in a.only) and rel not in a.skip_pages
+
+    commands = [c for c in commands if mine(c.file)]
     failures = []
     for r in stale:
+        if not mine(r.file):
+            continue
         failures.append(f"tests/docs/doc_rules.py: the rule ({r.file!r}, {r.command!r}) matches no command any more: "
                         "update it to the command as the page prints it now, or remove it")
     for c in commands:
@@ -459,8 +474,6 @@ def main():
         by_page.setdefault(c.file, []).append(c)
     times = []
     for rel, cs in by_page.items():
-        if a.only and rel not in a.only:
-            continue
         if all(c.skip for c in cs):
             continue
         ok, msg, output, seconds = run_page(rel, cs, source, build, a.keep)
@@ -473,8 +486,19 @@ def main():
             cmd = next((c.text for c in cs if c.where() == where and not c.skip), "")
             failures.append(f"{where}: {cmd!r}: {why}\n--- the page's output (last 60 lines):\n" +
                             "\n".join(output.rstrip().split("\n")[-60:]))
+    summary = (f"doc-test: {sum(s for _, s in times):.0f} s running the pages "
+               f"({', '.join(f'{p} {s:.0f} s' for p, s in times)}); {time.monotonic() - total:.0f} s in all")
+    if failures:
+        # Only what failed, so a CI log's tail shows it (the lists: --list).
+        sys.stdout.flush()
+        print(f"\n{len(failures)} documented command(s) do not run as printed:", file=sys.stderr)
+        for f in failures:
+            print("  " + f, file=sys.stderr)
+        print("(a command that cannot run here: a rule in tests/docs/doc_rules.py, tests/docs/README.md)", file=sys.stderr)
+        print(summary, file=sys.stderr)
+        return 1
     print()
-    print(f"Commands of README.md and docs/*.md run ({len(run)}):")
+    print(f"Commands run ({len(run)}):")
     for c in run:
         extra = []
         if c.run != c.text:
@@ -487,14 +511,7 @@ def main():
     print(f"Commands not run ({len(skipped)}), with the reason:")
     for c in skipped:
         print(f"  {c.where()}: {one_line(c.text)}   [{c.skip}]")
-    print(f"doc-test: {sum(s for _, s in times):.0f} s running the pages ({', '.join(f'{p} {s:.0f} s' for p, s in times)}); "
-          f"{time.monotonic() - total:.0f} s in all")
-    if failures:
-        print(f"\n{len(failures)} documented command(s) do not run as printed:", file=sys.stderr)
-        for f in failures:
-            print("  " + f, file=sys.stderr)
-        print("(a command that cannot run here: a rule in tests/docs/doc_rules.py, tests/docs/README.md)", file=sys.stderr)
-        return 1
+    print(summary)
     return 0
 
 

@@ -52,10 +52,17 @@ class Page:
         stale = doc_commands.apply_rules(cs, doc_commands.load_rules(self.rules))
         return cs, stale
 
-    def run(self):
+    def add(self, rel, text):
+        """Another page of the tree (e.g. docs/other.md)."""
+        with open(os.path.join(self.dir, rel), "w") as f:
+            f.write(textwrap.dedent(text))
+        return self
+
+    def run(self, *args, pages=("docs/page.md",)):
+        docs = [a for rel in pages for a in ("--docs", rel)]
         p = subprocess.run([sys.executable, os.path.join(HERE, "doc_commands.py"), "--source", self.dir,
                             "--build", os.path.join(self.dir, "build"), "--rules", self.rules,
-                            "--docs", "docs/page.md"], capture_output=True, text=True, timeout=120)
+                            *docs, *args], capture_output=True, text=True, timeout=120)
         return p.returncode, p.stdout + p.stderr
 
 
@@ -137,7 +144,7 @@ class Running(unittest.TestCase):
             Rule("docs/page.md", "scripts/forever.sh --until-ctrl-c", interrupt=1),
             """).run()
         self.assertEqual(rc, 0, out)
-        self.assertIn("Commands of README.md and docs/*.md run (4):", out)
+        self.assertIn("Commands run (4):", out)
         self.assertIn("docs/page.md:3: scripts/ok.sh hello", out)
         self.assertIn("Commands not run (1), with the reason:", out)
         self.assertIn("docs/page.md:7: scripts/ok.sh FILE   [a synopsis: 'FILE' is a placeholder]", out)
@@ -210,6 +217,32 @@ class Running(unittest.TestCase):
         self.assertIn("docs/page.md:1: 'scripts/gone.sh FILE' (not run: a synopsis: 'FILE' is a placeholder): "
                       "scripts/gone.sh does not exist", out)
         self.assertIn("docs/page.md:4: 'scripts/missing.sh now'", out)
+
+    def test_only_and_except_run_and_judge_their_pages_alone(self):
+        page = Page("""\
+            ```sh
+            scripts/ok.sh on the page
+            ```
+            """, rules="""\
+            Rule("docs/other.md", "scripts/ok.sh gone", skip="old"),
+            """).add("docs/other.md", """\
+            ```sh
+            scripts/fail.sh 5
+            ```
+            """)
+        both = ("docs/page.md", "docs/other.md")
+        rc, out = page.run("--except", "docs/other.md", pages=both)
+        self.assertEqual(rc, 0, out)
+        self.assertIn("docs/page.md:2: scripts/ok.sh on the page", out)
+        self.assertNotIn("docs/other.md", out)
+        rc, out = page.run("--only", "docs/other.md", pages=both)
+        self.assertEqual(rc, 1, out)
+        self.assertIn("docs/other.md:2: 'scripts/fail.sh 5': exit code 5", out)
+        self.assertIn("the rule ('docs/other.md', 'scripts/ok.sh gone') matches no command any more", out)
+        self.assertNotIn("docs/page.md:2", out)
+        rc, out = page.run("--only", "docs/none.md", pages=both)
+        self.assertEqual(rc, 2, out)
+        self.assertIn("--only/--except docs/none.md: not a page", out)
 
     def test_a_stale_rule_fails(self):
         rc, out = Page("""\
