@@ -79,7 +79,8 @@ CdrWriter::CdrWriter(dds_entity_t participant, const std::string& topic) : topic
   // samples can be megabytes each, keeps a few).
   dds::Qos qos = dds::preset_qos(s->preset);
   reliable_ = s->preset == dds::QosPreset::kTopology || s->preset == dds::QosPreset::kControl ||
-              s->preset == dds::QosPreset::kSnapshot || s->preset == dds::QosPreset::kInput;
+              s->preset == dds::QosPreset::kSnapshot || s->preset == dds::QosPreset::kInput ||
+              s->preset == dds::QosPreset::kSurface;
   if (reliable_)
     qos.reliable(DDS_SECS(1))
         .keep_last(s->preset == dds::QosPreset::kSnapshot ? dds::kSnapshotReaderDepth : 4096);

@@ -52,7 +52,7 @@ new_ca permissions_ca "/O=kudaku/CN=kudaku-permissions-ca"
 
 sign() { openssl smime -sign -in "$1" -text -out "$2" -signer permissions_ca.pem -inkey permissions_ca_key.pem; }
 
-server_out="kudaku/ToolFeedback kudaku/BodyTopology kudaku/BodyState kudaku/SimStatus kudaku/SimProfile kudaku/SimControlReply kudaku/SceneInfo kudaku/ToolInput kudaku/LoopStats kudaku/WorldSnapshot"
+server_out="kudaku/ToolFeedback kudaku/BodyTopology kudaku/BodyState kudaku/SimStatus kudaku/SimProfile kudaku/SimControlReply kudaku/SceneInfo kudaku/ToolInput kudaku/LoopStats kudaku/WorldSnapshot kudaku/BodySurface"
 topics_xml() { for t in $1; do printf '            <topic>%s</topic>\n' "$t"; done; }
 rule() {  # publish|subscribe "topics"
   [ -n "$2" ] || return 0

@@ -110,6 +110,14 @@ Qos preset_qos(QosPreset preset) {
     case QosPreset::kSnapshot:
       q.reliable(kSnapshotMaxBlocking).keep_last(1).volatile_durability().deadline(DDS_INFINITY);
       break;
+    case QosPreset::kSurface:
+      q.reliable().keep_last(kSurfaceDepth).transient_local().deadline(DDS_INFINITY);
+      // What a transient-local writer keeps for late joiners is its durability service's
+      // history (Cyclone: keep-last 1 by default), not its own: the same depth.
+      dds_qset_durability_service(q.get(), 0, DDS_HISTORY_KEEP_LAST, kSurfaceDepth,
+                                  DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED,
+                                  DDS_LENGTH_UNLIMITED);
+      break;
     case QosPreset::kInput:
       q.reliable(kInputMaxBlocking).keep_last(kInputDepth).volatile_durability().deadline(
           DDS_INFINITY);
@@ -127,6 +135,7 @@ std::string_view preset_name(QosPreset preset) {
     case QosPreset::kControl: return "control";
     case QosPreset::kSnapshot: return "snapshot";
     case QosPreset::kInput: return "input";
+    case QosPreset::kSurface: return "surface";
   }
   return "unknown";
 }

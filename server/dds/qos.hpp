@@ -40,6 +40,11 @@ enum class QosPreset {
   /// recorder that falls behind for less than a second gets the missing ones retransmitted.
   /// Written by the server's publisher thread, never by the tick.
   kInput,
+  /// BodySurface: reliable, transient-local, keep-last-kSurfaceDepth per instance (body): a
+  /// change list must arrive and in order, and a viewer joining late receives the last full
+  /// surface and the changes after it (the server writes a full one every
+  /// kudaku_SURFACE_FULL_EVERY revisions, fewer than the depth). Written by the publisher thread.
+  kSurface,
 };
 
 /// ToolCommand deadline period [ns]: 20 ms is 20 missed cycles of a 1 kHz device.
@@ -55,6 +60,8 @@ inline constexpr int32_t kControlDepth = 32;
 /// megabytes, so a stalled reader holds at most this many (a burst of requests beyond it keeps
 /// the newest).
 inline constexpr int32_t kSnapshotReaderDepth = 4;
+/// BodySurface samples kept per body (kudaku_SURFACE_HISTORY_DEPTH of the IDL).
+inline constexpr int32_t kSurfaceDepth = 16;
 /// ToolInput samples a writer keeps per tool for retransmission: one second at 1 kHz.
 inline constexpr int32_t kInputDepth = 1000;
 /// Longest a ToolInput write waits for a slow reliable reader [ns] (the publisher thread).

@@ -106,6 +106,15 @@ struct TopicTraits<kudaku_WorldSnapshot> {
   static constexpr QosPreset preset = QosPreset::kSnapshot;
 };
 
+template <>
+struct TopicTraits<kudaku_BodySurface> {
+  static constexpr const char* name = kudaku_TOPIC_BODY_SURFACE;
+  static constexpr const dds_topic_descriptor_t* descriptor = &kudaku_BodySurface_desc;
+  static constexpr QosPreset preset = QosPreset::kSurface;
+};
+static_assert(kSurfaceDepth == static_cast<int32_t>(kudaku_SURFACE_HISTORY_DEPTH) &&
+              kudaku_SURFACE_FULL_EVERY < kudaku_SURFACE_HISTORY_DEPTH);
+
 /// One topic of the contract, for programs that handle every topic alike (recorder, replay).
 struct TopicSpec {
   const char* name;
@@ -125,7 +134,8 @@ inline constexpr TopicSpec kAllTopics[] = {
     topic_spec<kudaku_SimStatus>(),         topic_spec<kudaku_SimProfile>(),
     topic_spec<kudaku_SimControlRequest>(), topic_spec<kudaku_SimControlReply>(),
     topic_spec<kudaku_SceneInfo>(),         topic_spec<kudaku_ToolInput>(),
-    topic_spec<kudaku_LoopStats>(),         topic_spec<kudaku_WorldSnapshot>()};
+    topic_spec<kudaku_LoopStats>(),         topic_spec<kudaku_WorldSnapshot>(),
+    topic_spec<kudaku_BodySurface>()};
 
 /// The spec of topic `name`, or nullptr when it is not one of kudaku's.
 inline const TopicSpec* find_topic_spec(std::string_view name) noexcept {
