@@ -15,6 +15,7 @@ add_library(kudaku_client_common STATIC
   phase_lock.cpp
   signals.cpp
   stats.cpp
+  surface.cpp
   threads.cpp
   tick_grid.cpp)
 # Installed as include/kudaku/kudaku_client/ (cmake/KudakuInstall.cmake).

@@ -25,7 +25,7 @@ find_package(spdlog REQUIRED)
 # control_plane.cpp: SimControlRequest and scene loading; scene_catalog.cpp: what LOAD_SCENE may
 # load; scene_loading.cpp: a scene ready to swap in; command_intake.cpp: ToolCommand's reader.
 add_library(kudaku_server_loop STATIC server_loop.cpp server_publisher.cpp control_plane.cpp
-            scene_catalog.cpp scene_loading.cpp command_intake.cpp)
+            scene_catalog.cpp scene_loading.cpp command_intake.cpp surface_feed.cpp)
 target_compile_definitions(kudaku_server_loop PRIVATE KUDAKU_VERSION="${KUDAKU_VERSION_STRING}")
 target_include_directories(kudaku_server_loop PUBLIC ${PROJECT_SOURCE_DIR}/server)
 target_link_libraries(kudaku_server_loop PUBLIC kudaku_core kudaku_common kudaku_config kudaku_dds

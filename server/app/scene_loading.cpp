@@ -154,6 +154,8 @@ std::unique_ptr<PreparedScene> prepare_scene(LoadedScene scene, const config::Se
     dds::resize(s.positions, m.bodies[b].mass_count);
     dds::resize(s.spring_state, m.bodies[b].spring_count);
   }
+  p->surface_feed = std::make_unique<SurfaceFeed>(m);
+  p->surface_samples.resize(m.bodies.size());
   return p;
 }
 

@@ -3,6 +3,7 @@
 // between two ticks by moving one pointer (docs/architecture.md, "One tick").
 #pragma once
 
+#include "app/surface_feed.hpp"
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -92,6 +93,8 @@ struct PreparedScene {
   std::vector<std::uint32_t> tool_ids;        ///< tools[i].tool_id
   Snapshot snapshot, worker_snapshot;
   std::vector<dds::Sample<kudaku_BodyState>> state_samples;  ///< one per body (publisher)
+  std::unique_ptr<SurfaceFeed> surface_feed;                 ///< BodySurface (publisher)
+  std::vector<dds::Sample<kudaku_BodySurface>> surface_samples;  ///< one per body (publisher)
   WorldCopy world_copy;
   std::uint64_t snapshot_every_ticks = 0;  ///< config snapshot_every in this scene's ticks; 0: off
 };

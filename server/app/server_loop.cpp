@@ -97,6 +97,7 @@ ServerLoop::ServerLoop(const config::ServerConfig& config, const haptics::Device
       input_topic_(participant),
       loop_stats_topic_(participant),
       world_snapshot_topic_(participant),
+      surface_topic_(participant),
       fb_writer_(fb_topic_,
                  dds::Qos(dds::preset_qos(dds::QosPreset::kFeedback))
                      .deadline(static_cast<dds_duration_t>(config.dds.feedback_deadline_s * 1e9))),
@@ -106,6 +107,7 @@ ServerLoop::ServerLoop(const config::ServerConfig& config, const haptics::Device
       input_writer_(input_topic_),
       loop_stats_writer_(loop_stats_topic_),
       world_snapshot_writer_(world_snapshot_topic_),
+      surface_writer_(surface_topic_),
       state_every_ticks_(config.state_every_ticks),
       tool_stats_(std::make_unique<std::array<SharedToolStats, CommandIntake::kMaxTools>>()),
       owner_guids_(std::make_unique<std::array<GuidSlot, CommandIntake::kMaxTools>>()),

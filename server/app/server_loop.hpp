@@ -183,6 +183,7 @@ class ServerLoop {
   // The publisher thread (server_publisher.cpp).
   void worker_main() noexcept;
   void publish_snapshot(const Snapshot& s);
+  void publish_surfaces(const Snapshot& s);
   void publish_profile(ProfileWindow& w);
   void publish_loop_stats();
   void resolve_owner_guids();
@@ -207,6 +208,7 @@ class ServerLoop {
   dds::Topic<kudaku_ToolInput> input_topic_;
   dds::Topic<kudaku_LoopStats> loop_stats_topic_;
   dds::Topic<kudaku_WorldSnapshot> world_snapshot_topic_;
+  dds::Topic<kudaku_BodySurface> surface_topic_;
   dds::Writer<kudaku_ToolFeedback> fb_writer_;
   dds::Writer<kudaku_SimStatus> status_writer_;
   dds::Writer<kudaku_BodyState> state_writer_;
@@ -214,6 +216,9 @@ class ServerLoop {
   dds::Writer<kudaku_ToolInput> input_writer_;
   dds::Writer<kudaku_LoopStats> loop_stats_writer_;
   dds::Writer<kudaku_WorldSnapshot> world_snapshot_writer_;
+  dds::Writer<kudaku_BodySurface> surface_writer_;
+  std::uint32_t surface_bodies_ = 0;      // BodySurface instances written (publisher)
+  std::uint32_t surface_generation_ = 0;  // their generation (publisher)
 
   kudaku_ToolFeedback feedback_{};
   kudaku_SimStatus status_{};

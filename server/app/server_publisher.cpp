@@ -178,6 +178,33 @@ void ServerLoop::publish_snapshot(const Snapshot& s) {
   }
 }
 
+void ServerLoop::publish_surfaces(const Snapshot& s) {
+  // Off the tick: the surface follows from the hand-off's spring states (app/surface_feed.hpp).
+  SurfaceFeed& feed = *current_->surface_feed;
+  std::vector<dds::Sample<kudaku_BodySurface>>& samples = current_->surface_samples;
+  const auto bodies = static_cast<std::uint32_t>(feed.body_count());
+  // A new generation with fewer bodies: the old ones' surfaces go (late joiners get none).
+  if (s.generation != surface_generation_) {
+    for (std::uint32_t b = bodies; b < surface_bodies_; ++b) {
+      kudaku_BodySurface key{};
+      key.body_id = b;
+      (void)surface_writer_.dispose(key);
+    }
+    surface_bodies_ = std::min(surface_bodies_, bodies);
+    surface_generation_ = s.generation;
+  }
+  for (core::Index b = 0; b < bodies && b < samples.size(); ++b) {
+    if (!feed.update(b, s.spring_state)) continue;
+    kudaku_BodySurface& out = samples[b].get();
+    feed.fill(b, s.generation, s.tick, out);
+    if (surface_writer_.write(out) != DDS_RETCODE_OK) {
+      feed.lost(b);
+      spdlog::warn("BodySurface write failed for body {} (revision {})", b, out.revision);
+    }
+    surface_bodies_ = std::max(surface_bodies_, static_cast<std::uint32_t>(b + 1));
+  }
+}
+
 void ServerLoop::publish_profile(ProfileWindow& w) {  // sorted in place: the publisher's copy
   const std::size_t n = w.count;
   kudaku_SimProfile p{};
@@ -298,6 +325,7 @@ void ServerLoop::worker_main() noexcept {
           std::swap(current_->snapshot, current_->worker_snapshot);
           current_->snapshot.ready = false;
           publish_snapshot(current_->worker_snapshot);
+          publish_surfaces(current_->worker_snapshot);
           current_->worker_snapshot.ready = false;
         }
       }

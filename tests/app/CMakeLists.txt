@@ -16,3 +16,8 @@ target_compile_definitions(test_golden PRIVATE KUDAKU_SOURCE_DIR="${PROJECT_SOUR
 # What LOAD_SCENE estimates of a scene before building it (app/scene_catalog.cpp).
 kudaku_add_test(test_scene_catalog test_scene_catalog.cpp)
 target_link_libraries(test_scene_catalog PRIVATE kudaku_server_loop kudaku_config)
+
+# The BodySurface feed of the publisher (app/surface_feed.cpp) and a client's copy of it
+# (client_examples/common/surface.cpp) against the core's surface (no DDS).
+kudaku_add_test(test_surface_feed test_surface_feed.cpp)
+target_link_libraries(test_surface_feed PRIVATE kudaku_server_loop kudaku_client_common)
