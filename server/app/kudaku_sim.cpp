@@ -59,6 +59,7 @@ struct Options {
   std::vector<double> snapshot_at_s;
   std::string snapshot_size = "800x600";
   std::string snapshot_view = "35,25";
+  std::vector<std::string> snapshot_draw{"wire"};
 };
 
 // The ticks to draw: at --snapshot-at's times, or every --snapshot-every seconds from 0 (and
@@ -363,6 +364,15 @@ int main(int argc, char** argv) {
                  "camera azimuth,elevation in degrees (default 35,25; z is up)")
       ->needs(snap)
       ->group("Snapshots");
+  app.add_option("--snapshot-draw", opt.snapshot_draw,
+                 "wire: springs and masses (the paper's drawing, the default); solid: the body "
+                 "surfaces lit, crack faces amber, yielded material tinted red (files "
+                 "SCENE_tT.TTT_solid.png); both: the wire frame over the solids (_both.png); "
+                 "several, comma-separated, write one file each (e.g. wire,solid)")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"wire", "solid", "both"}))
+      ->needs(snap)
+      ->group("Snapshots");
   CLI11_PARSE(app, argc, argv);
 
   if (opt.list_paths) {
@@ -544,16 +554,24 @@ int main(int argc, char** argv) {
     ++next_snap;
     render::Frame frame = render::frame_from_world(world);
     frame.title = scene.name;
-    char name[64];
-    std::snprintf(name, sizeof name, "_t%.3f.png", static_cast<double>(tick) * scene.dt_s);
-    const std::string path =
-        (std::filesystem::path(opt.snapshot_dir) / (scene.name + name)).string();
-    try {
-      render::write_png(frame, snap_opt, path);
-      snap_files.push_back(path);
-    } catch (const std::exception& e) {
-      std::cerr << "kudaku-sim: --snapshot: " << e.what() << '\n';
-      snap_failed = true;
+    for (const std::string& style : opt.snapshot_draw) {
+      char name[64];
+      std::snprintf(name, sizeof name, "_t%.3f%s.png", static_cast<double>(tick) * scene.dt_s,
+                    style == "wire" ? "" : ("_" + style).c_str());
+      const std::string path =
+          (std::filesystem::path(opt.snapshot_dir) / (scene.name + name)).string();
+      render::RenderOptions o = snap_opt;
+      o.style = style == "solid" ? render::Style::kSolid
+                : style == "both" ? render::Style::kBoth
+                                  : render::Style::kWire;
+      try {
+        render::write_png(frame, o, path);
+        snap_files.push_back(path);
+      } catch (const std::exception& e) {
+        std::cerr << "kudaku-sim: --snapshot: " << e.what() << '\n';
+        snap_failed = true;
+        break;
+      }
     }
 #else
     (void)next_snap;

@@ -11,6 +11,7 @@
 #include <memory>
 #include <numbers>
 #include <stdexcept>
+#include <string>
 
 
 namespace kudaku::render {
@@ -72,6 +73,11 @@ void check_frame(const Frame& f) {
     throw std::invalid_argument("render: spring_state must be empty or one per spring");
   if (!f.body_of_mass.empty() && f.body_of_mass.size() != f.position_m.size())
     throw std::invalid_argument("render: body_of_mass must be empty or one per mass");
+  for (const Triangle& t : f.triangles)
+    for (const Index m : t.mass)
+      if (m >= f.position_m.size())
+        throw std::invalid_argument("render: a triangle names mass " + std::to_string(m) +
+                                    " of " + std::to_string(f.position_m.size()));
 }
 
 // Every point the automatic framing must show: the masses and, with a floor, their footprints
@@ -88,7 +94,7 @@ void for_each_framed_point(const Frame& f, const RenderOptions& o, Fn&& fn) {
 
 struct Primitive {
   double depth;
-  std::uint8_t kind;  // 0 spring, 1 mass
+  std::uint8_t kind;  // 0 spring, 1 mass, 2 triangle
   Index index;
 };
 
@@ -139,6 +145,12 @@ void draw_overlay(cairo_t* cr, const Frame& f, const RenderOptions& o) {
     draw_text(cr, 8 + sw + 6, ly, label, line_sample ? text : dim);
     ly -= line;
   };
+  if (o.style != Style::kWire && !f.triangles.empty()) {
+    entry(kYieldedColour, "yielded (tint)", true);
+    entry(kCrackColour, "crack faces", true);
+    entry(kSurfaceColour, "surface", true);
+    if (o.style == Style::kSolid) return;
+  }
   entry(dim, "broken: not drawn", false);
   entry(kYieldedColour, "yielded", true);
   entry(kElasticColour, "elastic", true);
@@ -189,18 +201,59 @@ void draw(cairo_t* cr, const Frame& f, const RenderOptions& o) {
     if (ok[i]) pix[i] = view.project(f.position_m[i]);
   }
   std::vector<Primitive> prims;
-  prims.reserve(f.spring_a.size() + n);
+  prims.reserve(f.spring_a.size() + n + f.triangles.size());
+  const bool solid = o.style != Style::kWire && !f.triangles.empty();
+  const bool both = o.style == Style::kBoth;
+  // Per mass: whether its body is drawn solid (it has triangles; a body with none keeps its wire
+  // frame), and whether it still has a spring (a single mass a break left is drawn as a point).
+  std::vector<std::uint8_t> on_solid(n, 0), attached(n, 0);
+  if (solid) {
+    const auto body = [&](Index m) { return f.body_of_mass.empty() ? Index{0} : f.body_of_mass[m]; };
+    std::vector<std::uint8_t> solid_body;
+    for (const Triangle& t : f.triangles) {
+      const Index b = body(t.mass[0]);
+      if (b >= solid_body.size()) solid_body.resize(b + 1, 0);
+      solid_body[b] = 1;
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      const Index b = body(static_cast<Index>(i));
+      on_solid[i] = b < solid_body.size() ? solid_body[b] : 0;
+    }
+    for (std::size_t s = 0; s < f.spring_a.size(); ++s)
+      if ((f.spring_state.empty() || f.spring_state[s] != kBroken) && f.spring_a[s] < n &&
+          f.spring_b[s] < n)
+        attached[f.spring_a[s]] = attached[f.spring_b[s]] = 1;
+  }
+  // Solids: the front faces (counter-clockwise from outside, so clockwise on the y-down image),
+  // each at its centroid's depth; at each mass whether a spring at it yielded (the tint).
+  std::vector<std::uint8_t> yielded;
+  if (solid) {
+    yielded.assign(n, 0);
+    for (std::size_t s = 0; s < f.spring_a.size() && !f.spring_state.empty(); ++s)
+      if (f.spring_state[s] == kYielded && f.spring_a[s] < n && f.spring_b[s] < n)
+        yielded[f.spring_a[s]] = yielded[f.spring_b[s]] = 1;
+    for (std::size_t t = 0; t < f.triangles.size(); ++t) {
+      const Index* m = f.triangles[t].mass;
+      if (!ok[m[0]] || !ok[m[1]] || !ok[m[2]]) continue;
+      const View::Pixel &a = pix[m[0]], &b = pix[m[1]], &c = pix[m[2]];
+      const double area = (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
+      if (area >= 0) continue;  // a back face (or edge-on)
+      prims.push_back({(a.depth + b.depth + c.depth) / 3.0, 2, static_cast<Index>(t)});
+    }
+  }
   for (std::size_t s = 0; s < f.spring_a.size(); ++s) {
     const std::uint8_t st = f.spring_state.empty() ? std::uint8_t{kElastic} : f.spring_state[s];
     if (st == kBroken) continue;
     const Index a = f.spring_a[s], b = f.spring_b[s];
     if (a >= n || b >= n || !ok[a] || !ok[b]) continue;
+    if (on_solid[a] && !both) continue;
     prims.push_back({0.5 * (pix[a].depth + pix[b].depth), 0, static_cast<Index>(s)});
   }
-  if (o.draw_masses) {
-    for (std::size_t i = 0; i < n; ++i) {
-      if (ok[i]) prims.push_back({pix[i].depth, 1, static_cast<Index>(i)});
-    }
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!ok[i]) continue;
+    // On a solid only a mass without springs (debris), in kSolid; every mass in kBoth.
+    const bool draw = on_solid[i] ? (both ? o.draw_masses : !attached[i]) : o.draw_masses;
+    if (draw) prims.push_back({pix[i].depth, 1, static_cast<Index>(i)});
   }
   std::sort(prims.begin(), prims.end(), [](const Primitive& x, const Primitive& y) {
     if (x.depth != y.depth) return x.depth < y.depth;
@@ -220,6 +273,36 @@ void draw(cairo_t* cr, const Frame& f, const RenderOptions& o) {
   cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
   cairo_set_line_width(cr, o.line_width_px);
   for (const Primitive& p : prims) {
+    if (p.kind == 2) {
+      // Flat-shaded: the light of kudaku-view (a key light from above one side, a head light
+      // from the eye, ambient) from the triangle's normal at the deformed positions.
+      const Triangle& t = f.triangles[p.index];
+      const Vec3 &x0 = f.position_m[t.mass[0]], &x1 = f.position_m[t.mass[1]], &x2 = f.position_m[t.mass[2]];
+      Vec3 nrm = (x1 - x0).cross(x2 - x0);
+      if (nrm.norm() > 0) nrm.normalize();
+      const Vec3 key = Vec3(0.42, 0.28, 0.86).normalized();
+      const double light = std::min(1.0, 0.28 + 0.42 * std::max(0.0, nrm.dot(key)) +
+                                             0.38 * std::max(0.0, nrm.dot(view.toward_eye)));
+      const Index body = f.body_of_mass.empty() ? 0 : f.body_of_mass[t.mass[0]];
+      const bool tool = body < f.body_is_tool.size() && f.body_is_tool[body];
+      Rgb c = tool ? kToolSurfaceColour : t.crack ? kCrackColour : kSurfaceColour;
+      int tinted = 0;
+      for (const Index m : t.mass) tinted += yielded[m];
+      if (!tool && tinted > 0) c = mix(c, kYieldedColour, kYieldedTint * tinted / 3.0);
+      set_rgb(cr, {c.r * light, c.g * light, c.b * light});
+      // No anti-aliasing: neighbouring triangles share edges exactly, with no seam between them.
+      cairo_set_antialias(cr, CAIRO_ANTIALIAS_NONE);
+      cairo_move_to(cr, pix[t.mass[0]].x, pix[t.mass[0]].y);
+      cairo_line_to(cr, pix[t.mass[1]].x, pix[t.mass[1]].y);
+      cairo_line_to(cr, pix[t.mass[2]].x, pix[t.mass[2]].y);
+      cairo_close_path(cr);
+      cairo_set_line_width(cr, 1.0);
+      cairo_fill_preserve(cr);
+      cairo_stroke(cr);
+      cairo_set_antialias(cr, CAIRO_ANTIALIAS_DEFAULT);
+      cairo_set_line_width(cr, o.line_width_px);
+      continue;
+    }
     if (p.kind == 0) {
       const Index a = f.spring_a[p.index], b = f.spring_b[p.index];
       const std::uint8_t st = f.spring_state.empty() ? std::uint8_t{kElastic} : f.spring_state[p.index];

@@ -24,6 +24,18 @@ using core::Vec3;
 /// Per-spring state as drawn: 0 elastic, 1 yielded (its yield point moved), 2 broken.
 enum SpringState : std::uint8_t { kElastic = 0, kYielded = 1, kBroken = 2 };
 
+/// One triangle of a body's surface (docs/model.md, "Body surfaces"): three masses,
+/// counter-clockwise seen from outside, and whether a break exposed it (a crack face: a face
+/// inside the intact body).
+struct Triangle {
+  Index mass[3] = {0, 0, 0};
+  bool crack = false;
+};
+
+/// What render() draws of the bodies: the wire frame (springs and masses, the paper's drawing),
+/// lit flat-shaded solids from Frame::triangles, or the wire frame over the solids.
+enum class Style : std::uint8_t { kWire, kSolid, kBoth };
+
 /// Everything that is drawn, as plain arrays. z is up (the floor is the plane z = floor_height_m).
 struct Frame {
   std::vector<Vec3> position_m;               ///< per mass
@@ -33,6 +45,7 @@ struct Frame {
   std::vector<std::uint8_t> body_is_tool;     ///< per body: 1 for a tool (drawn grey when elastic)
   std::vector<std::string> body_name;         ///< per body, for the overlay (may be empty)
   std::vector<std::string> body_class;        ///< per body: outcome class, for the overlay (optional)
+  std::vector<Triangle> triangles;            ///< the surfaces (Style::kSolid, kBoth); may be empty
   bool floor_enabled = false;
   double floor_height_m = 0.0;
   std::string title;                          ///< e.g. the scene name
@@ -65,6 +78,7 @@ struct RenderOptions {
   bool draw_floor = true;
   bool overlay = true;      ///< title, tick/time, bodies, legend
   bool depth_cue = true;    ///< far lines fade slightly towards the background
+  Style style = Style::kWire;
 };
 
 /// RGB colours of the drawing, 0..1, exposed so that tests and docs agree with the renderer.
@@ -78,6 +92,11 @@ inline constexpr Rgb kToolColour{0.70, 0.70, 0.76};     // elastic springs of a 
 inline constexpr Rgb kMassColour{0.85, 0.87, 0.90};
 inline constexpr Rgb kFloorColour{0.20, 0.19, 0.16};
 inline constexpr Rgb kGridColour{0.34, 0.32, 0.27};
+// Solids (kudaku-view's colours, docs/viewer.md, "Solids"), before lighting.
+inline constexpr Rgb kSurfaceColour{0.62, 0.70, 0.78};      // the outside: pale steel blue
+inline constexpr Rgb kCrackColour{0.96, 0.62, 0.16};        // faces a break exposed: amber
+inline constexpr Rgb kToolSurfaceColour{0.70, 0.70, 0.76};
+inline constexpr double kYieldedTint = 0.55;                // share of kYieldedColour at a yielded mass
 
 /// The projection used for one image: world point -> pixel (x right, y down) and a depth
 /// (larger is nearer the eye).

@@ -30,6 +30,8 @@ Frame framing(const ScenePrimitives& s) {
     f.position_m.push_back(g.b_m);
   }
   for (const auto& d : s.spheres) f.position_m.push_back(d.centre_m);
+  for (const auto& t : s.triangles)
+    for (const Vec3* p : {&t.a_m, &t.b_m, &t.c_m}) f.position_m.push_back(*p);
   for (const auto& a : s.arrows) {
     f.position_m.push_back(a.tail_m);
     f.position_m.push_back(a.tip_m);
@@ -73,7 +75,7 @@ void draw_overlay(cairo_t* cr, const ScenePrimitives& s, const RenderOptions& o)
 
 struct Item {
   double depth;
-  int kind;  // 0 segment, 1 sphere
+  int kind;  // 0 segment, 1 sphere, 2 triangle
   std::size_t index;
 };
 
@@ -105,6 +107,13 @@ Image render_scene(const ScenePrimitives& s, const RenderOptions& options) {
   for (std::size_t i = 0; i < s.spheres.size(); ++i)
     if (finite(s.spheres[i].centre_m))
       items.push_back({view.project(s.spheres[i].centre_m).depth, 1, i});
+  for (std::size_t i = 0; i < s.triangles.size(); ++i) {
+    const auto& t = s.triangles[i];
+    if (!finite(t.a_m) || !finite(t.b_m) || !finite(t.c_m)) continue;
+    const View::Pixel a = view.project(t.a_m), b = view.project(t.b_m), c = view.project(t.c_m);
+    if ((b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x) >= 0) continue;  // back face
+    items.push_back({(a.depth + b.depth + c.depth) / 3.0, 2, i});
+  }
   std::sort(items.begin(), items.end(), [](const Item& a, const Item& b) {
     return a.depth != b.depth ? a.depth < b.depth
                               : a.kind != b.kind ? a.kind < b.kind : a.index < b.index;
@@ -112,6 +121,27 @@ Image render_scene(const ScenePrimitives& s, const RenderOptions& options) {
   cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
   cairo_set_line_width(cr, options.line_width_px);
   for (const Item& it : items) {
+    if (it.kind == 2) {  // flat-shaded as kudaku_render's solids, no seams between triangles
+      const auto& t = s.triangles[it.index];
+      Vec3 nrm = (t.b_m - t.a_m).cross(t.c_m - t.a_m);
+      if (nrm.norm() > 0) nrm.normalize();
+      const Vec3 key = Vec3(0.42, 0.28, 0.86).normalized();
+      const double light = std::min(1.0, 0.28 + 0.42 * std::max(0.0, nrm.dot(key)) +
+                                             0.38 * std::max(0.0, nrm.dot(view.toward_eye)));
+      const View::Pixel a = view.project(t.a_m), b = view.project(t.b_m), c = view.project(t.c_m);
+      set_rgb(cr, {t.colour.r * light, t.colour.g * light, t.colour.b * light});
+      cairo_set_antialias(cr, CAIRO_ANTIALIAS_NONE);
+      cairo_move_to(cr, a.x, a.y);
+      cairo_line_to(cr, b.x, b.y);
+      cairo_line_to(cr, c.x, c.y);
+      cairo_close_path(cr);
+      cairo_set_line_width(cr, 1.0);
+      cairo_fill_preserve(cr);
+      cairo_stroke(cr);
+      cairo_set_antialias(cr, CAIRO_ANTIALIAS_DEFAULT);
+      cairo_set_line_width(cr, options.line_width_px);
+      continue;
+    }
     if (it.kind == 0) {
       const auto& g = s.segments[it.index];
       const View::Pixel a = view.project(g.a_m), b = view.project(g.b_m);

@@ -27,7 +27,14 @@ struct ScenePrimitives {
     Rgb colour;
     double head_length_m;
   };
+  /// A triangle of a triangle list, counter-clockwise from its front; its colour is the mean of
+  /// its vertices' (flat-shaded with kudaku_render's solid light, back faces left out).
+  struct Tri {
+    Vec3 a_m, b_m, c_m;
+    Rgb colour;
+  };
   std::vector<Segment> segments;
+  std::vector<Tri> triangles;
   std::vector<Sphere> spheres;
   std::vector<Arrow> arrows;
   bool floor_enabled = false;

@@ -1,8 +1,42 @@
 #include "render/render_world.hpp"
 
+#include <cstdint>
 #include <string>
+#include <vector>
 
 namespace kudaku::render {
+
+namespace {
+
+// The surfaces of a state (docs/model.md, "Body surfaces"): the faces of the lattice's cells
+// with material on one side only, where a cell is material while all its springs are connected;
+// a face inside the intact lattice (a cell on both sides) is a crack face. The same list as
+// World::surface, rebuilt from the state (frames are drawn from saved states too).
+std::vector<Triangle> surface_of(const core::Model& m, const core::State& st) {
+  std::vector<std::uint8_t> material(m.cell_count(), 0);
+  for (Index c = 0; c < m.cell_count(); ++c) {
+    bool all = true;
+    for (Index e = m.cell_edge_offset[c]; e < m.cell_edge_offset[c + 1] && all; ++e)
+      all = m.cell_edge[e] < st.spring_connected.size() && st.spring_connected[m.cell_edge[e]] != 0;
+    material[c] = all ? 1 : 0;
+  }
+  std::vector<Triangle> out;
+  for (Index f = 0; f < m.face_count(); ++f) {
+    const Index c0 = m.face_cell[f][0], c1 = m.face_cell[f][1];
+    const bool m0 = material[c0] != 0, m1 = c1 != core::Model::kNoCell && material[c1] != 0;
+    if (m0 == m1) continue;
+    const auto& t = m.face_mass[f];  // faces away from c0
+    Triangle tri;
+    tri.mass[0] = t[0];
+    tri.mass[1] = m0 ? t[1] : t[2];
+    tri.mass[2] = m0 ? t[2] : t[1];
+    tri.crack = c1 != core::Model::kNoCell;
+    out.push_back(tri);
+  }
+  return out;
+}
+
+}  // namespace
 
 Frame frame_from_world(const core::Model& model, const core::State& state) {
   Frame f;
@@ -26,6 +60,7 @@ Frame frame_from_world(const core::Model& model, const core::State& state) {
     f.body_is_tool[b] = model.tool_of_body[b] >= 0 ? 1 : 0;
   f.floor_enabled = model.floor.enabled;
   f.floor_height_m = model.floor.height_m;
+  f.triangles = surface_of(model, state);
   f.tick = state.tick;
   f.time_s = static_cast<double>(state.tick) * model.dt_s;
   return f;

@@ -1,4 +1,4 @@
-kudaku_add_test(test_render test_render.cpp test_snapshot_cli.cpp)
+kudaku_add_test(test_render test_render.cpp test_snapshot_cli.cpp test_render_solids.cpp)
 target_link_libraries(test_render PRIVATE kudaku_render_world kudaku_config
                       nlohmann_json::nlohmann_json)
 target_compile_definitions(test_render PRIVATE
