@@ -5,7 +5,7 @@
 add_library(kudaku_snapshot_lib STATIC collector.cpp ${PROJECT_SOURCE_DIR}/client_examples/viewer/viewer_model.cpp)
 # Headers as "snapshot/<name>.hpp" and "viewer/<name>.hpp".
 target_include_directories(kudaku_snapshot_lib PUBLIC ${PROJECT_SOURCE_DIR}/client_examples)
-target_link_libraries(kudaku_snapshot_lib PUBLIC kudaku_dds kudaku_idl)
+target_link_libraries(kudaku_snapshot_lib PUBLIC kudaku_dds kudaku_idl kudaku_client_common)
 target_compile_features(kudaku_snapshot_lib PUBLIC cxx_std_20)
 
 add_executable(kudaku-snapshot main.cpp)

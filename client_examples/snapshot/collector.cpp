@@ -136,7 +136,12 @@ std::optional<Snapshot> Collector::apply_state(const kudaku_BodyState& s) {
   snap.tick = s.tick;
   snap.generation = s.generation;
   snap.requested = satisfied_by(s.tick);
-  for (auto& [id, b] : have) snap.bodies.push_back(std::move(b));
+  for (auto& [id, b] : have) {
+    const client::BodySurfaceMesh* m = model_.surface(b);
+    snap.surfaces.push_back(m != nullptr && b.mass_count > 0 ? m->triangles()
+                                                             : std::vector<client::SurfaceTri>{});
+    snap.bodies.push_back(std::move(b));
+  }
   for (auto it = targets_.begin(); it != targets_.end() && *it <= s.tick;) it = targets_.erase(it);
   if (next_every_ && *next_every_ <= s.tick)
     next_every_ = (s.tick / plan_.every_ticks + 1) * plan_.every_ticks;

@@ -29,6 +29,9 @@ struct Snapshot {
   uint64_t tick = 0;
   uint32_t generation = 0;
   std::vector<viewer::Body> bodies;  ///< in body id order
+  /// Per body (same order): its surface when one is held for it (kudaku/BodySurface, the newest
+  /// applied when the tick completed), else empty (drawn as its wire frame).
+  std::vector<std::vector<client::SurfaceTri>> surfaces;
   std::vector<uint64_t> requested;   ///< the --at-ticks / multiples this snapshot satisfies
 };
 
@@ -37,6 +40,8 @@ class Collector {
   explicit Collector(Plan plan);
 
   void apply_topology(const kudaku_BodyTopology& t) { model_.apply_topology(t); }
+  /// A BodySurface sample, taken in order (docs/protocol.md, "BodySurface").
+  void apply_surface(const kudaku_BodySurface& s) { (void)model_.apply_surface(s); }
   /// Applies the state; returns a snapshot when this sample completed a wanted tick.
   std::optional<Snapshot> apply_state(const kudaku_BodyState& s);
 

@@ -35,6 +35,7 @@ struct Options {
   double timeout_s = 30.0;
   double floor_height_m = 0.0;
   bool no_floor = false;
+  std::string draw = "wire";
 };
 
 std::string join(const std::vector<uint64_t>& v) {
@@ -59,6 +60,13 @@ render::Frame make_frame(const Snapshot& snap, double dt_s, const Options& opt) 
       const uint8_t st = b.spring_state[s];
       f.spring_state.push_back(st <= uint8_t{render::kBroken} ? st : uint8_t{render::kElastic});
     }
+    if (bi < snap.surfaces.size())
+      for (const client::SurfaceTri& t : snap.surfaces[bi]) {
+        render::Triangle tri;
+        for (int k = 0; k < 3; ++k) tri.mass[k] = base + t.mass[k];
+        tri.crack = t.kind == kudaku_SURFACE_CRACK;
+        f.triangles.push_back(tri);
+      }
     f.body_is_tool.push_back(b.is_tool ? 1 : 0);
     f.body_name.push_back(b.name.empty() ? "body " + std::to_string(b.id) : b.name);
     f.body_class.push_back(kudaku::viewer::outcome_name(b.outcome));
@@ -95,6 +103,12 @@ int run(const Options& opt, Collector& collector, const render::RenderOptions& r
   kd::Reader<kudaku_BodyTopology> topology_reader(topology_topic, 256);
   kd::Reader<kudaku_BodyState> state_reader(state_topic, 256);
   kd::Reader<kudaku_SimStatus> status_reader(status_topic, 4);
+  // BodySurface: every sample in order (changes build on each other): a plain take with loans.
+  const kd::Topic<kudaku_BodySurface> surface_topic(participant);
+  const kd::Entity surface_reader(kd::check_entity(
+      dds_create_reader(participant.handle(), surface_topic.handle(),
+                        kd::preset_qos(kd::QosPreset::kSurface).get(), nullptr),
+      "dds_create_reader", kudaku_TOPIC_BODY_SURFACE));
   kd::Sample<kudaku_SimStatus> status;
   bool have_status = false;
   std::fprintf(stderr, "kudaku-snapshot: domain %d, %s\n", opt.dds.domain_id,
@@ -125,6 +139,17 @@ int run(const Options& opt, Collector& collector, const render::RenderOptions& r
     if (topology_reader.take_latest_per_key() > 0)
       for (const auto& t : topology_reader.latest()) collector.apply_topology(t);
     if (status_reader.take_latest(*status) == 1) have_status = true;
+    for (;;) {
+      constexpr int kBatch = 16;
+      void* buf[kBatch] = {};
+      dds_sample_info_t info[kBatch];
+      const dds_return_t n = dds_take(surface_reader.get(), buf, info, kBatch, kBatch);
+      if (n <= 0) break;
+      for (dds_return_t i = 0; i < n; ++i)
+        if (info[i].valid_data) collector.apply_surface(*static_cast<const kudaku_BodySurface*>(buf[i]));
+      (void)dds_return_loan(surface_reader.get(), buf, n);
+      if (n < kBatch) break;
+    }
     if (state_reader.take_latest_per_key() > 0) {
       for (const auto& s : state_reader.latest()) {
         const std::optional<Snapshot> snap = collector.apply_state(s);
@@ -209,6 +234,11 @@ int main(int argc, char** argv) {
                  "height of the floor plane [m] (not in the protocol; the shipped scenes use 0)")
       ->capture_default_str();
   app.add_flag("--no-floor", opt.no_floor, "do not draw the floor");
+  app.add_option("--draw", opt.draw,
+                 "wire: springs and masses (default); solid: the bodies' surfaces "
+                 "(kudaku/BodySurface) lit, crack faces amber, yielded material tinted; both")
+      ->check(CLI::IsMember({"wire", "solid", "both"}))
+      ->capture_default_str();
   kudaku::snapshot::Plan plan;
   render::RenderOptions ropt;
   try {
@@ -217,6 +247,9 @@ int main(int argc, char** argv) {
     std::tie(ropt.width, ropt.height) = kudaku::snapshot::parse_size(opt.size);
     std::tie(ropt.camera.azimuth_deg, ropt.camera.elevation_deg) =
         kudaku::snapshot::parse_view(opt.view);
+    ropt.style = opt.draw == "solid"  ? render::Style::kSolid
+                 : opt.draw == "both" ? render::Style::kBoth
+                                      : render::Style::kWire;
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? kExitOk : kExitUsage;
   } catch (const std::invalid_argument& e) {

@@ -5,7 +5,7 @@
 add_library(kudaku_viewer_lib STATIC viewer_model.cpp camera.cpp)
 # Headers as "viewer/<name>.hpp".
 target_include_directories(kudaku_viewer_lib PUBLIC ${PROJECT_SOURCE_DIR}/client_examples)
-target_link_libraries(kudaku_viewer_lib PUBLIC kudaku_dds kudaku_idl)
+target_link_libraries(kudaku_viewer_lib PUBLIC kudaku_dds kudaku_idl kudaku_client_common)
 target_compile_features(kudaku_viewer_lib PUBLIC cxx_std_20)
 
 pkg_check_modules(VIEWER_CAIRO REQUIRED IMPORTED_TARGET cairo)

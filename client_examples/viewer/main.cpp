@@ -22,6 +22,7 @@
 #include <cstdlib>
 #include <exception>
 #include <limits>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -49,6 +50,17 @@ constexpr Rgb kToolMassColour{0.95f, 0.75f, 0.30f};
 constexpr Rgb kForceColour{1.0f, 0.85f, 0.10f};
 constexpr Rgb kFloorColour{0.20f, 0.19f, 0.16f};
 constexpr Rgb kGridColour{0.34f, 0.32f, 0.27f};
+// Solids (docs/viewer.md, "Solids"): the outside of a body, the faces a break exposed, the tint
+// of yielded material and a tool's surface, before lighting.
+constexpr Rgb kSurfaceColour{0.62f, 0.70f, 0.78f};  // pale steel blue
+constexpr Rgb kCrackColour{0.96f, 0.62f, 0.16f};    // amber
+constexpr Rgb kToolSurfaceColour{0.70f, 0.70f, 0.76f};
+constexpr float kYieldedTint = 0.55f;               // share of kYieldedColour at a yielded mass
+
+enum class DrawMode { kSolid, kWire, kBoth };
+const char* draw_mode_name(DrawMode m) {
+  return m == DrawMode::kSolid ? "solid" : m == DrawMode::kWire ? "wire" : "both";
+}
 
 struct Options {
   client::DdsOptions dds;
@@ -57,6 +69,8 @@ struct Options {
   int width = 1024, height = 768;
   double floor_height_m = 0.0;
   bool no_floor = false;
+  bool no_overlay = false;
+  DrawMode draw = DrawMode::kSolid;
   int nice = 10;
 };
 
@@ -66,6 +80,7 @@ struct Input {
   bool reframe = false;
   bool left = false, right = false;
   double last_x = 0, last_y = 0;
+  DrawMode draw = DrawMode::kSolid;
 };
 
 Input* input_of(GLFWwindow* w) { return static_cast<Input*>(glfwGetWindowUserPointer(w)); }
@@ -103,6 +118,10 @@ void on_scroll(GLFWwindow* w, double, double yoff) {
 void on_key(GLFWwindow* w, int key, int, int action, int) {
   if (action != GLFW_PRESS) return;
   if (key == GLFW_KEY_F || key == GLFW_KEY_R) input_of(w)->reframe = true;
+  if (key == GLFW_KEY_W) {  // solid -> wire frame -> both -> solid
+    DrawMode& d = input_of(w)->draw;
+    d = d == DrawMode::kSolid ? DrawMode::kWire : d == DrawMode::kWire ? DrawMode::kBoth : DrawMode::kSolid;
+  }
   if (key == GLFW_KEY_Q || key == GLFW_KEY_ESCAPE) glfwSetWindowShouldClose(w, GLFW_TRUE);
 }
 
@@ -156,6 +175,115 @@ struct Batch {
     glDrawArrays(mode, 0, static_cast<GLsizei>(xyz.size() / 3));
     glDisableClientState(GL_COLOR_ARRAY);
     glDisableClientState(GL_VERTEX_ARRAY);
+  }
+};
+
+// Lit, smooth-shaded triangles: positions, per-vertex normals and colours, reused frame to frame.
+// The lighting is computed here (a key light from above one side, a head light from the eye and
+// an ambient share), so the picture is the same on any OpenGL.
+struct SolidBatch {
+  std::vector<float> xyz, rgb;
+  std::vector<float> normal;   // per mass and kind (outside, crack): 6 floats a mass
+  std::vector<float> yielded;  // per mass: 1 if a spring at it yielded
+  std::size_t triangles = 0;
+  void clear() {
+    xyz.clear();
+    rgb.clear();
+    triangles = 0;
+  }
+
+  // Appends body b's surface: normals from the deformed positions, averaged over the triangles
+  // of a kind at each mass (crack faces and the outside are shaded apart, so the edge of a crack
+  // stays sharp).
+  void add(const Body& b, const client::BodySurfaceMesh& s, const std::array<double, 3>& eye,
+           float dim) {
+    const std::size_t n = b.mass_count;
+    normal.assign(6 * n, 0.0f);
+    yielded.assign(n, 0.0f);
+    for (std::size_t i = 0; i < b.spring_a.size(); ++i)
+      if (b.spring_state[i] == kudaku_SPRING_YIELDED) yielded[b.spring_a[i]] = yielded[b.spring_b[i]] = 1.0f;
+    const float* p = b.position.data();
+    auto face_normal = [&](const client::SurfaceTri& t, float out[3]) {
+      const float* a = p + 3 * t.mass[0];
+      const float* c1 = p + 3 * t.mass[1];
+      const float* c2 = p + 3 * t.mass[2];
+      const float u[3] = {c1[0] - a[0], c1[1] - a[1], c1[2] - a[2]};
+      const float v[3] = {c2[0] - a[0], c2[1] - a[1], c2[2] - a[2]};
+      out[0] = u[1] * v[2] - u[2] * v[1];
+      out[1] = u[2] * v[0] - u[0] * v[2];
+      out[2] = u[0] * v[1] - u[1] * v[0];
+    };
+    for (const client::SurfaceTri& t : s.triangles()) {
+      float fn[3];
+      face_normal(t, fn);  // area-weighted
+      const std::size_t k = t.kind == kudaku_SURFACE_CRACK ? 3 : 0;
+      for (const uint32_t m : t.mass)
+        for (int d = 0; d < 3; ++d) normal[6 * m + k + static_cast<std::size_t>(d)] += fn[d];
+    }
+    // Key light from above, to one side; the head light follows the eye.
+    constexpr float kKey[3] = {0.42f, 0.28f, 0.86f};
+    for (const client::SurfaceTri& t : s.triangles()) {
+      const bool crack = t.kind == kudaku_SURFACE_CRACK;
+      const Rgb base = b.is_tool ? kToolSurfaceColour : crack ? kCrackColour : kSurfaceColour;
+      const std::size_t k = crack ? 3 : 0;
+      for (const uint32_t m : t.mass) {
+        const float* x = p + 3 * m;
+        float nv[3] = {normal[6 * m + k], normal[6 * m + k + 1], normal[6 * m + k + 2]};
+        const float len = std::sqrt(nv[0] * nv[0] + nv[1] * nv[1] + nv[2] * nv[2]);
+        if (len > 0) for (float& c : nv) c /= len;
+        float e[3] = {static_cast<float>(eye[0]) - x[0], static_cast<float>(eye[1]) - x[1],
+                      static_cast<float>(eye[2]) - x[2]};
+        const float el = std::sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
+        if (el > 0) for (float& c : e) c /= el;
+        const float key = std::max(0.0f, nv[0] * kKey[0] + nv[1] * kKey[1] + nv[2] * kKey[2]);
+        const float head = std::max(0.0f, nv[0] * e[0] + nv[1] * e[1] + nv[2] * e[2]);
+        const float light = std::min(1.0f, 0.28f + 0.42f * key + 0.38f * head) * dim;
+        Rgb c = base;
+        if (yielded[m] > 0 && !b.is_tool) {
+          c = {c.r + kYieldedTint * (kYieldedColour.r - c.r), c.g + kYieldedTint * (kYieldedColour.g - c.g),
+               c.b + kYieldedTint * (kYieldedColour.b - c.b)};
+        }
+        xyz.insert(xyz.end(), x, x + 3);
+        rgb.insert(rgb.end(), {c.r * light, c.g * light, c.b * light});
+      }
+      ++triangles;
+    }
+  }
+
+  void draw() const {
+    if (xyz.empty()) return;
+    glEnable(GL_CULL_FACE);  // closed surfaces, counter-clockwise from outside
+    glCullFace(GL_BACK);
+    glShadeModel(GL_SMOOTH);
+    glEnable(GL_POLYGON_OFFSET_FILL);  // a wire frame drawn over it stays visible
+    glPolygonOffset(1.0f, 1.0f);
+    glEnableClientState(GL_VERTEX_ARRAY);
+    glEnableClientState(GL_COLOR_ARRAY);
+    glVertexPointer(3, GL_FLOAT, 0, xyz.data());
+    glColorPointer(3, GL_FLOAT, 0, rgb.data());
+    glDrawArrays(GL_TRIANGLES, 0, static_cast<GLsizei>(xyz.size() / 3));
+    glDisableClientState(GL_COLOR_ARRAY);
+    glDisableClientState(GL_VERTEX_ARRAY);
+    glDisable(GL_POLYGON_OFFSET_FILL);
+    glDisable(GL_CULL_FACE);
+  }
+};
+
+// Frame times [ms] of the frames drawn (the work of a frame: taking samples, drawing, reading
+// back; not the pacing wait).
+struct FrameTimes {
+  std::vector<double> ms;
+  std::string summary() const {
+    if (ms.empty()) return "no frames";
+    std::vector<double> v = ms;
+    std::sort(v.begin(), v.end());
+    auto at = [&](double q) {
+      return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
+    };
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "%zu frames, frame time p50 %.2f ms, p90 %.2f ms, p99 %.2f ms, max %.2f ms",
+                  v.size(), at(0.5), at(0.9), at(0.99), v.back());
+    return buf;
   }
 };
 
@@ -298,10 +426,11 @@ std::string fmt(const char* f, auto... args) {
 }
 
 void draw_overlay(cairo_t* cr, int w, int h, const ViewerModel& m, const Options& opt,
-                  int64_t now, int64_t waiting_since_ns, std::size_t drawn_bodies) {
+                  int64_t now, int64_t waiting_since_ns, std::size_t drawn_bodies, DrawMode draw,
+                  const std::string& frame_line) {
   const bool live = m.server_live(now);
   std::vector<std::string> lines;
-  lines.push_back(fmt("kudaku-view  domain %d", opt.dds.domain_id));
+  lines.push_back(fmt("kudaku-view  domain %d  %s", opt.dds.domain_id, draw_mode_name(draw)));
   if (m.has_status()) {
     const auto& s = m.status();
     lines.push_back(fmt("tick %llu  t %.3f s  gen %u  %s", static_cast<unsigned long long>(s.tick),
@@ -331,16 +460,18 @@ void draw_overlay(cairo_t* cr, int w, int h, const ViewerModel& m, const Options
                         viewer::outcome_name(b.outcome), b.fragment_count,
                         b.fragment_count == 1 ? "" : "s", yielded, broken));
   }
+  if (!frame_line.empty()) lines.push_back(frame_line);
   text_panel(cr, 10, 10, lines, 13);
 
   // Legend, bottom left.
   const double ly = h - 28;
   cairo_set_source_rgba(cr, 0, 0, 0, 0.6);
-  cairo_rectangle(cr, 10, ly - 6, 600, 24);
+  cairo_rectangle(cr, 10, ly - 6, 860, 24);
   cairo_fill(cr);
   cairo_set_font_size(cr, 12);
   double x = 18;
-  for (auto [c, label] : {std::pair{kElasticColour, "elastic"}, std::pair{kYieldedColour, "yielded"},
+  for (auto [c, label] : {std::pair{kSurfaceColour, "surface"}, std::pair{kCrackColour, "crack"},
+                          std::pair{kElasticColour, "elastic"}, std::pair{kYieldedColour, "yielded"},
                           std::pair{kToolColour, "tool"}, std::pair{kForceColour, "tool force"}}) {
     set_rgb(cr, c);
     cairo_rectangle(cr, x, ly, 14, 10);
@@ -352,7 +483,7 @@ void draw_overlay(cairo_t* cr, int w, int h, const ViewerModel& m, const Options
   }
   cairo_set_source_rgba(cr, 0.65, 0.65, 0.65, 1);
   cairo_move_to(cr, x + 6, ly + 10);
-  cairo_show_text(cr, "drag: orbit  right: pan  wheel: zoom  f: frame");
+  cairo_show_text(cr, "drag: orbit  right: pan  wheel: zoom  f: frame  w: solid/wire/both");
 
   if (!live) {
     std::string title = "waiting for server";
@@ -425,6 +556,12 @@ int run(const Options& opt) {
   kd::Reader<kudaku_BodyState> state_reader(state_topic, 256);
   kd::Reader<kudaku_SimStatus> status_reader(status_topic, 4);
   kd::Reader<kudaku_ToolFeedback> feedback_reader(feedback_topic, 64);
+  // BodySurface: every sample in order (changes build on each other), so a plain take.
+  const kd::Topic<kudaku_BodySurface> surface_topic(participant);
+  const dds_entity_t surface_reader = kd::check_entity(
+      dds_create_reader(participant.handle(), surface_topic.handle(),
+                        kd::preset_qos(kd::QosPreset::kSurface).get(), nullptr),
+      "dds_create_reader", kudaku_TOPIC_BODY_SURFACE);
   kd::Sample<kudaku_SimStatus> status;
   std::fprintf(stderr, "kudaku-view: domain %d, %s\n", opt.dds.domain_id,
                session->config_source.c_str());
@@ -460,10 +597,20 @@ int run(const Options& opt) {
   glfwSetKeyCallback(window, on_key);
 
   int rc = kExitOk;
+  std::string frames_summary;
   {
     ViewerModel model;
     Overlay overlay;
     Batch springs, masses, lines;
+    SolidBatch solids;
+    std::vector<uint8_t> attached;  // per mass of a body drawn solid: it has a spring
+    FrameTimes frames;
+    input.draw = opt.draw;
+    struct SaveSummary {  // whichever way the loop ends
+      FrameTimes& f;
+      std::string& out;
+      ~SaveSummary() { out = f.summary(); }
+    } save{frames, frames_summary};
     uint64_t framed_serial = std::numeric_limits<uint64_t>::max();
     double scene_radius = 0.05;
     const int64_t start_ns = client::monotonic_ns();
@@ -497,6 +644,27 @@ int run(const Options& opt) {
       if (status_reader.take_latest(*status) == 1) model.apply_status(*status, now);
       if (feedback_reader.take_latest_per_key() > 0)
         for (const auto& f : feedback_reader.latest()) model.apply_feedback(f, now);
+      for (;;) {  // loans: the viewer is no real-time thread
+        constexpr int kBatch = 16;
+        void* buf[kBatch] = {};
+        dds_sample_info_t info[kBatch];
+        const dds_return_t n = dds_take(surface_reader, buf, info, kBatch, kBatch);
+        if (n <= 0) break;
+        for (dds_return_t i = 0; i < n; ++i)
+          if (info[i].valid_data) {
+            const auto& bs = *static_cast<const kudaku_BodySurface*>(buf[i]);
+            const auto r = model.apply_surface(bs);
+            using R = client::BodySurfaceMesh::Result;
+            if ((r == R::kGap || r == R::kInvalid) && model.surface_problems() <= 10)
+              std::fprintf(stderr,
+                           "kudaku-view: BodySurface of body %u, generation %u, revision %u (on %u%s): "
+                           "%s; waiting for a full surface\n",
+                           bs.body_id, bs.generation, bs.revision, bs.base_revision,
+                           bs.full ? ", full" : "", r == R::kGap ? "does not follow" : "malformed");
+          }
+        (void)dds_return_loan(surface_reader, buf, n);
+        if (n < kBatch) break;
+      }
 
       const bool live = model.server_live(now);
       const std::vector<const Body*> bodies = model.drawable(now);
@@ -548,8 +716,17 @@ int run(const Options& opt) {
       springs.clear();
       masses.clear();
       lines.clear();
+      solids.clear();
+      const DrawMode mode = input.draw;
+      const std::array<double, 3> eye = input.camera.eye();
       for (const Body* b : bodies) {
-        for (std::size_t i = 0; i < b->spring_a.size(); ++i) {
+        // Solid where the body has a surface; a body without one (not sent yet, or a piece with
+        // no whole cell) keeps its wire frame in every mode.
+        const client::BodySurfaceMesh* surf = model.surface(*b);
+        const bool solid = mode != DrawMode::kWire && surf != nullptr;
+        if (solid) solids.add(*b, *surf, eye, dim);
+        const bool wire = mode != DrawMode::kSolid || surf == nullptr;
+        for (std::size_t i = 0; i < b->spring_a.size() && wire; ++i) {
           const uint8_t st = b->spring_state[i];
           if (st == kudaku_SPRING_BROKEN || b->spring_a[i] == b->spring_b[i]) continue;
           const Rgb c = st == kudaku_SPRING_YIELDED ? kYieldedColour
@@ -558,9 +735,16 @@ int run(const Options& opt) {
           springs.add(&b->position[3 * b->spring_a[i]], c, dim);
           springs.add(&b->position[3 * b->spring_b[i]], c, dim);
         }
+        // Drawn solid, a mass without springs (debris a break left) is still drawn as a point.
+        if (!wire) {
+          attached.assign(b->mass_count, 0);
+          for (std::size_t i = 0; i < b->spring_a.size(); ++i)
+            if (b->spring_state[i] != kudaku_SPRING_BROKEN) attached[b->spring_a[i]] = attached[b->spring_b[i]] = 1;
+        }
         double c[3] = {0, 0, 0};
         for (std::size_t i = 0; i < b->mass_count; ++i) {
-          masses.add(&b->position[3 * i], b->is_tool ? kToolMassColour : kMassColour, dim);
+          if (wire || !attached[i])
+            masses.add(&b->position[3 * i], b->is_tool ? kToolMassColour : kMassColour, dim);
           for (int k = 0; k < 3; ++k) c[k] += b->position[3 * i + static_cast<std::size_t>(k)];
         }
         // The tool's force vector from its centroid: half the scene radius per newton, capped.
@@ -580,6 +764,7 @@ int run(const Options& opt) {
           }
         }
       }
+      solids.draw();
       glLineWidth(1.5f);
       springs.draw(GL_LINES);
       glPointSize(2.0f);
@@ -590,15 +775,24 @@ int run(const Options& opt) {
       glLineWidth(1.0f);
 
       // ---- overlay, redrawn at 10 Hz or on resize ----
-      if (now - overlay_ns > 100'000'000 || fw != overlay_w || fh != overlay_h) {
+      if (!opt.no_overlay &&
+          (now - overlay_ns > 100'000'000 || fw != overlay_w || fh != overlay_h)) {
         cairo_t* cr = overlay.begin(fw, fh);
-        draw_overlay(cr, fw, fh, model, opt, now, waiting_since_ns, bodies.size());
+        std::string frame_line;
+        if (!frames.ms.empty()) {
+          const std::size_t from = frames.ms.size() > 120 ? frames.ms.size() - 120 : 0;
+          double worst = 0;
+          for (std::size_t i = from; i < frames.ms.size(); ++i) worst = std::max(worst, frames.ms[i]);
+          frame_line = fmt("frame %.1f ms (max %.1f ms over 120)  %zu triangles", frames.ms.back(), worst,
+                           solids.triangles);
+        }
+        draw_overlay(cr, fw, fh, model, opt, now, waiting_since_ns, bodies.size(), mode, frame_line);
         overlay.upload();
         overlay_ns = now;
         overlay_w = fw;
         overlay_h = fh;
       }
-      overlay.draw(fw, fh);
+      if (!opt.no_overlay) overlay.draw(fw, fh);
 
       if (!opt.screenshot.empty() &&
           static_cast<double>(now - start_ns) * 1e-9 >= opt.after_s) {
@@ -609,14 +803,18 @@ int run(const Options& opt) {
           std::size_t springs_drawn = springs.xyz.size() / 6;
           std::fprintf(stderr,
                        "kudaku-view: wrote %s (%dx%d): %s, %zu bodies, %zu springs drawn, "
+                       "%zu triangles drawn (%s), %llu surface samples refused or out of order, "
                        "tick %llu, generation %u\n",
                        opt.screenshot.c_str(), fw, fh, live ? "server live" : "waiting for server",
-                       bodies.size(), springs_drawn,
+                       bodies.size(), springs_drawn, solids.triangles, draw_mode_name(mode),
+                       static_cast<unsigned long long>(model.surface_problems()),
                        static_cast<unsigned long long>(model.has_status() ? model.status().tick : 0),
                        model.has_status() ? model.status().generation : 0u);
         }
         break;
       }
+      glFinish();  // the frame's drawing done (software GL renders here, not at the swap)
+      if (frames.ms.size() < 1'000'000) frames.ms.push_back(static_cast<double>(client::monotonic_ns() - frame_start) * 1e-6);
       glfwSwapBuffers(window);
       // Pace to ~60 Hz even where swapping does not wait for a vertical blank (Xvfb), while
       // staying responsive to input.
@@ -629,6 +827,8 @@ int run(const Options& opt) {
   }
   glfwDestroyWindow(window);
   glfwTerminate();
+  (void)dds_delete(surface_reader);
+  std::fprintf(stderr, "kudaku-view: %s\n", frames_summary.c_str());
   return rc;
 }
 
@@ -637,9 +837,11 @@ int run(const Options& opt) {
 int main(int argc, char** argv) {
   CLI::App app{
       "kudaku-view: live 3D viewer of a running kudaku-server (docs/viewer.md). Subscribes to\n"
-      "kudaku/BodyTopology, BodyState, SimStatus and ToolFeedback and draws masses, springs\n"
-      "(elastic cyan, yielded red, broken not drawn), tools and their force, the floor and an\n"
-      "overlay. Left drag orbits, right drag pans, the wheel zooms, f re-frames, q quits.\n"
+      "kudaku/BodyTopology, BodyState, BodySurface, SimStatus and ToolFeedback and draws the\n"
+      "bodies as lit solids (crack faces amber, yielded material tinted red) or as the wire frame\n"
+      "(springs: elastic cyan, yielded red, broken not drawn; masses), tools and their force, the\n"
+      "floor and an overlay. Left drag orbits, right drag pans, the wheel zooms, f re-frames,\n"
+      "w cycles solid / wire / both, q quits.\n"
       "Exit codes: 0 done, 1 usage, 2 DDS error, 3 no display / OpenGL, 4 cannot write the PNG.",
       "kudaku-view"};
   Options opt;
@@ -661,6 +863,14 @@ int main(int argc, char** argv) {
                  "scenes use 0)")
       ->capture_default_str();
   app.add_flag("--no-floor", opt.no_floor, "do not draw the floor");
+  app.add_flag("--no-overlay", opt.no_overlay, "draw no text overlay (a clean picture)");
+  const std::map<std::string, DrawMode> modes{
+      {"solid", DrawMode::kSolid}, {"wire", DrawMode::kWire}, {"both", DrawMode::kBoth}};
+  app.add_option("--draw", opt.draw,
+                 "solid: lit surfaces (kudaku/BodySurface); wire: springs and masses; both. The "
+                 "w key cycles them")
+      ->transform(CLI::CheckedTransformer(modes, CLI::ignore_case))
+      ->default_str("solid");
   app.add_option("--nice", opt.nice,
                  "lower the viewer's CPU priority by this much (0: keep it), so software OpenGL "
                  "does not compete with the server's tick")

@@ -1,6 +1,7 @@
 #include "viewer/viewer_model.hpp"
 
 #include <algorithm>
+#include <limits>
 
 namespace kudaku::viewer {
 
@@ -51,6 +52,32 @@ bool ViewerModel::apply_state(const kudaku_BodyState& s) {
   b.fragment_count = s.fragment_count;
   b.outcome = s.outcome;
   return true;
+}
+
+client::BodySurfaceMesh::Result ViewerModel::apply_surface(const kudaku_BodySurface& s) {
+  SurfaceCopy& c = surfaces_[s.body_id];
+  // The masses are checked against the topology when drawing (it may arrive later).
+  const auto r = c.mesh.apply(s, std::numeric_limits<uint32_t>::max());
+  if (r == client::BodySurfaceMesh::Result::kApplied) {
+    c.max_mass = 0;
+    for (const auto& t : c.mesh.triangles())
+      for (const uint32_t m : t.mass) c.max_mass = std::max(c.max_mass, m + 1);
+  } else if (r == client::BodySurfaceMesh::Result::kGap ||
+             r == client::BodySurfaceMesh::Result::kInvalid) {
+    ++surface_problems_;
+  }
+  return r;
+}
+
+const client::BodySurfaceMesh* ViewerModel::surface(const Body& b) const {
+  const auto it = surfaces_.find(b.id);
+  if (it == surfaces_.end()) return nullptr;
+  const SurfaceCopy& c = it->second;
+  // An empty surface (a body with no whole cell: a chain, single masses) is drawn as its wire frame.
+  if (!c.mesh.valid() || c.mesh.generation() != b.generation || c.max_mass > b.mass_count ||
+      c.mesh.triangles().empty())
+    return nullptr;
+  return &c.mesh;
 }
 
 void ViewerModel::apply_status(const kudaku_SimStatus& s, int64_t now_ns) {

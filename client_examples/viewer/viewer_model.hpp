@@ -4,6 +4,7 @@
 #pragma once
 
 #include "dds/kudaku_dds.hpp"
+#include "kudaku_client/surface.hpp"
 
 #include <cstdint>
 #include <map>
@@ -52,6 +53,16 @@ class ViewerModel {
   bool apply_state(const kudaku_BodyState& s);
   void apply_status(const kudaku_SimStatus& s, int64_t now_ns);
   void apply_feedback(const kudaku_ToolFeedback& f, int64_t now_ns);
+  /// A BodySurface sample (taken in order: every sample, not only the newest). Kept per body
+  /// apart from the topology, which may arrive after it; drawn only with a topology and state of
+  /// the same generation whose masses it fits (surface()). Returns what the copy made of it.
+  client::BodySurfaceMesh::Result apply_surface(const kudaku_BodySurface& s);
+  /// Body b's surface if there is a valid one that belongs to what is drawn of it, else null.
+  const client::BodySurfaceMesh* surface(const Body& b) const;
+  /// BodySurface samples refused (malformed) or that did not follow (a gap) since start; a late
+  /// joiner's changes before its first full sample are not counted (they are expected).
+  uint64_t surface_problems() const { return surface_problems_; }
+
   /// The server's topology writer went away (it exited): what we hold is from a dead server.
   void server_lost();
 
@@ -85,6 +96,12 @@ class ViewerModel {
   int64_t max_step_ns_ = 0, max_step_window_ns_ = 0;
   int64_t max_step_window_start_ns_ = 0;
   uint64_t dropped_states_ = 0;
+  struct SurfaceCopy {
+    client::BodySurfaceMesh mesh;
+    uint32_t max_mass = 0;  ///< largest mass index of its triangles + 1
+  };
+  std::map<uint32_t, SurfaceCopy> surfaces_;
+  uint64_t surface_problems_ = 0;
   uint64_t scene_serial_ = 0;
   bool topology_matched_ = false;
 };

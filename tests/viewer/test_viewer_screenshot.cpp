@@ -129,9 +129,11 @@ class ViewerScreenshot : public ::testing::Test {
   }
 
   // Runs kudaku-view --screenshot on `display`; returns its exit code.
+  // The wire frame (springs and masses): what these tests look at; the solids are
+  // test_viewer_solids.cpp's.
   int screenshot(const std::string& display, int domain, double after_s, const std::string& png) {
     Child view({KUDAKU_VIEW_BIN, "--domain", std::to_string(domain), "--dds-config", dds_config_,
-                "--screenshot", png, "--after", std::to_string(after_s)},
+                "--screenshot", png, "--after", std::to_string(after_s), "--draw", "wire"},
                dir_ + "/view.log", "", display);
     const int rc = view.wait(after_s + 60);
     view_log_ = slurp(dir_ + "/view.log");

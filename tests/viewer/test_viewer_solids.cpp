@@ -1,0 +1,322 @@
+// kudaku-view's solids, looked at as a person would (docs/viewer.md, "Solids"): a box before and
+// after a crack, published by this test exactly as the server publishes it (BodyTopology,
+// BodyState, BodySurface from the server's own SurfaceFeed over the core's lattice, SimStatus),
+// drawn by kudaku-view under Xvfb with software OpenGL, and the pictures' pixels checked: the
+// intact box is one solid with no background showing through it (no background pixel enclosed
+// by the drawing) and no crack shade; after the
+// box is cut in two and its halves pulled apart the crack shade appears, on the faces the cut
+// exposed; the wire frame of the same box shows the background through its gaps. Loopback
+// domain 57 with a discovery tag of its own. Fails (never skips) when Xvfb is missing.
+#include <cairo.h>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "app/surface_feed.hpp"
+#include "child_process.hpp"
+#include "core/world.hpp"
+#include "dds/kudaku_dds.hpp"
+#include "test_files.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+namespace kd = kudaku::dds;
+using kudaku::test::Child;
+using kudaku::test::slurp;
+const std::string kSrc = KUDAKU_SOURCE_DIR;
+constexpr int kDomain = 57;
+
+struct Xvfb {
+  std::unique_ptr<Child> child;
+  std::string display;
+  explicit Xvfb(int first, const std::string& dir) {
+    for (int n = first; n < first + 40 && display.empty(); ++n) {
+      const std::string lock = "/tmp/.X" + std::to_string(n) + "-lock";
+      const std::string sock = "/tmp/.X11-unix/X" + std::to_string(n);
+      if (fs::exists(lock) || fs::exists(sock)) continue;
+      child = std::make_unique<Child>(
+          std::vector<std::string>{KUDAKU_XVFB, ":" + std::to_string(n), "-screen", "0",
+                                   "1280x1024x24", "-nolisten", "tcp", "-noreset"},
+          dir + "/xvfb.log");
+      for (int i = 0; i < 500 && child->running(); ++i) {
+        if (fs::exists(sock)) {
+          display = ":" + std::to_string(n);
+          break;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      }
+      if (display.empty()) child.reset();
+    }
+  }
+};
+
+// What a picture shows, by colour class.
+struct Picture {
+  int width = 0, height = 0;
+  long body = 0;        // not the background
+  long crack = 0;       // amber (kCrackColour, lit): red well above blue
+  long surface = 0;     // steel blue (kSurfaceColour, lit): blue at least red, not grey-dark
+  long holes = 0;       // background pixels enclosed by what is drawn (seen through a body)
+};
+
+bool background(int r, int g, int b) {  // kBackground (0.08, 0.09, 0.11)
+  return std::abs(r - 20) <= 6 && std::abs(g - 23) <= 6 && std::abs(b - 28) <= 6;
+}
+
+Picture look(const std::string& png) {
+  Picture p;
+  cairo_surface_t* s = cairo_image_surface_create_from_png(png.c_str());
+  if (cairo_surface_status(s) != CAIRO_STATUS_SUCCESS) {
+    cairo_surface_destroy(s);
+    return p;
+  }
+  p.width = cairo_image_surface_get_width(s);
+  p.height = cairo_image_surface_get_height(s);
+  const int w = p.width, h = p.height;
+  const int stride = cairo_image_surface_get_stride(s);
+  const unsigned char* d = cairo_image_surface_get_data(s);
+  std::vector<uint8_t> bg(static_cast<std::size_t>(w) * static_cast<std::size_t>(h));
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const uint32_t px = *reinterpret_cast<const uint32_t*>(d + y * stride + 4 * x);
+      const int r = (px >> 16) & 255, g = (px >> 8) & 255, b = px & 255;
+      bg[static_cast<std::size_t>(y * w + x)] = background(r, g, b) ? 1 : 0;
+      if (background(r, g, b)) continue;
+      ++p.body;
+      if (r > b + 60 && g > b + 20) ++p.crack;
+      if (b >= r && b > 60) ++p.surface;
+    }
+  cairo_surface_destroy(s);
+  // Background seen through a body: background pixels the picture's border cannot reach over
+  // background (4-connected), i.e. enclosed by what is drawn.
+  std::vector<uint8_t> reached(bg.size(), 0);
+  std::vector<int> stack;
+  auto push = [&](int x, int y) {
+    if (x < 0 || y < 0 || x >= w || y >= h) return;
+    const std::size_t i = static_cast<std::size_t>(y * w + x);
+    if (!bg[i] || reached[i]) return;
+    reached[i] = 1;
+    stack.push_back(y * w + x);
+  };
+  for (int x = 0; x < w; ++x) push(x, 0), push(x, h - 1);
+  for (int y = 0; y < h; ++y) push(0, y), push(w - 1, y);
+  while (!stack.empty()) {
+    const int i = stack.back();
+    stack.pop_back();
+    const int x = i % w, y = i / w;
+    push(x + 1, y), push(x - 1, y), push(x, y + 1), push(x, y - 1);
+  }
+  for (std::size_t i = 0; i < bg.size(); ++i) p.holes += bg[i] && !reached[i] ? 1 : 0;
+  return p;
+}
+
+// A box of 7 x 7 x 5 masses, published as kudaku-server publishes a scene's body; cut() breaks
+// every spring across its middle height and lifts the upper half by 3 spacings.
+class FakeServer {
+ public:
+  FakeServer(const std::string& config)
+      : domain_(kDomain, kd::config_file_uri(config)),
+        participant_(domain_),
+        topo_topic_(participant_),
+        state_topic_(participant_),
+        status_topic_(participant_),
+        surface_topic_(participant_),
+        topo_writer_(topo_topic_),
+        state_writer_(state_topic_),
+        status_writer_(status_topic_),
+        surface_writer_(surface_topic_),
+        world_(box()),
+        feed_(world_.model()) {
+    const kudaku::core::Model& m = world_.model();
+    kd::Sample<kudaku_BodyTopology> t;
+    t->body_id = 0;
+    t->generation = 0;
+    t->name = dds_string_dup("box");
+    t->mass_count = static_cast<uint32_t>(m.mass_count());
+    t->spacing = 0.01;
+    kd::resize(t->springs, static_cast<uint32_t>(m.spring_count()));
+    kd::resize(t->rest_lengths, static_cast<uint32_t>(m.spring_count()));
+    for (kudaku::core::Index k = 0; k < m.spring_count(); ++k) {
+      t->springs._buffer[k] = {static_cast<uint32_t>(m.spring_a[k]), static_cast<uint32_t>(m.spring_b[k])};
+      t->rest_lengths._buffer[k] = 0.01;
+    }
+    topo_writer_.write(*t);
+    positions_ = world_.state().position_m;
+    springs_.assign(m.spring_count(), kudaku_SPRING_ELASTIC);
+    publish_surface();
+    thread_ = std::thread([this] { run(); });
+  }
+  ~FakeServer() {
+    stop_ = true;
+    thread_.join();
+  }
+
+  void cut() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const kudaku::core::Model& m = world_.model();
+    double lo = 1e9, hi = -1e9;
+    for (const auto& p : positions_) {
+      lo = std::min(lo, p.z());
+      hi = std::max(hi, p.z());
+    }
+    const double zc = 0.5 * (lo + hi) + 1e-4;
+    for (kudaku::core::Index k = 0; k < m.spring_count(); ++k) {
+      const double za = positions_[m.spring_a[k]].z(), zb = positions_[m.spring_b[k]].z();
+      if ((za - zc) * (zb - zc) < 0) springs_[k] = kudaku_SPRING_BROKEN;
+    }
+    for (auto& p : positions_)
+      if (p.z() > zc) p.z() += 0.03;
+    ++tick_;
+    publish_surface();
+  }
+
+  int surface_samples() const { return surface_samples_; }
+
+ private:
+  static kudaku::core::SceneDesc box() {
+    kudaku::core::SceneDesc s;
+    s.floor.enabled = false;
+    kudaku::core::BodyDesc b;
+    b.name = "box";
+    b.shape = kudaku::core::Shape::box_by_masses(7, 7, 5);
+    s.bodies.push_back(b);
+    return s;
+  }
+
+  void publish_surface() {
+    if (!feed_.update(0, springs_)) return;
+    feed_.fill(0, 0, tick_, *surface_);
+    surface_writer_.write(*surface_);
+    ++surface_samples_;
+  }
+
+  void run() {
+    kd::Sample<kudaku_BodyState> st;
+    kudaku_SimStatus status{};
+    while (!stop_) {
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        st->body_id = 0;
+        st->generation = 0;
+        st->tick = tick_;
+        kd::resize(st->positions, static_cast<uint32_t>(positions_.size()));
+        for (std::size_t i = 0; i < positions_.size(); ++i)
+          st->positions._buffer[i] = {static_cast<float>(positions_[i].x()),
+                                      static_cast<float>(positions_[i].y()),
+                                      static_cast<float>(positions_[i].z())};
+        kd::resize(st->spring_state, static_cast<uint32_t>(springs_.size()));
+        std::copy(springs_.begin(), springs_.end(), st->spring_state._buffer);
+        st->fragment_count = 1;
+        status.tick = tick_;
+        status.generation = 0;
+        status.run_state = kudaku_RUN_STATE_RUNNING;
+      }
+      state_writer_.write(*st);
+      status_writer_.write(status);
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  }
+
+  kd::Domain domain_;
+  kd::Participant participant_;
+  kd::Topic<kudaku_BodyTopology> topo_topic_;
+  kd::Topic<kudaku_BodyState> state_topic_;
+  kd::Topic<kudaku_SimStatus> status_topic_;
+  kd::Topic<kudaku_BodySurface> surface_topic_;
+  kd::Writer<kudaku_BodyTopology> topo_writer_;
+  kd::Writer<kudaku_BodyState> state_writer_;
+  kd::Writer<kudaku_SimStatus> status_writer_;
+  kd::Writer<kudaku_BodySurface> surface_writer_;
+  kudaku::core::World world_;
+  kudaku::server::SurfaceFeed feed_;
+  kd::Sample<kudaku_BodySurface> surface_;
+  std::mutex mutex_;
+  std::vector<kudaku::core::Vec3> positions_;
+  std::vector<uint8_t> springs_;
+  uint64_t tick_ = 1;
+  int surface_samples_ = 0;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
+class ViewerSolids : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ASSERT_STRNE(KUDAKU_XVFB, "")
+        << "Xvfb not found: install xvfb and xauth (scripts/packages.txt) and re-run cmake";
+    dir_ = (fs::temp_directory_path() / ("kudaku_viewer_solids_" + std::to_string(::getpid()))).string();
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    std::string c = slurp(kSrc + "/config/cyclonedds.xml");
+    const auto at = c.find("<Discovery>");
+    ASSERT_NE(at, std::string::npos);
+    c.replace(at, 11, "<Discovery><Tag>kudaku-viewer-solids-" + std::to_string(::getpid()) + "</Tag>");
+    dds_config_ = dir_ + "/cyclonedds.xml";
+    std::ofstream(dds_config_) << c;
+  }
+  // KUDAKU_KEEP_PICTURES=1 keeps the pictures of a passing run too.
+  void TearDown() override {
+    if (!HasFailure() && std::getenv("KUDAKU_KEEP_PICTURES") == nullptr) fs::remove_all(dir_);
+    else std::cerr << "logs and pictures kept in " << dir_ << "\n";
+  }
+
+  Picture shot(const std::string& display, const std::string& name, const std::string& mode) {
+    const std::string png = dir_ + "/" + name + ".png";
+    Child view({KUDAKU_VIEW_BIN, "--domain", std::to_string(kDomain), "--dds-config", dds_config_,
+                "--screenshot", png, "--after", "1.5", "--draw", mode, "--no-overlay",
+                "--no-floor", "--width", "480", "--height", "360"},
+               dir_ + "/" + name + ".log", "", display);
+    EXPECT_EQ(view.wait(60), 0) << slurp(dir_ + "/" + name + ".log");
+    log_ = slurp(dir_ + "/" + name + ".log");
+    std::cerr << log_;
+    return look(png);
+  }
+
+  std::string dir_, dds_config_, log_;
+};
+
+TEST_F(ViewerSolids, ABoxIsClosedBeforeACrackAndShowsItsFacesAfter) {
+  Xvfb x(180, dir_);
+  ASSERT_FALSE(x.display.empty()) << "Xvfb did not start: " << slurp(dir_ + "/xvfb.log");
+  FakeServer server(dds_config_);
+
+  const Picture intact = shot(x.display, "intact", "solid");
+  ASSERT_EQ(intact.width, 480);
+  EXPECT_NE(log_.find("server live, 1 bodies"), std::string::npos);
+  EXPECT_EQ(log_.find(" 0 triangles drawn"), std::string::npos) << "no surface drawn";
+  EXPECT_GT(intact.body, 480 * 360 / 10) << "the box covers little of the picture";
+  EXPECT_GT(intact.surface, intact.body * 9 / 10) << "not the lit surface colour";
+  EXPECT_EQ(intact.crack, 0) << "crack shade on an intact box";
+  EXPECT_EQ(intact.holes, 0) << "background shows through the closed box";
+
+  // The same box as a wire frame: the background shows between its springs (so the check of
+  // holes above can fail).
+  const Picture wire = shot(x.display, "wire", "wire");
+  EXPECT_GT(wire.holes, wire.body / 5);
+
+  server.cut();
+  EXPECT_EQ(server.surface_samples(), 2);
+  const Picture cracked = shot(x.display, "cracked", "solid");
+  EXPECT_GT(cracked.crack, cracked.body / 20) << "no crack faces seen in the gap";
+  EXPECT_GT(cracked.surface, cracked.body / 2);
+
+  // Both: the solid with its wire frame over it.
+  const Picture both = shot(x.display, "both", "both");
+  EXPECT_GT(both.crack, 0);
+  EXPECT_NE(log_.find("(both)"), std::string::npos);
+}
+
+}  // namespace
