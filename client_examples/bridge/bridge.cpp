@@ -342,7 +342,7 @@ Bridge::Bridge(dds_entity_t participant, BridgeOptions options)
   auto scene_input = [](std::string_view t) {
     return t == kudaku_TOPIC_BODY_TOPOLOGY || t == kudaku_TOPIC_BODY_STATE ||
            t == kudaku_TOPIC_TOOL_FEEDBACK || t == kudaku_TOPIC_TOOL_INPUT ||
-           t == kudaku_TOPIC_SCENE_INFO;
+           t == kudaku_TOPIC_SCENE_INFO || t == kudaku_TOPIC_BODY_SURFACE;
   };
   m.participant = participant;
   m.waitset = dds::check_entity(dds_create_waitset(participant), "dds_create_waitset");
@@ -356,11 +356,13 @@ Bridge::Bridge(dds_entity_t participant, BridgeOptions options)
         dds_create_topic(participant, s.descriptor, s.name, dds::preset_qos(s.preset).get(),
                          nullptr),
         "dds_create_topic", s.name));
-    r->always = s.preset == dds::QosPreset::kTopology;
+    // Read always: the latched topology, and BodySurface, whose changes build on each other
+    // (the solids need every one, whoever is subscribed).
+    r->always = s.preset == dds::QosPreset::kTopology || s.preset == dds::QosPreset::kSurface;
     if (served) {
       m.add_channel(s.name, s.descriptor->m_typename, recorder::kudaku_idl_text());
       r->channel = m.channels.back().id;
-      r->latched = r->always;
+      r->latched = s.preset == dds::QosPreset::kTopology;
     }
     m.readers.push_back(std::move(r));
   }

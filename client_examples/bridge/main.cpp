@@ -99,6 +99,12 @@ int main(int argc, char** argv) {
                  "Frames per second of simulated time of BodyState (native and derived) and of "
                  "the derived tool channels; 0: every sample (default 30)")
       ->check(CLI::Range(0.0, 1000.0));
+  std::string bodies_draw = "solid";
+  app.add_option("--scene-bodies", bodies_draw,
+                 "foxglove/bodies draws the bodies as: solid (their surfaces, kudaku/BodySurface, as "
+                 "triangle lists; a body with no surface yet as its wire frame), wire (springs and "
+                 "masses), both (default solid)")
+      ->check(CLI::IsMember({"solid", "wire", "both"}));
   app.add_flag("--no-scene-masses", no_masses,
                "Leave the masses (spheres) out of foxglove/bodies: about two thirds of its bytes");
   app.add_option("--force-scale", opt.scene_options.force_scale_m_per_n,
@@ -117,6 +123,8 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   opt.scene = !no_scene;
   opt.scene_options.masses = !no_masses;
+  opt.scene_options.solid = bodies_draw != "wire";
+  opt.scene_options.wire = bodies_draw != "solid";
   opt.client_buffer_bytes = static_cast<std::size_t>(client_buffer_mib * (1 << 20));
   opt.backlog_bytes = std::max<std::size_t>(opt.backlog_bytes, 8 * opt.client_buffer_bytes);
 

@@ -19,7 +19,7 @@ add_library(kudaku_foxglove STATIC
 # Headers as "foxglove/<name>.hpp".
 target_include_directories(kudaku_foxglove PUBLIC ${PROJECT_SOURCE_DIR}/client_examples
                            PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(kudaku_foxglove PUBLIC kudaku_dds kudaku_idl)
+target_link_libraries(kudaku_foxglove PUBLIC kudaku_dds kudaku_idl kudaku_client_common)
 target_compile_features(kudaku_foxglove PUBLIC cxx_std_20)
 
 # Pictures of the derived channels from a recording, drawn by kudaku_render (docs/foxglove.md).

@@ -78,6 +78,16 @@ void put(CdrWriter& w, const LinePrimitive& l) {
   w.count(l.indices.size());
   w.u32_array(l.indices.data(), l.indices.size());
 }
+void put(CdrWriter& w, const TriangleListPrimitive& t) {
+  put(w, t.pose);
+  w.count(t.points.size());
+  for (const auto& p : t.points) put(w, p);
+  put(w, t.color);
+  w.count(t.colors.size());
+  for (const auto& c : t.colors) put(w, c);
+  w.count(t.indices.size());
+  w.u32_array(t.indices.data(), t.indices.size());
+}
 void put(CdrWriter& w, const SceneEntity& e) {
   put(w, e.timestamp);
   w.string(e.frame_id);
@@ -98,7 +108,8 @@ void put(CdrWriter& w, const SceneEntity& e) {
   w.count(0);  // cylinders
   w.count(e.lines.size());
   for (const auto& l : e.lines) put(w, l);
-  w.count(0);  // triangles
+  w.count(e.triangles.size());
+  for (const auto& t : e.triangles) put(w, t);
   w.count(0);  // texts
   w.count(0);  // models
 }
@@ -267,7 +278,15 @@ void get(CdrReader& r, SceneEntity& e) {
   e.other_primitives += skip_others(r, 1);
   e.lines.resize(r.count(4 + kPoseBytes + 9 + 4 + kColorBytes + 8, "lines"));
   for (auto& l : e.lines) get(r, l);
-  for (int kind = 2; kind <= 4; ++kind) e.other_primitives += skip_others(r, kind);
+  e.triangles.resize(r.count(kPoseBytes + 4 + kColorBytes + 8, "triangles"));
+  for (auto& t : e.triangles) {
+    get(r, t.pose);
+    get_points(r, t.points);
+    get(r, t.color);
+    get_colors(r, t.colors);
+    get_indices(r, t.indices);
+  }
+  for (int kind = 3; kind <= 4; ++kind) e.other_primitives += skip_others(r, kind);
 }
 
 bool finish(CdrReader& r, std::string& error) {

@@ -3,8 +3,8 @@
 // member order is that of foxglove_scene.idl, which tests/recording/check_foxglove.cjs checks
 // against Foxglove's published definitions.
 //
-// SceneEntity holds the three primitive kinds kudaku uses (arrows, spheres, lines). Its other
-// sequences (cubes, cylinders, triangles, texts, models) are encoded empty; decode() reads and
+// SceneEntity holds the four primitive kinds kudaku uses (arrows, spheres, lines, triangle lists).
+// Its other sequences (cubes, cylinders, texts, models) are encoded empty; decode() reads and
 // validates them when present and counts them in SceneEntity::other_primitives.
 #pragma once
 
@@ -86,6 +86,16 @@ struct LinePrimitive {
   std::vector<std::uint32_t> indices;  ///< into points; empty: 0..N-1
 };
 
+/// Triangles: every three indices (or, with indices empty, every three points) one triangle,
+/// counter-clockwise seen from the front. Per-vertex colours when `colors` is not empty.
+struct TriangleListPrimitive {
+  Pose pose;
+  std::vector<Point3> points;
+  Color color;
+  std::vector<Color> colors;
+  std::vector<std::uint32_t> indices;
+};
+
 struct SceneEntity {
   Time timestamp;
   std::string frame_id;
@@ -96,7 +106,8 @@ struct SceneEntity {
   std::vector<ArrowPrimitive> arrows;
   std::vector<SpherePrimitive> spheres;
   std::vector<LinePrimitive> lines;
-  /// Decoding only: cubes, cylinders, triangle lists, texts and models read (and dropped).
+  std::vector<TriangleListPrimitive> triangles;
+  /// Decoding only: cubes, cylinders, texts and models read (and dropped).
   std::size_t other_primitives = 0;
 };
 

@@ -2,6 +2,7 @@
 
 #include "dds/kudaku_dds.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <iterator>
@@ -97,6 +98,13 @@ struct SceneBuilder::Impl {
   dds::Sample<kudaku_BodyTopology> topology;
   dds::Sample<kudaku_BodyState> state;
   dds::Sample<kudaku_SceneInfo> scene_info;
+  dds::Sample<kudaku_BodySurface> surface_sample;
+  struct Surface {
+    client::BodySurfaceMesh mesh;
+    std::uint32_t max_mass = 0;  // largest mass index + 1
+  };
+  std::map<std::uint32_t, Surface> surfaces;  // per body id, kept apart from the topology
+  std::vector<std::uint8_t> yielded, attached;  // per mass (scratch of a body's entity)
 
   // Scratch, reused from message to message.
   SceneUpdate update;
@@ -152,6 +160,24 @@ bool SceneBuilder::on_sample(std::string_view topic, std::span<const std::uint8_
     }
     const double dt = s.scene_info->dt;
     if (std::isfinite(dt) && dt > 0 && dt <= 1) s.dt_s = dt;
+    return true;
+  }
+
+  if (topic == kudaku_TOPIC_BODY_SURFACE) {
+    if (!dds::decode(cdr, s.surface_sample, error)) {
+      ++stats_.undecodable;
+      return true;
+    }
+    Impl::Surface& sf = s.surfaces[s.surface_sample->body_id];
+    const auto r = sf.mesh.apply(*s.surface_sample, std::numeric_limits<std::uint32_t>::max());
+    using R = client::BodySurfaceMesh::Result;
+    if (r == R::kApplied) {
+      sf.max_mass = 0;
+      for (const auto& t : sf.mesh.triangles())
+        for (const std::uint32_t m : t.mass) sf.max_mass = std::max(sf.max_mass, m + 1);
+    } else if (r == R::kGap || r == R::kInvalid) {
+      ++stats_.surfaces_refused;
+    }
     return true;
   }
 
@@ -264,6 +290,49 @@ bool SceneBuilder::on_sample(std::string_view topic, std::span<const std::uint8_
     e.frame_locked = false;
     e.arrows.clear();
 
+    // The surface, when one of this body's generation is held whose masses all have positions.
+    e.triangles.clear();
+    const client::BodySurfaceMesh* surf = nullptr;
+    if (options_.solid) {
+      const auto sf = s.surfaces.find(st.body_id);
+      if (sf != s.surfaces.end() && sf->second.mesh.valid() &&
+          sf->second.mesh.generation() == st.generation && sf->second.max_mass <= n &&
+          !sf->second.mesh.triangles().empty())
+        surf = &sf->second.mesh;
+    }
+    if (surf != nullptr) {
+      s.yielded.assign(n, 0);
+      for (std::size_t k = 0; k < b.spring_a.size(); ++k)
+        if (st.spring_state._buffer[b.spring_index[k]] == kudaku_SPRING_YIELDED)
+          s.yielded[b.spring_a[k]] = s.yielded[b.spring_b[k]] = 1;
+      for (const std::uint8_t kind : {std::uint8_t{kudaku_SURFACE_OUTSIDE}, std::uint8_t{kudaku_SURFACE_CRACK}}) {
+        TriangleListPrimitive tl;
+        const Color base = b.is_tool ? kToolSurfaceColor
+                           : kind == kudaku_SURFACE_CRACK ? kCrackColor
+                                                          : kSurfaceColor;
+        tl.color = base;
+        const Color tinted{base.r + kYieldedTint * (kYieldedColor.r - base.r),
+                           base.g + kYieldedTint * (kYieldedColor.g - base.g),
+                           base.b + kYieldedTint * (kYieldedColor.b - base.b), 1.0};
+        s.remap.assign(n, -1);
+        for (const client::SurfaceTri& t : surf->triangles()) {
+          if (t.kind != kind) continue;
+          if (!s.position_ok[t.mass[0]] || !s.position_ok[t.mass[1]] || !s.position_ok[t.mass[2]])
+            continue;
+          for (const std::uint32_t m : t.mass) {
+            if (s.remap[m] < 0) {
+              s.remap[m] = static_cast<std::int64_t>(tl.points.size());
+              tl.points.push_back(s.positions[m]);
+              tl.colors.push_back(s.yielded[m] && !b.is_tool ? tinted : base);
+            }
+            tl.indices.push_back(static_cast<std::uint32_t>(s.remap[m]));
+          }
+        }
+        if (!tl.indices.empty()) e.triangles.push_back(std::move(tl));
+      }
+    }
+    const bool wire = surf == nullptr || options_.wire;
+
     // Springs: one LINE_LIST per drawn state, each with only the points it uses.
     std::uint32_t counts[3] = {0, 0, 0};
     e.lines.clear();
@@ -290,15 +359,22 @@ bool SceneBuilder::on_sample(std::string_view topic, std::span<const std::uint8_
           line.indices.push_back(static_cast<std::uint32_t>(s.remap[m]));
         }
       }
-      if (!line.indices.empty()) e.lines.push_back(std::move(line));
+      if (!line.indices.empty() && wire) e.lines.push_back(std::move(line));
     }
 
     e.spheres.clear();
-    if (options_.masses) {
+    // Drawn solid, the masses without springs (debris a break left) are still spheres.
+    if (!wire) {
+      s.attached.assign(n, 0);
+      for (std::size_t k = 0; k < b.spring_a.size(); ++k)
+        if (st.spring_state._buffer[b.spring_index[k]] != kudaku_SPRING_BROKEN)
+          s.attached[b.spring_a[k]] = s.attached[b.spring_b[k]] = 1;
+    }
+    if (options_.masses || !wire) {
       const double d = options_.mass_diameter_spacings * b.spacing_m;
-      e.spheres.reserve(n);
+      e.spheres.reserve(wire ? n : 0);
       for (std::uint32_t i = 0; i < n; ++i) {
-        if (!s.position_ok[i]) continue;
+        if (!s.position_ok[i] || (!wire && s.attached[i])) continue;
         SpherePrimitive sp;
         sp.pose.position = s.positions[i];
         sp.size = {d, d, d};
@@ -317,6 +393,11 @@ bool SceneBuilder::on_sample(std::string_view topic, std::span<const std::uint8_
                   {"springs_elastic", std::to_string(counts[0])},
                   {"springs_yielded", std::to_string(counts[1])},
                   {"springs_broken", std::to_string(counts[2])}};
+    // Which surface the triangles are (kudaku/BodySurface), so its drawing can be traced to it.
+    if (surf != nullptr) {
+      e.metadata.push_back({"surface_revision", std::to_string(surf->revision())});
+      e.metadata.push_back({"surface_triangles", std::to_string(surf->triangles().size())});
+    }
     push(out, stats_, SceneChannel::kBodies, source_time_ns, u);
     return true;
   }

@@ -1,9 +1,13 @@
 // The derived scene channels (docs/foxglove.md): kudaku's native samples in, Foxglove
 // well-known messages out, shared by kudaku-record and kudaku-bridge.
 //
-//   foxglove/bodies  foxglove::SceneUpdate     per body: springs as two LINE_LIST lines
-//                                              (elastic or tool colour, yielded red; broken
-//                                              springs left out), masses as spheres
+//   foxglove/bodies  foxglove::SceneUpdate     per body: its surface (kudaku/BodySurface) as
+//                                              two TriangleListPrimitives (outside, crack faces)
+//                                              with per-vertex colours (yielded tint); with
+//                                              `wire`, or for a body with no surface yet, its
+//                                              springs as two LINE_LIST lines (elastic or tool
+//                                              colour, yielded red; broken springs left out) and
+//                                              masses as spheres
 //   foxglove/tools   foxglove::SceneUpdate     per tool: its force as an arrow from the tool
 //                                              body's centroid
 //   foxglove/tf      foxglove::FrameTransform  per tool: world -> tool_<id>, the commanded pose
@@ -25,6 +29,7 @@
 
 #include "foxglove/messages.hpp"
 #include "kudaku.h"
+#include "kudaku_client/surface.hpp"
 
 #include <array>
 #include <cstdint>
@@ -57,6 +62,10 @@ inline constexpr Color kToolSpringColor{0.70, 0.70, 0.76, 1.0};
 inline constexpr Color kMassColor{0.85, 0.87, 0.90, 1.0};
 inline constexpr Color kToolMassColor{0.95, 0.75, 0.30, 1.0};
 inline constexpr Color kForceColor{1.0, 0.85, 0.10, 1.0};
+inline constexpr Color kSurfaceColor{0.62, 0.70, 0.78, 1.0};      // solids: the outside
+inline constexpr Color kCrackColor{0.96, 0.62, 0.16, 1.0};        // faces a break exposed
+inline constexpr Color kToolSurfaceColor{0.70, 0.70, 0.76, 1.0};
+inline constexpr double kYieldedTint = 0.55;  // share of kYieldedColor at a yielded mass
 
 /// The native topics without which there is nothing to draw (the others, ToolFeedback,
 /// ToolInput and SceneInfo, add the tools and the tick length when they are there).
@@ -67,6 +76,10 @@ struct SceneOptions {
   double rate_hz = 30.0;              ///< frames per second of simulated time; 0: every sample
   double force_scale_m_per_n = 0.05;  ///< arrow length per newton of tool force
   bool masses = true;                 ///< masses as spheres (false: springs only)
+  /// Bodies with a surface as triangle lists (kudaku/BodySurface); false: the wire frame only.
+  bool solid = true;
+  /// The wire frame (springs, masses) of bodies drawn solid too.
+  bool wire = false;
   double line_width_px = 2.0;         ///< spring lines, screen pixels
   double mass_diameter_spacings = 0.15;  ///< sphere diameter, in lattice spacings
   std::string world_frame = "world";
@@ -93,6 +106,8 @@ struct SceneStats {
   std::uint64_t springs_dropped = 0;  ///< topology springs naming a mass out of range
   std::uint64_t nonfinite = 0;        ///< masses, forces or poses left out for a NaN or infinity
   std::uint64_t generations = 0;      ///< scene changes seen (each clears the scene)
+  /// BodySurface samples refused (malformed) or that did not follow the revision held
+  std::uint64_t surfaces_refused = 0;
   std::array<std::uint64_t, kSceneChannelCount> messages{};
   std::array<std::uint64_t, kSceneChannelCount> bytes{};
 };

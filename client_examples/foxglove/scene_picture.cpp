@@ -88,6 +88,22 @@ render::ScenePrimitives primitives(const SceneAt& scene) {
         if (line.type == LineType::kLineLoop && n > 2) segment(n - 1, 0);
       }
     }
+    for (const auto& tl : e.triangles) {
+      const std::size_t n = tl.indices.empty() ? tl.points.size() : tl.indices.size();
+      auto at = [&](std::size_t k) { return tl.indices.empty() ? k : tl.indices[k]; };
+      for (std::size_t k = 0; k + 2 < n; k += 3) {
+        const std::size_t i[3] = {at(k), at(k + 1), at(k + 2)};
+        if (i[0] >= tl.points.size() || i[1] >= tl.points.size() || i[2] >= tl.points.size())
+          continue;
+        render::Rgb c{0, 0, 0};
+        for (const std::size_t v : i) {
+          const render::Rgb cv = rgb(tl.colors.empty() || v >= tl.colors.size() ? tl.color : tl.colors[v]);
+          c = {c.r + cv.r / 3, c.g + cv.g / 3, c.b + cv.b / 3};
+        }
+        p.triangles.push_back({in_frame(tl.pose, tl.points[i[0]]), in_frame(tl.pose, tl.points[i[1]]),
+                               in_frame(tl.pose, tl.points[i[2]]), c});
+      }
+    }
     for (const auto& s : e.spheres)
       p.spheres.push_back(
           {vec(s.pose.position), rgb(s.color), (s.size.x + s.size.y + s.size.z) / 3});
@@ -120,7 +136,9 @@ render::ScenePrimitives primitives(const SceneAt& scene) {
   std::snprintf(line, sizeof line, "foxglove/bodies + foxglove/tools at %.2f s (%llu updates)",
                 scene.at_s, static_cast<unsigned long long>(scene.updates));
   p.title = line;
-  p.legend = {{rgb(kElasticColor), "elastic spring"},
+  p.legend = {{rgb(kSurfaceColor), "surface"},
+              {rgb(kCrackColor), "crack faces"},
+              {rgb(kElasticColor), "elastic spring"},
               {rgb(kYieldedColor), "yielded spring"},
               {rgb(kToolSpringColor), "tool spring"},
               {rgb(kForceColor), "tool force"}};

@@ -266,6 +266,12 @@ int main(int argc, char** argv) {
                  "Frames per second of simulated time in the derived scene channels; 0: one per "
                  "BodyState (default 30). The native topics are recorded whole")
       ->check(CLI::Range(0.0, 1000.0));
+  std::string bodies_draw = "solid";
+  app.add_option("--scene-bodies", bodies_draw,
+                 "foxglove/bodies draws the bodies as: solid (their surfaces, kudaku/BodySurface, as "
+                 "triangle lists; a body with no surface yet as its wire frame), wire (springs and "
+                 "masses), both (default solid)")
+      ->check(CLI::IsMember({"solid", "wire", "both"}));
   bool no_masses = false;
   app.add_flag("--no-scene-masses", no_masses,
                "Leave the masses (spheres) out of foxglove/bodies: about two thirds of its bytes");
@@ -276,6 +282,8 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   scene.enabled = !no_scene;
   scene.options.masses = !no_masses;
+  scene.options.solid = bodies_draw != "wire";
+  scene.options.wire = bodies_draw != "solid";
   writer.compression = *kudaku::mcap::parse_compression(compression);
   if (level != -1000) {
     const auto [lo, hi] = kudaku::mcap::level_range(writer.compression);

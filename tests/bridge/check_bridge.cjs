@@ -58,7 +58,7 @@ async function waitFor(what, cond, ms = 10000) {
 
 const NATIVE = ["ToolCommand", "ToolFeedback", "BodyTopology", "BodyState", "SimStatus",
                 "SimProfile", "SimControlRequest", "SimControlReply", "SceneInfo", "ToolInput",
-                "LoopStats", "WorldSnapshot"];
+                "LoopStats", "WorldSnapshot", "BodySurface"];
 const DERIVED = { "foxglove/bodies": "foxglove::SceneUpdate", "foxglove/tools": "foxglove::SceneUpdate",
                   "foxglove/tf": "foxglove::FrameTransform" };
 
@@ -93,7 +93,7 @@ async function subscribeAll(url, seconds, rate) {
   const counts = {}, firstAt = {};
   const bodyTicks = new Map(), statusTicks = [];
   const topology = new Map();
-  let dt = 0.001, entitiesChecked = 0, derivedCompared = 0, afterUnsubscribe = 0;
+  let dt = 0.001, entitiesChecked = 0, solidEntities = 0, derivedCompared = 0, afterUnsubscribe = 0;
   let subscribed = true;
   const subs = new Map();
   c.client.on("message", ({ subscriptionId, data }) => {
@@ -125,7 +125,18 @@ async function subscribeAll(url, seconds, rate) {
       for (const e of v.entities) {
         const t = topology.get(Number(meta(e, "body_id")));
         if (!t) continue;
-        if (e.spheres.length !== t.mass_count) fail(`${e.id}: ${e.spheres.length} spheres, topology ${t.mass_count}`);
+        // Solid (the bridge's default): its surface's triangles over the body's masses; else
+        // the wire frame, a sphere per mass.
+        if (e.triangles.length > 0) {
+          for (const tl of e.triangles) {
+            if (tl.points.length > t.mass_count) fail(`${e.id}: ${tl.points.length} triangle points, topology ${t.mass_count}`);
+            if (tl.indices.length === 0 || tl.indices.length % 3 !== 0) fail(`${e.id}: ${tl.indices.length} triangle indices`);
+            if (tl.indices.some((i) => i >= tl.points.length)) fail(`${e.id}: a triangle index beyond its points`);
+            if (tl.colors.length !== tl.points.length) fail(`${e.id}: ${tl.colors.length} colours for ${tl.points.length} points`);
+          }
+          if (meta(e, "surface_revision") === undefined) fail(`${e.id}: triangles without a surface revision`);
+          ++solidEntities;
+        } else if (e.spheres.length !== t.mass_count) fail(`${e.id}: ${e.spheres.length} spheres, topology ${t.mass_count}`);
         ++entitiesChecked;
       }
     }
@@ -156,7 +167,7 @@ async function subscribeAll(url, seconds, rate) {
   await waitFor("close", () => c.closed !== null);
   const total = Object.values(counts).reduce((a, b) => a + b, 0);
   console.log(JSON.stringify({
-    counts, total, afterUnsubscribe, definitions, derivedCompared, entitiesChecked,
+    counts, total, afterUnsubscribe, definitions, derivedCompared, entitiesChecked, solidEntities,
     statusTicksSpan: span, bodies: bodyTicks.size,
     bodyStatesPerBody: [...bodyTicks.values()].map((t) => t.length),
   }));

@@ -168,6 +168,8 @@ TEST(BridgeE2e, FoxgloveClientSubscribesToEveryChannelAndDecodesIt) {
     EXPECT_LT(n.get<int>(), 140);
   }
   EXPECT_GT(r.value("entitiesChecked", 0), 20);
+  // The bodies as solids (the default --scene-bodies solid): both have a surface.
+  EXPECT_EQ(r.value("solidEntities", 0), r.value("entitiesChecked", 0));
   EXPECT_EQ(r.value("derivedCompared", 0), counts.value("foxglove/bodies", 0) +
                                                counts.value("foxglove/tools", 0) +
                                                counts.value("foxglove/tf", 0));
@@ -205,8 +207,11 @@ TEST(BridgeE2e, HostileClientGetsAnErrorForEachBadMessageAndTheBridgeGoesOn) {
 TEST(BridgeE2e, AStalledClientLosesMessagesWhileAnotherKeepsEveryOne) {
   ensure_node();
   if (HasFatalFailure()) return;
-  // A 64 KiB buffer per connection: the stalled client fills it within a second.
-  Session s("slow", TestDomain::kSlow, 20, {"--client-buffer", "0.0625"});
+  // A 64 KiB buffer per connection: the stalled client fills it within a second. The bodies
+  // with their wire frame too (about 1 MiB/s): the solids alone are small enough for loopback's
+  // socket buffers to take 4 s of them, and the bridge's buffer would never fill.
+  Session s("slow", TestDomain::kSlow, 20,
+            {"--client-buffer", "0.0625", "--scene-bodies", "both"});
   ASSERT_GT(s.port, 0) << slurp(tmp_path("slow-bridge.err"));
   s.wait_for_tool();
   std::string out;

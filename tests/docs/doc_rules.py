@@ -83,6 +83,7 @@ RULES = [
     Rule("docs/foxglove.md", "build/client_examples/recorder/kudaku-record -o session.mcap", interrupt=4, setup=(SERVER, SETTLE)),
     Rule("docs/foxglove.md", "kudaku-record -o session.mcap --scene-rate 10", interrupt=3, setup=(SERVER, SETTLE)),
     Rule("docs/foxglove.md", "kudaku-record -o session.mcap --no-scene", interrupt=3),
+    Rule("docs/foxglove.md", "kudaku-record -o session.mcap --scene-bodies both", interrupt=3, setup=(SERVER, SETTLE)),
     Rule("docs/foxglove.md", "build/client_examples/bridge/kudaku-bridge", interrupt=3, setup=(SERVER, SETTLE)),
     Rule("docs/foxglove.md", "flock /work/wt/measure.lock ip netns exec", skip=MEASUREMENT + " (in its network namespace ns-i13); more than a minute"),
 

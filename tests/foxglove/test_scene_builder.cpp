@@ -405,5 +405,91 @@ TEST(SceneBuilder, OptionsAreValidatedWithTheirRange) {
   EXPECT_NE(validate(o), "");
 }
 
+// A body's surface (kudaku/BodySurface): triangle lists instead of the wire frame, the outside and
+// the crack faces apart, yielded masses tinted; the wire frame with `wire`; a surface that does
+// not fit the body (a mass out of range) is not drawn.
+TEST(SceneBuilder, BodiesWithASurfaceAreSolids) {
+  RowBody body(1, 5);
+  auto surface = [&](std::uint32_t revision, std::vector<kudaku_SurfaceTriangle> tris) {
+    kudaku_BodySurface f{};
+    f.body_id = 1;
+    f.generation = body.generation;
+    f.tick = 1;
+    f.revision = f.base_revision = revision;
+    f.full = true;
+    f.triangle_count = static_cast<std::uint32_t>(tris.size());
+    f.added._buffer = tris.data();
+    f.added._length = f.added._maximum = f.triangle_count;
+    return encode_sample(f);
+  };
+  for (const bool wire : {false, true}) {
+    SceneOptions o;
+    o.wire = wire;
+    SceneBuilder b(o);
+    feed(b, kudaku_TOPIC_BODY_TOPOLOGY, body.topology());
+    feed(b, kudaku_TOPIC_BODY_SURFACE,
+         surface(0, {{0, 0, 1, 2, kudaku_SURFACE_OUTSIDE}, {1, 1, 2, 3, kudaku_SURFACE_OUTSIDE},
+                     {2, 2, 3, 4, kudaku_SURFACE_CRACK}}));
+    body.states = {kudaku_SPRING_YIELDED, kudaku_SPRING_ELASTIC, kudaku_SPRING_ELASTIC,
+                   kudaku_SPRING_ELASTIC};
+    const auto out = feed(b, kudaku_TOPIC_BODY_STATE, body.state(3));
+    ASSERT_EQ(out.size(), 1u);
+    const SceneEntity e = decode_update(out[0]).entities.at(0);
+    ASSERT_EQ(e.triangles.size(), 2u);
+    const TriangleListPrimitive& outside = e.triangles[0];
+    const TriangleListPrimitive& crack = e.triangles[1];
+    EXPECT_EQ(outside.indices.size(), 6u);
+    EXPECT_EQ(crack.indices.size(), 3u);
+    EXPECT_EQ(outside.color.b, kSurfaceColor.b);
+    EXPECT_EQ(crack.color.r, kCrackColor.r);
+    ASSERT_EQ(outside.colors.size(), outside.points.size());
+    // Masses 0 and 1 have the yielded spring: tinted red; 3 is not.
+    for (std::size_t k = 0; k < outside.points.size(); ++k) {
+      const bool yielded = outside.points[k].x < 0.015;
+      EXPECT_EQ(outside.colors[k].r > kSurfaceColor.r + 0.1, yielded) << "point " << k;
+    }
+    EXPECT_EQ(e.lines.empty(), !wire);
+    EXPECT_EQ(e.spheres.empty(), !wire);
+    EXPECT_EQ(metadata_value(e, "surface_revision"), "0");
+    EXPECT_EQ(metadata_value(e, "surface_triangles"), "3");
+  }
+  {
+    // Drawn solid, a mass a break left without springs (mass 4) is still a sphere, the only one.
+    SceneBuilder b;
+    feed(b, kudaku_TOPIC_BODY_TOPOLOGY, body.topology());
+    feed(b, kudaku_TOPIC_BODY_SURFACE, surface(0, {{0, 0, 1, 2, kudaku_SURFACE_OUTSIDE}}));
+    body.states = {kudaku_SPRING_ELASTIC, kudaku_SPRING_ELASTIC, kudaku_SPRING_ELASTIC,
+                   kudaku_SPRING_BROKEN};
+    const auto out = feed(b, kudaku_TOPIC_BODY_STATE, body.state(4));
+    ASSERT_EQ(out.size(), 1u);
+    const SceneEntity e = decode_update(out[0]).entities.at(0);
+    EXPECT_EQ(e.triangles.size(), 1u);
+    EXPECT_TRUE(e.lines.empty());
+    ASSERT_EQ(e.spheres.size(), 1u);
+    EXPECT_FLOAT_EQ(static_cast<float>(e.spheres[0].pose.position.x), body.positions[4].x);
+  }
+  {
+    // An empty surface (a body with no whole cell): its wire frame.
+    SceneBuilder b;
+    feed(b, kudaku_TOPIC_BODY_TOPOLOGY, body.topology());
+    feed(b, kudaku_TOPIC_BODY_SURFACE, surface(0, {}));
+    const auto out = feed(b, kudaku_TOPIC_BODY_STATE, body.state(5));
+    ASSERT_EQ(out.size(), 1u);
+    const SceneEntity e = decode_update(out[0]).entities.at(0);
+    EXPECT_TRUE(e.triangles.empty());
+    EXPECT_FALSE(e.lines.empty());
+    EXPECT_EQ(e.spheres.size(), body.n);
+  }
+  // A surface naming a mass the body does not have: the wire frame instead.
+  SceneBuilder b;
+  feed(b, kudaku_TOPIC_BODY_TOPOLOGY, body.topology());
+  feed(b, kudaku_TOPIC_BODY_SURFACE, surface(0, {{0, 0, 1, 9, kudaku_SURFACE_OUTSIDE}}));
+  const auto out = feed(b, kudaku_TOPIC_BODY_STATE, body.state(3));
+  ASSERT_EQ(out.size(), 1u);
+  const SceneEntity e = decode_update(out[0]).entities.at(0);
+  EXPECT_TRUE(e.triangles.empty());
+  EXPECT_FALSE(e.lines.empty());
+}
+
 }  // namespace
 }  // namespace kudaku::foxglove

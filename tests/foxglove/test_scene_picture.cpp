@@ -151,6 +151,8 @@ TEST(FoxgloveLayout, ShowsEveryDerivedChannelInTheWorldFrame) {
   EXPECT_EQ(three_d.at("topics").size(), kSceneChannelCount);
   for (const auto& c : kSceneChannels)
     EXPECT_TRUE(three_d.at("topics").at(c.topic).at("visible").get<bool>()) << c.topic;
+  // The bodies are solids (triangle lists): no outline drawn around every primitive.
+  EXPECT_FALSE(three_d.at("topics").at("foxglove/bodies").at("showOutlines").get<bool>());
 }
 
 }  // namespace

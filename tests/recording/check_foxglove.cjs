@@ -9,9 +9,12 @@
 // 2. Messages. Every message of foxglove/bodies, foxglove/tools and foxglove/tf decodes with
 //    @foxglove/omgidl-serialization against the package's definitions, and gives the same
 //    value as against kudaku's schema text.
-// 3. Content against the native topics of the same file: each body entity's spheres are its
-//    BodyState's positions, its two lines the elastic and the yielded springs of BodyTopology
-//    with that state (broken ones absent); bodies are thinned to RATE_HZ of simulated time
+// 3. Content against the native topics of the same file: a body entity drawn solid holds the
+//    triangles of the kudaku/BodySurface revision it names (assembled here from the recorded
+//    full samples and changes), each at its BodyState's positions, the crack faces in their own
+//    list; a body entity drawn as its wire frame has its BodyState's positions as spheres and
+//    the elastic and the yielded springs of BodyTopology with that state as its two lines
+//    (broken ones absent); bodies are thinned to RATE_HZ of simulated time
 //    (exactly one derived state per frame the native BodyStates cover); each tool arrow is
 //    that tick's ToolFeedback force times FORCE_SCALE (none before the tool's first position); each FrameTransform the pose of a
 //    ToolInput with the same source timestamp.
@@ -118,6 +121,38 @@ async function main() {
   if (!counts["foxglove/bodies"]) fail("no foxglove/bodies message");
 
   // 3. Content against the native messages.
+  // The surfaces first: every revision of each body's surface, assembled from the recorded
+  // BodySurface samples in order (docs/protocol.md, "BodySurface"), as a set of "a,b,c,kind".
+  const surfaceReader = (() => {
+    for (const s of reader.schemasById.values())
+      if (s.name === "kudaku::BodySurface") return new MessageReader(s.name, parseIDL(new TextDecoder().decode(s.data)));
+    return null;
+  })();
+  const surfaceAt = new Map(); // "body/generation/revision" -> Set("a,b,c,kind")
+  const heldSurface = new Map(); // "body/generation" -> { revision, faces: Map(face -> tri) }
+  let surfaceSamples = 0;
+  if (surfaceReader) {
+    for await (const m of reader.readMessages({ topics: ["kudaku/BodySurface"] })) {
+      const v = surfaceReader.readMessage(m.data);
+      ++surfaceSamples;
+      const key = `${v.body_id}/${v.generation}`;
+      let held = heldSurface.get(key);
+      if (v.full) {
+        held = { revision: v.revision, faces: new Map() };
+        for (const t of v.added) held.faces.set(t.face, t);
+      } else {
+        if (!held || held.revision !== v.base_revision) { heldSurface.delete(key); continue; }
+        for (const f of v.removed) if (!held.faces.delete(f)) fail(`BodySurface ${key} revision ${v.revision}: removes face ${f}, not there`);
+        for (const t of v.added) held.faces.set(t.face, t);
+        held.revision = v.revision;
+      }
+      if (held.faces.size !== v.triangle_count) fail(`BodySurface ${key} revision ${v.revision}: ${held.faces.size} triangles, triangle_count ${v.triangle_count}`);
+      heldSurface.set(key, held);
+      surfaceAt.set(`${key}/${v.revision}`, new Set([...held.faces.values()].map((t) => `${t.a},${t.b},${t.c},${t.kind}`)));
+    }
+  }
+  let solidsCompared = 0, trianglesCompared = 0, wireCompared = 0, solidLost = 0;
+  const solidSince = new Set(); // "body/generation" drawn solid at least once
   const native = {};
   for (const s of reader.schemasById.values())
     if (s.name.startsWith("kudaku::")) native[s.name] = new MessageReader(s.name, parseIDL(new TextDecoder().decode(s.data)));
@@ -147,14 +182,65 @@ async function main() {
     }
     const e = bodies.get(`${v.body_id}/${v.tick}/${v.generation}`);
     if (!e) continue;
-    // Spheres: the positions, float32 widened exactly.
-    if (e.spheres.length !== v.positions.length) fail(`body ${v.body_id} tick ${v.tick}: ${e.spheres.length} spheres, ${v.positions.length} masses`);
     const massAt = new Map();
-    v.positions.forEach((p, i) => {
-      const s = e.spheres[i].pose.position;
-      if (s.x !== p.x || s.y !== p.y || s.z !== p.z) fail(`body ${v.body_id} tick ${v.tick}: sphere ${i} is not at mass ${i}`);
-      massAt.set(`${p.x},${p.y},${p.z}`, i);
-    });
+    v.positions.forEach((p, i) => massAt.set(`${p.x},${p.y},${p.z}`, i));
+    // Solid: the triangles of the surface revision the entity names, every one at the masses'
+    // positions, the crack faces (amber) apart from the outside.
+    if (e.triangles.length > 0) {
+      const rev = meta(e, "surface_revision");
+      const recorded = surfaceAt.get(`${v.body_id}/${v.generation}/${rev}`);
+      if (rev === undefined || !recorded) fail(`body ${v.body_id} tick ${v.tick}: triangles of surface revision ${rev}, not recorded`);
+      // A tool's faces are all grey: its triangles are compared without their kind.
+      const tool = meta(e, "tool") === "true";
+      const want = tool ? new Set([...recorded].map((k) => k.replace(/,[01]$/, ",*"))) : recorded;
+      const got = new Set();
+      for (const tl of e.triangles) {
+        const crack = tl.color.r > 0.9 && tl.color.b < 0.3;
+        if (tl.indices.length % 3 !== 0) fail(`body ${v.body_id}: ${tl.indices.length} triangle indices`);
+        for (let k = 0; k < tl.indices.length; k += 3) {
+          const m = [0, 1, 2].map((j) => {
+            const p = tl.points[tl.indices[k + j]];
+            const i = massAt.get(`${p.x},${p.y},${p.z}`);
+            if (i === undefined) fail(`body ${v.body_id} tick ${v.tick}: a triangle point is no mass`);
+            return i;
+          });
+          const key = `${m[0]},${m[1]},${m[2]},${tool ? "*" : crack ? 1 : 0}`;
+          if (!want.has(key)) fail(`body ${v.body_id} tick ${v.tick}: triangle ${key} is not in surface revision ${rev}`);
+          got.add(key);
+          ++trianglesCompared;
+        }
+      }
+      if (got.size !== want.size || meta(e, "surface_triangles") !== String(want.size))
+        fail(`body ${v.body_id} tick ${v.tick}: ${got.size} triangles drawn, surface revision ${rev} has ${want.size}`);
+      ++solidsCompared;
+    }
+    const wire = e.triangles.length === 0 || e.lines.length > 0;
+    if (wire) ++wireCompared;
+    // Once a body is drawn solid it stays solid within its generation (its surface is never
+    // lost in a recording): only the frames before its first BodySurface are wire frames.
+    const bodyKey = `${v.body_id}/${v.generation}`;
+    if (e.triangles.length > 0) solidSince.add(bodyKey);
+    else if (solidSince.has(bodyKey)) ++solidLost;
+    // Solid only: the spheres are the masses without a spring left (debris), all of them.
+    if (!wire) {
+      const attached = new Set();
+      v.spring_state.forEach((st, k) => {
+        if (st !== 2) attached.add(t.springs[k].a), attached.add(t.springs[k].b);
+      });
+      const debris = v.positions.filter((p, i) => !attached.has(i)).length;
+      if (e.spheres.length !== debris) fail(`body ${v.body_id} tick ${v.tick}: ${e.spheres.length} spheres drawn solid, ${debris} masses without springs`);
+      for (const sp of e.spheres) {
+        const p = sp.pose.position, i = massAt.get(`${p.x},${p.y},${p.z}`);
+        if (i === undefined || attached.has(i)) fail(`body ${v.body_id} tick ${v.tick}: a sphere is no mass without springs`);
+      }
+    }
+    // Spheres: the positions, float32 widened exactly.
+    if (wire && e.spheres.length !== v.positions.length) fail(`body ${v.body_id} tick ${v.tick}: ${e.spheres.length} spheres, ${v.positions.length} masses`);
+    if (wire)
+      v.positions.forEach((p, i) => {
+        const s = e.spheres[i].pose.position;
+        if (s.x !== p.x || s.y !== p.y || s.z !== p.z) fail(`body ${v.body_id} tick ${v.tick}: sphere ${i} is not at mass ${i}`);
+      });
     // Lines: every segment is a spring of the topology in the line's state, and all are there.
     const springOf = new Map(t.springs.map((sp, i) => [`${sp.a}-${sp.b}`, i]));
     const expected = [0, 0, 0];
@@ -180,7 +266,7 @@ async function main() {
         ++springsCompared;
       }
     }
-    if (seen[0] !== expected[0] || seen[1] !== expected[1])
+    if (wire && (seen[0] !== expected[0] || seen[1] !== expected[1]))
       fail(`body ${v.body_id} tick ${v.tick}: lines hold ${seen} elastic/yielded springs, state has ${expected}`);
     if (meta(e, "springs_broken") !== String(expected[2])) fail(`body ${v.body_id}: springs_broken ${meta(e, "springs_broken")}, state has ${expected[2]}`);
     counted.elastic += expected[0];
@@ -239,6 +325,7 @@ async function main() {
 
   console.log(JSON.stringify({
     counts, definitions: compared, deletions, statesCompared, springsCompared, springs: counted,
+    surfaceSamples, solidsCompared, trianglesCompared, wireCompared, solidLost,
     framesChecked, arrowsCompared, arrowsBeforePosition, transformsCompared, dt, rate,
   }));
 }

@@ -72,6 +72,20 @@ async function main() {
     if (t.springs !== t.rest) fail(`BodyTopology ${id}: ${t.springs} springs, ${t.rest} rest lengths`);
   if (bodyStates === 0 || bodyStatesChecked === 0) fail("no BodyState checked against its topology");
 
+  // BodySurface (docs/protocol.md): every body has a full surface (a late recorder's history may
+  // start with changes before it), and every triangle names masses of its body's topology.
+  const surfaces = byTopic["kudaku/BodySurface"] || [];
+  const surfaceBodies = new Set();
+  for (const s of surfaces) {
+    if (s.full) surfaceBodies.add(s.body_id);
+    const t = topology.get(s.body_id);
+    if (!t || t.generation !== s.generation) continue;
+    for (const tri of s.added)
+      if (tri.a >= t.mass_count || tri.b >= t.mass_count || tri.c >= t.mass_count)
+        fail(`BodySurface ${s.body_id}: triangle of face ${tri.face} names a mass beyond ${t.mass_count}`);
+  }
+  for (const id of topology.keys()) if (!surfaceBodies.has(id)) fail(`no full BodySurface of body ${id}`);
+
   // SimStatus: ticks strictly increase within a generation (no duplicates, no reordering).
   const status = byTopic["kudaku/SimStatus"] || [];
   if (status.length === 0) fail("no SimStatus");
@@ -108,7 +122,7 @@ async function main() {
 
   console.log(JSON.stringify({
     counts, bodyStatesChecked, statusLostTicks: lost, feedbackEchoingCommands: echoed,
-    feedbackTouching: touching, sceneInfo: scenes.length,
+    feedbackTouching: touching, sceneInfo: scenes.length, surfaceBodies: surfaceBodies.size,
   }));
 }
 

@@ -481,7 +481,7 @@ TEST(RecordE2e, LiveSessionDecodesWithTheMcapToolsDecoder) {
     recorded[topic] = n;
     EXPECT_EQ(lost, 0) << line;
   }
-  ASSERT_EQ(recorded.size(), 12u);
+  ASSERT_EQ(recorded.size(), 13u);
 
   // Schemas and channels through @mcap/core's index: one channel per topic, each with its type's
   // schema, and the Statistics counts equal to the recorder's.
@@ -508,6 +508,7 @@ TEST(RecordE2e, LiveSessionDecodesWithTheMcapToolsDecoder) {
   EXPECT_GT(report["counts"].value("kudaku/SimStatus", 0L), 2000);
   EXPECT_GT(report["counts"].value("kudaku/BodyState", 0L), 2000);  // two bodies, every tick
   EXPECT_GT(report.value("feedbackTouching", 0), 0) << "the tool never touched the block";
+  EXPECT_EQ(report.value("surfaceBodies", 0), 2) << "the block's and the tool's BodySurface";
   // Loss on loopback is rare; more than 1 % of the ticks would be a recorder problem.
   EXPECT_LT(report.value("statusLostTicks", 0), report["counts"].value("kudaku/SimStatus", 0L) / 100);
 }
@@ -568,6 +569,12 @@ TEST(RecordE2e, ReadmeRecordingShowsTheSceneInFoxgloveSchemas) {
   Child plain({KUDAKU_RECORD_BIN, "-o", native_only, "-q", "--no-scene", "--domain", domain,
                "--dds-config", cfg},
               tmp_path("scene-native.out"), tmp_path("scene-native.err"));
+  // The wire frame kept as an option: the solids with springs and masses over them.
+  const std::string both_file = tmp_path("scene-both.mcap");
+  fs::remove(both_file);
+  Child both({KUDAKU_RECORD_BIN, "-o", both_file, "-q", "--scene-bodies", "both", "--domain",
+              domain, "--dds-config", cfg},
+             tmp_path("scene-both.out"), tmp_path("scene-both.err"));
   Child tool({KUDAKU_TOOL_BIN, "--tool-id", "1", "--wait-server", "20", "--duration", "4", "-q",
               "--domain", domain, "--dds-config", cfg, "poke", "--start", "0.0021", "-0.0013",
               "0.07", "--target", "0.0021", "-0.0013", "0.049", "--depth", "0.005", "--speed",
@@ -577,12 +584,14 @@ TEST(RecordE2e, ReadmeRecordingShowsTheSceneInFoxgloveSchemas) {
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   ::kill(recorder.pid(), SIGINT);
   ::kill(plain.pid(), SIGINT);
+  ::kill(both.pid(), SIGINT);
   ASSERT_EQ(recorder.wait(30), 0);
   ASSERT_EQ(plain.wait(30), 0);
+  ASSERT_EQ(both.wait(30), 0);
   server.stop();
 
   const auto summary = read_summary(tmp_path("scene-record.out"));
-  ASSERT_EQ(summary.size(), 15u) << "twelve native and three derived channels";
+  ASSERT_EQ(summary.size(), 16u) << "thirteen native and three derived channels";
   nlohmann::json expect = {{"exact", true}, {"counts", nlohmann::json::object()},
                            {"types", {{"foxglove/bodies", "foxglove::SceneUpdate"},
                                       {"foxglove/tools", "foxglove::SceneUpdate"},
@@ -608,20 +617,40 @@ TEST(RecordE2e, ReadmeRecordingShowsTheSceneInFoxgloveSchemas) {
                                                             "the 20 types they use";
   for (const char* topic : {"foxglove/bodies", "foxglove/tools", "foxglove/tf"})
     EXPECT_EQ(report["counts"].value(topic, 0L), summary.at(topic).messages) << topic;
-  // About 4 s of two bodies at 30 Hz from BodyState at 100 Hz: every frame checked.
-  EXPECT_GT(report.value("statesCompared", 0), 150);
+  // About 4 s of two bodies at 30 Hz from BodyState at 100 Hz: every frame checked, every body
+  // drawn as its surface (the default, --scene-bodies solid) from its first BodySurface on (the
+  // server writes a generation's first surface after its first BodyState: the frames before it,
+  // at most two per body, are wire frames).
+  const int states = report.value("statesCompared", 0);
+  EXPECT_GT(states, 150);
+  EXPECT_GE(report.value("surfaceSamples", 0), 2);
+  EXPECT_EQ(report.value("solidsCompared", 0) + report.value("wireCompared", 0), states);
+  EXPECT_GE(report.value("solidsCompared", 0), states - 4);
+  EXPECT_EQ(report.value("solidLost", -1), 0);
+  EXPECT_GT(report.value("trianglesCompared", 0), states * 10);
   EXPECT_EQ(report.value("framesChecked", 0), report.value("statesCompared", 0));
   EXPECT_GT(report.value("arrowsCompared", 0), 60);
   EXPECT_GT(report.value("transformsCompared", 0), 60);
   // The derived channels are thinned; the native BodyState is recorded whole.
   EXPECT_LT(summary.at("foxglove/bodies").messages, summary.at("kudaku/BodyState").messages / 2);
 
-  // --no-scene: the twelve native channels only.
+  // --scene-bodies both: every body as its surface and its wire frame, both checked.
+  out = node_run(KUDAKU_CHECK_FOXGLOVE_JS, {both_file, "30", "0.05"}, rc);
+  ASSERT_EQ(rc, 0) << out;
+  const auto both_report = nlohmann::json::parse(out.substr(out.find('{')));
+  const int both_states = both_report.value("statesCompared", 0);
+  EXPECT_GT(both_states, 150);
+  EXPECT_GE(both_report.value("solidsCompared", 0), both_states - 4);
+  EXPECT_EQ(both_report.value("solidLost", -1), 0);
+  EXPECT_EQ(both_report.value("wireCompared", 0), both_states);
+  EXPECT_GT(both_report.value("springsCompared", 0), both_states * 10);
+
+  // --no-scene: the thirteen native channels only.
   const auto native = read_summary(tmp_path("scene-native.out"));
-  EXPECT_EQ(native.size(), 12u);
+  EXPECT_EQ(native.size(), 13u);
   EXPECT_EQ(native.count("foxglove/bodies"), 0u);
   nlohmann::json expect_native = {{"counts", {{"kudaku/BodyState", 1}}},
-                                  {"channels", 12}};
+                                  {"channels", 13}};
   checked.clear();
   EXPECT_EQ(check_with_node(native_only, expect_native.dump(), checked), 0) << checked;
   EXPECT_EQ(checked.find("foxglove/"), std::string::npos) << checked;
