@@ -30,10 +30,11 @@ rm -f "$OUT"/{stability,dent,crack,crush,disunion,smash}_t*.png "$OUT"/drop_map_
   "$OUT"/pattern_[abcd]_t*.png
 cd "$ROOT"
 
-# (a) Fig. 6 analog: the five class scenes (and the dent scene) before (t = 0) and after (t = 1 s).
+# (a) Fig. 6 analog: the five class scenes (and the dent scene) before (t = 0) and after (t = 1 s),
+# as the paper's wire frame and as solids (*_solid.png).
 for c in stability dent crack crush disunion smash; do
   "$SIM" "config/scenes/classes/$c.yaml" --quiet --snapshot "$OUT" --snapshot-at 0,1.0 \
-    --snapshot-size "$SIZE" --snapshot-view 35,20
+    --snapshot-size "$SIZE" --snapshot-view 35,20 --snapshot-draw wire,solid
 done
 
 # (b) drop-test outcome maps, shipped damping and the paper's literal value (which only the
@@ -47,13 +48,13 @@ echo "== map, gamma = 10 N s/m (implicit integrator)"
 
 # (c) patterns (a)-(d) as time strips (side views).
 "$SIM" config/scenes/pattern_a.yaml --quiet --duration 0.6 --snapshot "$OUT" \
-  --snapshot-at 0,0.2,0.4,0.6 --snapshot-size "$SIZE" --snapshot-view -90,15
+  --snapshot-at 0,0.2,0.4,0.6 --snapshot-size "$SIZE" --snapshot-view -90,15 --snapshot-draw wire,solid
 "$SIM" config/scenes/pattern_b.yaml --quiet --snapshot "$OUT" \
-  --snapshot-at 0,0.05,0.1,0.2 --snapshot-size "$SIZE" --snapshot-view -90,15
+  --snapshot-at 0,0.05,0.1,0.2 --snapshot-size "$SIZE" --snapshot-view -90,15 --snapshot-draw wire,solid
 "$SIM" config/scenes/pattern_c.yaml --quiet --snapshot "$OUT" \
-  --snapshot-at 0,0.3,0.6,1.0 --snapshot-size "$SIZE" --snapshot-view 135,8
+  --snapshot-at 0,0.3,0.6,1.0 --snapshot-size "$SIZE" --snapshot-view 135,8 --snapshot-draw wire,solid
 "$SIM" config/scenes/pattern_d.yaml --quiet --snapshot "$OUT" \
-  --snapshot-at 0,0.1,0.2,0.5 --snapshot-size "$SIZE" --snapshot-view -90,10
+  --snapshot-at 0,0.1,0.2,0.5 --snapshot-size "$SIZE" --snapshot-view -90,10 --snapshot-draw wire,solid
 
 # The measured table of docs/reproduction.md, "Patterns (a)-(d)".
 "$PATTERNS" config/scenes
