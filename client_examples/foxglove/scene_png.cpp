@@ -45,9 +45,10 @@ int main(int argc, char** argv) {
     p.floor_enabled = !no_floor;
     p.floor_height_m = floor_height_m;
     kudaku::render::write_scene_png(p, o, output);
-    std::printf("kudaku-scene-png: %s at %.2f s: %zu segments, %zu spheres, %zu arrows -> %s\n",
-                input.c_str(), scene.at_s, p.segments.size(), p.spheres.size(), p.arrows.size(),
-                output.c_str());
+    std::printf(
+        "kudaku-scene-png: %s at %.2f s: %zu triangles, %zu segments, %zu spheres, %zu arrows -> %s\n",
+        input.c_str(), scene.at_s, p.triangles.size(), p.segments.size(), p.spheres.size(),
+        p.arrows.size(), output.c_str());
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "kudaku-scene-png: %s\n", e.what());
