@@ -21,6 +21,7 @@ Rule = collections.namedtuple("Rule", "file command skip sub interrupt timeout s
 SERVER = "build/server/app/kudaku-server --log-level warn &"
 SETTLE = "sleep 2"
 MEASUREMENT = "a timed measurement at real-time priority beside cyclictest (run by hand under the machine's measurement lock)"
+VIEWER_MEASUREMENT = "a timed measurement: 20 s of the largest scene at real-time priority beside kudaku-view (run by hand on an otherwise idle machine)"
 RT_PIN = ("chrt -f 80 taskset -c 1 ", "")
 RT_PIN2 = ("chrt -f 80 taskset -c 0,1 ", "")
 QUICK_BENCH = ("build/bench/bench_scaling", "build/bench/bench_scaling --benchmark_min_time=0.01")
@@ -174,5 +175,10 @@ RULES = [
     Rule("docs/viewer.md", "build/client_examples/viewer/kudaku-view --dds-config config/cyclonedds.xml", whole=True,
          skip="needs a display (a desktop session); the Xvfb block below runs it headless"),
     Rule("docs/viewer.md", "Xvfb :99", setup=(SERVER, SETTLE)),
+    # docs/viewer.md, "Measured": the frame-time measurement, block by block as printed.
+    Rule("docs/viewer.md", "Xvfb :186 ", skip=VIEWER_MEASUREMENT),
+    Rule("docs/viewer.md", "build/server/app/kudaku-server -c config/server.yaml --scene config/scenes/mug.yaml --ticks 20000", skip=VIEWER_MEASUREMENT),
+    Rule("docs/viewer.md", "DISPLAY=:186 build/client_examples/viewer/kudaku-view --draw solid", skip=VIEWER_MEASUREMENT),
+    Rule("docs/viewer.md", "wait %2", skip=VIEWER_MEASUREMENT),
     Rule("docs/viewer.md", "build/client_examples/snapshot/kudaku-snapshot --out shots", setup=(SERVER, SETTLE)),
 ]
