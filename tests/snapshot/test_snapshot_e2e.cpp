@@ -1,6 +1,6 @@
 // kudaku-snapshot end to end against a real kudaku-server (domain 231, a discovery tag of this
 // test in a copy of config/cyclonedds.xml): two PNGs of the size asked with elastic (cyan)
-// springs; a clear error and exit code 3 without a server and for a tick already past.
+// springs, one with --draw solid showing the lit surfaces and no spring; a clear error and exit code 3 without a server and for a tick already past.
 #include "test_files.hpp"
 #include <cairo.h>
 #include <gtest/gtest.h>
@@ -47,6 +47,7 @@ std::vector<std::string> lines(const std::string& text) {
 struct Counts {
   int width = 0, height = 0;
   long cyan = 0;
+  long surface = 0;  // the solids' lit steel blue (kSurfaceColour .62 .70 .78, or a tool's grey)
 };
 
 // Cyan (kElasticColour, 0 .78 .82) pixels above the bottom 40 rows (the legend's swatches).
@@ -66,6 +67,7 @@ Counts count_cyan(const std::string& png) {
       const uint32_t px = *reinterpret_cast<const uint32_t*>(d + y * stride + 4 * x) & 0xffffff;
       const int r = (px >> 16) & 255, g = (px >> 8) & 255, b = px & 255;
       if (std::abs(r - 0) <= 30 && std::abs(g - 199) <= 30 && std::abs(b - 209) <= 30) ++c.cyan;
+      if (b > 60 && b >= r && 2 * r > b && r <= g + 8 && g <= b + 8) ++c.surface;
     }
   cairo_surface_destroy(s);
   return c;
@@ -151,6 +153,21 @@ TEST_F(SnapshotE2E, TwoSnapshotsWithElasticSprings) {
     EXPECT_EQ(c.height, 300) << f;
     EXPECT_GT(c.cyan, 100) << "no elastic (cyan) springs in " << f;
   }
+}
+
+// --draw solid: the bodies' surfaces (kudaku/BodySurface) lit, no spring drawn.
+TEST_F(SnapshotE2E, SolidsShowTheSurfacesAndNoSpring) {
+  auto srv = server(3000);
+  ASSERT_EQ(snapshot({"--every-ticks", "500", "--count", "1", "--size", "400x300", "--timeout",
+                      "20", "--draw", "solid"},
+                     60),
+            0);
+  const auto files = lines(out_);
+  ASSERT_EQ(files.size(), 1u) << out_;
+  const Counts c = count_cyan(files[0]);
+  EXPECT_EQ(c.width, 400);
+  EXPECT_GT(c.surface, 1000) << "no lit surface in " << files[0];
+  EXPECT_EQ(c.cyan, 0) << "springs drawn over the solids in " << files[0];
 }
 
 TEST_F(SnapshotE2E, TickAlreadyPast) {
