@@ -388,7 +388,7 @@ TEST(McapWriter, TopicPatterns) {
   std::sort(names.begin(), names.end());
   std::sort(declared.begin(), declared.end());
   EXPECT_EQ(names, declared);
-  EXPECT_EQ(declared.size(), 12u);
+  EXPECT_EQ(declared.size(), 13u);
 }
 
 // A file cut anywhere (as by kill -9 after some flushes) recovers to a valid file holding
