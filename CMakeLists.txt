@@ -15,6 +15,15 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
 endif()
 # RelWithDebInfo defaults to -O2 -g -DNDEBUG; keep asserts out of the tick but keep symbols.
+# Its debug information is level 1 (functions and line tables, no local variables or types):
+# enough for perf, callgrind, heaptrack and backtraces, with objects a quarter the size and about
+# a fifth less compile time (tests/core/test_world.cpp: 9.5-11.1 s of CPU with -g, 7.6-8.4 s with
+# -g1). The code generated is the same (GCC's debug level does not change it).
+# -DKUDAKU_FULL_DEBUG_INFO=ON keeps -g for a debugger session.
+option(KUDAKU_FULL_DEBUG_INFO "RelWithDebInfo with full debug information (-g) instead of -g1" OFF)
+if(NOT KUDAKU_FULL_DEBUG_INFO)
+  add_compile_options($<$<CONFIG:RelWithDebInfo>:-g1>)
+endif()
 
 # Determinism: no fused multiply-add contraction, never fast-math (docs/model.md, "Determinism").
 add_compile_options(-Wall -Wextra -ffp-contract=off -fno-fast-math)
