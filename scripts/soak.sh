@@ -17,9 +17,9 @@
 # after the warm-up (growth <= KUDAKU_SOAK_MAX_GROWTH_KB, default 8192 kB), every process ran to
 # the end, the device received feedback for at least 90 % of the ticks and the subscriber drew,
 # and (with --heap strict, the default) the tick made no heap call after the warm-up; 1
-# otherwise. --heap report only reports the tick's heap calls. The heap calls of the publisher
-# and control plane threads are counted and reported either way, never held to zero (they are
-# not real-time; docs/safety.md, "Heap calls in the tick"). ctest's 60 s run reports. Uses an existing build
+# otherwise. --heap report only reports the tick's heap calls. The heap calls of the publisher,
+# control plane and output threads are counted and reported either way, never held to zero (they
+# are not the tick; docs/safety.md, "Heap calls in the tick"). ctest's 60 s run is strict. Uses an existing build
 # (KUDAKU_BUILD_DIR, default build/; scripts/test.sh builds it) and the DDS domain KUDAKU_DOMAIN
 # (default 0). For a timed run on a shared machine hold the lock: flock /work/wt/measure.lock ...
 set -euo pipefail
@@ -125,6 +125,8 @@ thread_heap() {  # thread_heap NAME -> "all_allocations all_frees after_allocati
 }
 read -r pub_all_a pub_all_f pub_a pub_f <<< "$(thread_heap publisher)" || true
 read -r ctl_all_a ctl_all_f ctl_a ctl_f <<< "$(thread_heap 'control plane')" || true
+read -r out_all_a out_all_f out_a out_f <<< "$(thread_heap output)" || true
+outputs=$(sed -n 's/^  outputs: \(.*\)/\1/p' <<< "$summary")
 pools=$(sed -n 's/^  \(ToolFeedback\|SimStatus\) serdata pool: \(.*\)/\1 \2/p' <<< "$summary" | tr '\n' ';')
 ticks=$(sed -n 's/^kudaku-server: \([0-9]*\) ticks.*/\1/p' <<< "$summary")
 overruns=$(sed -n 's/.*overruns \([0-9]*\) (\([0-9]*\) slots skipped).*/\1 \2/p' <<< "$summary")
@@ -144,6 +146,8 @@ load=$(cut -d' ' -f1-3 /proc/loadavg)
   echo "  heap calls in the tick thread: ${allocations_after} allocations, ${frees_after} frees after the warm-up (${allocations} and ${frees} in all, the rest when readers matched)"
   echo "  heap calls in the publisher thread: ${pub_a:-?} allocations, ${pub_f:-?} frees after the warm-up (${pub_all_a:-?} and ${pub_all_f:-?} in all)"
   echo "  heap calls in the control plane thread: ${ctl_a:-?} allocations, ${ctl_f:-?} frees after the warm-up (${ctl_all_a:-?} and ${ctl_all_f:-?} in all)"
+  echo "  heap calls in the output thread (the tick's dds_write): ${out_a:-?} allocations, ${out_f:-?} frees after the warm-up (${out_all_a:-?} and ${out_all_f:-?} in all)"
+  echo "  the tick's outputs: ${outputs:-?}"
   echo "  serdata pools of the tick's topics: ${pools:-?}"
   echo "  server RSS: ${rss_warm} kB after the warm-up, ${rss_end} kB at the end (max ${rss_max} kB): growth ${growth} kB"
   echo "  device (kudaku-tool): ${fb_received} feedback received, ${fb_lost} ticks lost, max |F| ${force_max} N"

@@ -21,10 +21,11 @@ target_link_libraries(kudaku-sim PRIVATE kudaku_core kudaku_common kudaku_config
 # kudaku-server: the live real-time server. The loop object is a library so tests can drive it
 # tick by tick without the clock.
 find_package(spdlog REQUIRED)
-# server_loop.cpp: the tick's steps; server_publisher.cpp: the publisher thread;
+# server_loop.cpp: the tick's steps; server_publisher.cpp: the publisher thread; server_outputs.cpp:
+# the output thread (writes the tick's ToolFeedback and SimStatus);
 # control_plane.cpp: SimControlRequest and scene loading; scene_catalog.cpp: what LOAD_SCENE may
 # load; scene_loading.cpp: a scene ready to swap in; command_intake.cpp: ToolCommand's reader.
-add_library(kudaku_server_loop STATIC server_loop.cpp server_publisher.cpp control_plane.cpp
+add_library(kudaku_server_loop STATIC server_loop.cpp server_publisher.cpp server_outputs.cpp control_plane.cpp
             scene_catalog.cpp scene_loading.cpp command_intake.cpp)
 target_compile_definitions(kudaku_server_loop PRIVATE KUDAKU_VERSION="${KUDAKU_VERSION_STRING}")
 target_include_directories(kudaku_server_loop PUBLIC ${PROJECT_SOURCE_DIR}/server)

@@ -10,6 +10,7 @@
 #include "app/convert.hpp"
 #include "common/state_hash.hpp"
 #include "rt/periodic_clock.hpp"
+#include "rt/sched.hpp"
 
 // Optional hooks around every tick of run(), for a build that counts the tick thread's heap calls
 // (tests/soak: kudaku-server-probed, used by scripts/soak.sh). Weak: the server has none.
@@ -113,7 +114,8 @@ ServerLoop::ServerLoop(const config::ServerConfig& config, const haptics::Device
       command_log_queue_(std::make_unique<rt::SpscQueue<CommandLogRecord, 16384>>()),
       input_queue_(std::make_unique<rt::SpscQueue<kudaku_ToolInput, 4096>>()),
       actions_(std::make_unique<rt::SpscQueue<ControlAction, 64>>()),
-      acks_(std::make_unique<rt::SpscQueue<ControlAck, 64>>()) {
+      acks_(std::make_unique<rt::SpscQueue<ControlAck, 64>>()),
+      outputs_(std::make_unique<rt::LatestSlot<TickOutputs>>()) {
   if (current_->tools.size() > intake_.max_tools())
     throw std::invalid_argument("the scene has " + std::to_string(current_->tools.size()) +
                                 " tools, more than dds.max_tools = " +
@@ -126,11 +128,13 @@ ServerLoop::ServerLoop(const config::ServerConfig& config, const haptics::Device
   register_tool_instances(current_->tool_ids);
   control_ = std::make_unique<ControlPlane>(*this, participant, config_, profile_);
   control_->publish_scene(current_->scene, *current_->world, generation_);
+  start_outputs();
 }
 
 ServerLoop::~ServerLoop() {
   stop_control();
   stop_worker();
+  stop_output_thread();
   // Scenes the control plane handed over and the tick never took.
   ControlAction a;
   while (actions_->try_pop(a)) delete a.scene;
@@ -467,7 +471,7 @@ void ServerLoop::write_feedback() noexcept {
       out.flags |= haptics::kFlagForeignInput;
     t.foreign_last = false;
 
-    kudaku_ToolFeedback& fb = feedback_;
+    kudaku_ToolFeedback& fb = outputs_->back().feedback[i];
     fb.tool_id = t.tool_id;
     fb.tick = tick;
     fb.applied_seq = t.applied_seq;
@@ -478,8 +482,7 @@ void ServerLoop::write_feedback() noexcept {
     fb.flags = out.flags;
     const std::uint64_t owner = t.session.owner();
     if (owner == 0 || !(*owner_guids_)[i].read(owner, fb.owner)) std::memset(fb.owner, 0, sizeof fb.owner);
-    fb.server_time_ns = rt::monotonic_ns();
-    if (fb_writer_.write(fb) != DDS_RETCODE_OK) ++write_failures_;
+    fb.server_time_ns = 0;  // the output thread stamps it when it writes the sample
 
     ts.tool_id.store(t.tool_id, std::memory_order_relaxed);
     ts.owner.store(owner, std::memory_order_relaxed);
@@ -491,6 +494,7 @@ void ServerLoop::write_feedback() noexcept {
     ts.releases.store(t.session.releases(), std::memory_order_relaxed);
   }
   shared_tool_count_.store(static_cast<std::uint32_t>(current_->tools.size()), std::memory_order_relaxed);
+  outputs_->back().tools = static_cast<std::uint32_t>(current_->tools.size());
 }
 
 // ---- 7. Status --------------------------------------------------------------------------------
@@ -511,8 +515,25 @@ void ServerLoop::write_status(std::int64_t wake_lateness_ns) noexcept {
   s.overruns = overruns_;
   s.rejected_commands = rejected_commands();
   s.watchdog_events = watchdog_events();
-  s.server_time_ns = rt::monotonic_ns();
-  if (status_writer_.write(s) != DDS_RETCODE_OK) ++write_failures_;
+  s.server_time_ns = 0;  // stamped by the output thread
+  outputs_->back().status = s;
+}
+
+// ---- 7b. Hand the feedback and the status to the output thread ------------------------------------
+// The output thread writes them (dds_write); the tick never enters Cyclone's write path, whose
+// freelists are shared with every thread and can make it allocate (docs/safety.md, "Heap calls
+// in the tick"). Wait-free: a set the output thread has not taken yet is replaced by this one
+// (counted: outputs_superseded) and the thread is woken (a futex wake, only if it sleeps).
+
+void ServerLoop::hand_off_outputs() noexcept {
+  TickOutputs& o = outputs_->back();
+  const std::uint64_t seq = outputs_published_.load(std::memory_order_relaxed) + 1;
+  o.seq = seq;
+  if (outputs_->publish())
+    outputs_superseded_.fetch_add(static_cast<std::uint64_t>(outputs_->back().tools) + 1,
+                                  std::memory_order_relaxed);
+  outputs_published_.store(seq, std::memory_order_release);
+  outputs_bell_.ring();
 }
 
 // ---- 8. Hand off the snapshot: BodyState every N ticks, to the publisher ------------------------
@@ -621,7 +642,6 @@ void ServerLoop::record_profile(const TickTimes& t, std::int64_t wake_lateness_n
   shared_overruns_.store(overruns_, std::memory_order_relaxed);
   shared_skipped_slots_.store(skipped_slots_, std::memory_order_relaxed);
   shared_generation_.store(generation_, std::memory_order_relaxed);
-  shared_write_failures_.store(write_failures_, std::memory_order_relaxed);
   shared_snapshot_busy_.store(snapshot_busy_, std::memory_order_relaxed);
   shared_world_snapshots_deferred_.store(world_snapshots_deferred_, std::memory_order_relaxed);
 }
@@ -641,6 +661,7 @@ void ServerLoop::tick(std::int64_t wake_lateness_ns) noexcept {
   t.stepped = rt::monotonic_ns();
   write_feedback();
   write_status(wake_lateness_ns);
+  hand_off_outputs();
   t.written = rt::monotonic_ns();
   hand_off_snapshot();
   hand_off_world_snapshot();
@@ -649,6 +670,11 @@ void ServerLoop::tick(std::int64_t wake_lateness_ns) noexcept {
 
 void ServerLoop::run(const std::atomic<bool>& stop, std::uint64_t max_ticks) {
   const auto period = static_cast<std::int64_t>(config_.period_s * 1e9 + 0.5);
+  // The output thread on the tick's CPU, one priority level below it (when the tick is
+  // SCHED_FIFO): it runs as soon as the tick sleeps and never preempts a tick.
+  if (output_thread_.joinable())
+    if (const std::string w = rt::follow_calling_thread(output_thread_.native_handle(), 1); !w.empty())
+      spdlog::warn("output thread: {}", w);
   rt::PeriodicClock clock(period);
   clock.start(rt::monotonic_ns() + period);
   std::uint64_t ran = 0;
@@ -701,21 +727,24 @@ bool ServerLoop::thread_heap_calls_since_mark(ProbedThread thread, std::uint64_t
 
 void ServerLoop::stop_outputs() noexcept {
   const std::uint64_t tick = current_->world->state().tick;
-  for (ToolChannel& t : current_->tools) {
+  TickOutputs& o = outputs_->back();
+  for (std::size_t i = 0; i < current_->tools.size(); ++i) {
+    ToolChannel& t = current_->tools[i];
     t.shaper.reset();
-    kudaku_ToolFeedback& fb = feedback_;
+    kudaku_ToolFeedback& fb = o.feedback[i];
     std::memset(&fb, 0, sizeof fb);
     fb.tool_id = t.tool_id;
     fb.tick = tick;
     fb.applied_seq = t.applied_seq;
     fb.applied_client_time_ns = t.applied_client_time_ns;
     fb.flags = haptics::kFlagHold;
-    fb.server_time_ns = rt::monotonic_ns();
-    if (fb_writer_.write(fb) != DDS_RETCODE_OK) ++write_failures_;
   }
+  o.tools = static_cast<std::uint32_t>(current_->tools.size());
   status_.run_state = kudaku_RUN_STATE_STOPPING;
-  status_.server_time_ns = rt::monotonic_ns();
-  if (status_writer_.write(status_) != DDS_RETCODE_OK) ++write_failures_;
+  o.status = status_;
+  hand_off_outputs();
+  if (!flush_outputs())
+    spdlog::error("the output thread did not write the final zero-force ToolFeedback within 1 s");
 }
 
 }  // namespace kudaku::server

@@ -21,7 +21,9 @@
 #include "core/world.hpp"
 #include "dds/kudaku_dds.hpp"
 #include "haptics/device_profile.hpp"
+#include "rt/doorbell.hpp"
 #include "rt/histogram.hpp"
+#include "rt/latest_slot.hpp"
 #include "rt/log_queue.hpp"
 #include "rt/spsc_queue.hpp"
 
@@ -90,8 +92,14 @@ class ServerLoop {
   void run(const std::atomic<bool>& stop, std::uint64_t max_ticks = 0);
 
   /// At shutdown, from the tick's thread after run(): a zero-force ToolFeedback for every tool
-  /// (flag HOLD) and a SimStatus with RUN_STATE_STOPPING.
+  /// (flag HOLD) and a SimStatus with RUN_STATE_STOPPING, handed to the output thread, and waits
+  /// (at most 1 s) until it has written them.
   void stop_outputs() noexcept;
+
+  /// Waits until the output thread has written what the last tick handed it (ToolFeedback and
+  /// SimStatus), at most `timeout_ns`; false on the timeout. Not for the tick: for the thread
+  /// that drives tick() in a test, and for stop_outputs.
+  bool flush_outputs(std::int64_t timeout_ns = 1'000'000'000) noexcept;
 
   /// What the loop has measured, for the shutdown summary.
   std::string summary() const;
@@ -104,7 +112,7 @@ class ServerLoop {
 
   /// The other long-lived threads whose heap calls such a program counts, a round of their loop
   /// at a time (the publisher's and the control plane's; their sleeps are outside the rounds).
-  enum class ProbedThread : int { kPublisher = 1, kControl = 2 };
+  enum class ProbedThread : int { kPublisher = 1, kControl = 2, kOutput = 3 };
   static void probe_round_begin(ProbedThread thread) noexcept;
   static void probe_round_end(ProbedThread thread) noexcept;
   /// Their heap calls in all and since the mark, as for the tick; false when not counted.
@@ -117,7 +125,18 @@ class ServerLoop {
   std::uint64_t loop_ticks() const { return loop_ticks_; }
   std::uint64_t rejected_commands() const;
   std::uint64_t watchdog_events() const;
-  std::uint64_t write_failures() const { return write_failures_; }
+  /// Writes of the tick's outputs that failed, or never happened: the output thread's failed
+  /// writes plus the ToolFeedback and SimStatus of the ticks whose outputs a later tick replaced
+  /// before the output thread took them (outputs_superseded).
+  std::uint64_t write_failures() const {
+    return output_write_failures_.load(std::memory_order_relaxed) + outputs_superseded();
+  }
+  /// Ticks whose outputs the next tick replaced before the output thread took them, each counted
+  /// once per sample it held (its tools' ToolFeedback and the SimStatus).
+  std::uint64_t outputs_superseded() const { return outputs_superseded_.load(std::memory_order_relaxed); }
+  /// Output sets (one tick's ToolFeedback and SimStatus) the tick handed off / the output thread wrote.
+  std::uint64_t outputs_handed_off() const { return outputs_published_.load(std::memory_order_relaxed); }
+  std::uint64_t outputs_written() const { return outputs_sets_written_.load(std::memory_order_relaxed); }
   /// WorldSnapshots handed to the snapshot thread / written by it / failed to write.
   std::uint64_t world_snapshots_handed_off() const { return world_snapshots_handed_off_; }
   std::uint64_t world_snapshots_written() const { return world_snapshots_written_.load(); }
@@ -172,6 +191,7 @@ class ServerLoop {
   void publish_inputs() noexcept;
   void write_feedback() noexcept;
   void write_status(std::int64_t wake_lateness_ns) noexcept;
+  void hand_off_outputs() noexcept;
   void hand_off_snapshot() noexcept;
   void hand_off_world_snapshot() noexcept;
   void record_profile(const TickTimes& t, std::int64_t wake_lateness_ns) noexcept;
@@ -179,6 +199,21 @@ class ServerLoop {
   bool holding() const noexcept;  // paused, faulted, or a scene swap pending
   bool try_swap() noexcept;       // the pending scene in, when every tool's output is at zero
   void ack(const ControlAction& a, PreparedScene* retired = nullptr) noexcept;
+
+  /// What one tick writes: every tool's ToolFeedback and the SimStatus. The tick fills one and
+  /// hands it to the output thread (server_outputs.cpp) through a LatestSlot.
+  struct TickOutputs {
+    std::uint64_t seq = 0;    // 1, 2, ... in hand-off order
+    std::uint32_t tools = 0;  // feedback[0, tools) are this tick's
+    std::array<kudaku_ToolFeedback, CommandIntake::kMaxTools> feedback{};
+    kudaku_SimStatus status{};
+  };
+  // The output thread (server_outputs.cpp): writes the tick's outputs with dds_write, so the tick
+  // itself never calls into Cyclone's write path (its freelists, locks and sends).
+  void start_outputs();
+  void stop_output_thread();
+  void output_main() noexcept;
+  void write_outputs(TickOutputs& o) noexcept;
 
   // The publisher thread (server_publisher.cpp).
   void worker_main() noexcept;
@@ -215,7 +250,6 @@ class ServerLoop {
   dds::Writer<kudaku_LoopStats> loop_stats_writer_;
   dds::Writer<kudaku_WorldSnapshot> world_snapshot_writer_;
 
-  kudaku_ToolFeedback feedback_{};
   kudaku_SimStatus status_{};
   std::uint32_t generation_ = 0;
   bool paused_ = false;
@@ -226,7 +260,6 @@ class ServerLoop {
   bool swap_pending_ = false;
   std::uint64_t swap_wait_ticks_ = 0;
   std::uint64_t loop_ticks_ = 0;
-  std::uint64_t write_failures_ = 0;
   std::uint64_t take_failures_ = 0;
   std::uint64_t overruns_ = 0;
   std::uint64_t skipped_slots_ = 0;
@@ -252,7 +285,6 @@ class ServerLoop {
   std::atomic<std::uint64_t> shared_world_tick_{0};
   std::atomic<std::uint64_t> shared_overruns_{0};
   std::atomic<std::uint64_t> shared_skipped_slots_{0};
-  std::atomic<std::uint64_t> shared_write_failures_{0};
   std::atomic<std::uint64_t> shared_snapshot_busy_{0};
   std::atomic<std::uint32_t> shared_generation_{0};
   std::atomic<std::uint32_t> shared_tool_count_{0};
@@ -292,6 +324,17 @@ class ServerLoop {
   std::thread snapshot_thread_;
   std::atomic<bool> snapshot_stop_{false};
   std::unique_ptr<ControlPlane> control_;
+
+  // Tick -> output thread.
+  std::unique_ptr<rt::LatestSlot<TickOutputs>> outputs_;
+  rt::Doorbell outputs_bell_;
+  std::atomic<std::uint64_t> outputs_published_{0};      // tick: sets handed off
+  std::atomic<std::uint64_t> outputs_superseded_{0};     // tick: samples replaced untaken
+  std::atomic<std::uint64_t> outputs_written_seq_{0};    // output thread: seq of the last set written
+  std::atomic<std::uint64_t> outputs_sets_written_{0};   // output thread
+  std::atomic<std::uint64_t> output_write_failures_{0};  // output thread
+  std::atomic<bool> output_stop_{false};
+  std::thread output_thread_;
 };
 
 }  // namespace kudaku::server

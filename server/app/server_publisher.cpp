@@ -269,7 +269,7 @@ void ServerLoop::publish_loop_stats() {
   d.command_log_records_dropped = command_log_queue_->dropped();
   d.command_log_write_errors = command_log_write_errors_.load(std::memory_order_relaxed);
   d.snapshots_skipped = shared_snapshot_busy_.load(std::memory_order_relaxed);
-  d.write_failures = shared_write_failures_.load(std::memory_order_relaxed) + cc.write_failures;
+  d.write_failures = write_failures() + cc.write_failures;
   d.take_failures = ic.take_failures;
   d.tool_inputs_dropped = input_queue_->dropped();
   d.world_snapshots_deferred = shared_world_snapshots_deferred_.load(std::memory_order_relaxed);
@@ -409,7 +409,7 @@ std::string ServerLoop::summary() const {
       us(compute_.percentile(0.999)), us(compute_.max()), us(step_.percentile(0.5)),
       us(step_.percentile(0.9)), us(step_.percentile(0.99)), us(step_.percentile(0.999)),
       us(step_.max()), overruns_, skipped_slots_, rejected_commands(), foreign,
-      intake_.unknown_dropped(), claims, jumps, watchdog_events(), write_failures_, log_.dropped(),
+      intake_.unknown_dropped(), claims, jumps, watchdog_events(), write_failures(), log_.dropped(),
       command_log_write_errors_.load(), step_exceptions_);
   std::string probe;
   std::uint64_t allocations = 0, frees = 0;
@@ -421,7 +421,8 @@ std::string ServerLoop::summary() const {
                std::to_string(frees) + " frees";
   }
   for (const auto& [thread, name] : {std::pair{ProbedThread::kPublisher, "publisher"},
-                                     std::pair{ProbedThread::kControl, "control plane"}}) {
+                                     std::pair{ProbedThread::kControl, "control plane"},
+                                     std::pair{ProbedThread::kOutput, "output"}}) {
     if (!thread_heap_calls(thread, allocations, frees)) continue;
     probe += std::string("\n  heap calls in the ") + name + " thread: " + std::to_string(allocations) +
              " allocations, " + std::to_string(frees) + " frees";
@@ -429,6 +430,10 @@ std::string ServerLoop::summary() const {
       probe += "; since the mark: " + std::to_string(allocations) + " allocations, " +
                std::to_string(frees) + " frees";
   }
+  probe += "\n  outputs: " + std::to_string(outputs_handed_off()) + " sets handed off by the tick, " +
+           std::to_string(outputs_written()) + " written by the output thread, " +
+           std::to_string(outputs_superseded()) + " samples superseded, " +
+           std::to_string(output_write_failures_.load()) + " failed writes";
   // The pooled sertype's buffers of the tick's two topics (exhausted: writes refused).
   for (const auto& [name, st] : {std::pair{"ToolFeedback", fb_topic_.pool_stats()},
                                  std::pair{"SimStatus", status_topic_.pool_stats()}})

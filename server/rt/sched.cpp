@@ -5,6 +5,7 @@
 #include <sched.h>
 #include <sys/mman.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 
@@ -67,6 +68,27 @@ void prefault_stack(std::size_t bytes) noexcept {
   asm volatile("" : : "r"(page) : "memory");
   if (bytes > kChunk) prefault_stack(bytes - kChunk);
   asm volatile("" : : "r"(page) : "memory");
+}
+
+std::string follow_calling_thread(pthread_t other, int below) {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  std::string out;
+  if (const int err = pthread_getaffinity_np(pthread_self(), sizeof set, &set); err != 0)
+    out = "cannot read the CPU affinity: " + errno_text(err);
+  else if (const int err2 = pthread_setaffinity_np(other, sizeof set, &set); err2 != 0)
+    out = "cannot set the CPU affinity: " + errno_text(err2);
+  int policy = SCHED_OTHER;
+  sched_param sp{};
+  if (const int err = pthread_getschedparam(pthread_self(), &policy, &sp); err != 0)
+    return out + (out.empty() ? "" : "; ") + "cannot read the scheduling policy: " + errno_text(err);
+  if (policy != SCHED_FIFO && policy != SCHED_RR) return out;
+  sp.sched_priority = std::max(sched_get_priority_min(policy), sp.sched_priority - below);
+  if (const int err = pthread_setschedparam(other, policy, &sp); err != 0)
+    out += (out.empty() ? "" : "; ") + std::string("cannot set ") +
+           (policy == SCHED_FIFO ? "SCHED_FIFO" : "SCHED_RR") + " priority " +
+           std::to_string(sp.sched_priority) + ": " + errno_text(err);
+  return out;
 }
 
 void set_thread_name(const char* name) noexcept {

@@ -5,6 +5,8 @@
 // machine without CAP_SYS_NICE / CAP_IPC_LOCK the server still runs, just without the guarantee.
 #pragma once
 
+#include <pthread.h>
+
 #include <cstddef>
 #include <string>
 
@@ -23,6 +25,12 @@ std::string lock_memory();
 
 /// Touches `bytes` of stack now so the pages exist (and are locked) before the loop runs.
 void prefault_stack(std::size_t bytes = std::size_t{256} * 1024) noexcept;
+
+/// Gives thread `other` the calling thread's CPU affinity and, when the caller is SCHED_FIFO or
+/// SCHED_RR, its policy at `below` priority levels lower (at least the lowest). A thread that
+/// serves the real-time thread (writes its outputs) then runs on its CPU as soon as it sleeps and
+/// never preempts it. Returns a description of what failed, empty on success.
+std::string follow_calling_thread(pthread_t other, int below);
 
 /// Names the calling thread (visible in top -H, gdb); at most 15 characters are kept.
 void set_thread_name(const char* name) noexcept;

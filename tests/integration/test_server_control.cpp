@@ -190,6 +190,7 @@ struct ControlRig {
   // One tick; returns its SimStatus (waits for the delivery).
   kudaku_SimStatus tick() {
     loop->tick(0);
+    EXPECT_TRUE(loop->flush_outputs());  // the output thread wrote the status
     kudaku_SimStatus s{};
     const dds_time_t deadline = dds_time() + kTimeout;
     while (status->take_latest(s) != 1) {

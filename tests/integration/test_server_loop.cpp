@@ -28,6 +28,7 @@ enum Domain : dds_domainid_t {
   kGarbage,
   kAllocFree,
   kLateTopology,
+  kDrainedFreelist = 68,  // 69: SeveralToolsAtOnce
 };
 
 constexpr std::uint32_t kToolId = 1;  // poke.yaml: block is body 0, the tool body 1
@@ -72,6 +73,7 @@ struct Rig {
   /// One tick; returns its feedback (waits for the in-process delivery).
   kudaku_ToolFeedback tick() {
     loop->tick(0);
+    EXPECT_TRUE(loop->flush_outputs());  // the output thread wrote its feedback and status
     kudaku_ToolFeedback out{};
     const dds_time_t deadline = dds_time() + DDS_SECS(10);
     while (fb->take_latest(out) != 1) {
@@ -206,6 +208,7 @@ TEST(ServerLoop, WatchdogRampsToZeroWhenCommandsStop) {
   EXPECT_EQ(norm3(fb.force), 0.0);
   EXPECT_EQ(r.loop->watchdog_events(), 1u);
   r.loop->tick(0);
+  ASSERT_TRUE(r.loop->flush_outputs());
   EXPECT_EQ(r.last_status().watchdog_events, 1u);
 }
 
@@ -241,6 +244,7 @@ TEST(ServerLoop, GarbageCommandsAreCountedAndNeverReachThePhysics) {
   EXPECT_EQ(target, r.start);  // none of it moved the tool
   EXPECT_TRUE(r.loop->world().all_finite());
   r.loop->tick(0);
+  ASSERT_TRUE(r.loop->flush_outputs());
   EXPECT_EQ(r.last_status().rejected_commands, 7u);
   // And it keeps serving a good client.
   r.send(r.start.x(), r.start.y(), r.start.z() - 0.0005);
@@ -267,6 +271,7 @@ TEST(ServerLoop, TheTickDoesNotAllocate) {
     } else {
       r.loop->tick(0);
     }
+    ASSERT_TRUE(r.loop->flush_outputs());  // outside the probe: the output thread's wait
     kudaku_ToolFeedback fb{};
     r.fb->take_latest(fb);
   };
@@ -282,10 +287,8 @@ TEST(ServerLoop, TheTickDoesNotAllocate) {
   EXPECT_EQ(r.loop->world_snapshots_handed_off(), 1u) << "the first copy is handed off and waits";
 
   // Beside the worker thread, whose BodyState and SimProfile writes run concurrently with the
-  // tick's: Cyclone's dds_write falls back to a malloc when the worker holds its serdata pool's
-  // try-lock (docs/protocol.md, "Real-time use"); measured here 0 to about 100 in 1000 ticks
-  // (2000 writes), depending on how the two threads interleave. The bound stays far above that
-  // and far below a tick that allocates on every write (2000).
+  // ticks: the tick writes nothing itself (its ToolFeedback and SimStatus go to the output
+  // thread), so none either.
   r.loop->start_worker();
   for (int k = 0; k < 300; ++k) step(false, warm);
   for (int k = 0; k < kTicks; ++k) step(true, beside_worker);
@@ -295,8 +298,8 @@ TEST(ServerLoop, TheTickDoesNotAllocate) {
   // snapshot waits for it, counted as deferred, and a later multiple then adds none).
   EXPECT_GE(r.loop->world_snapshots_written(), 1u);
   EXPECT_EQ(r.loop->world_snapshot_write_failures(), 0u);
-  EXPECT_LE(beside_worker.allocations, static_cast<std::uint64_t>(kTicks / 2));
-  EXPECT_LE(beside_worker.frees, static_cast<std::uint64_t>(kTicks / 2));
+  EXPECT_EQ(beside_worker.allocations, 0u);
+  EXPECT_EQ(beside_worker.frees, 0u);
   std::printf("heap calls in %d ticks: alone %llu/%llu, beside the worker %llu/%llu "
               "(allocations/frees); WorldSnapshots written %llu\n",
               kTicks, static_cast<unsigned long long>(alone.allocations),
@@ -305,6 +308,67 @@ TEST(ServerLoop, TheTickDoesNotAllocate) {
               static_cast<unsigned long long>(beside_worker.frees),
               static_cast<unsigned long long>(r.loop->world_snapshots_written()));
   EXPECT_GT(r.loop->world().tool_wrench(0).contacts, 0u);
+}
+
+// Cyclone keeps the nodes of every writer's history in one freelist that all threads share,
+// four magazines picked by a hash of each thread's stack address (dds_whc.c, q_freelist.c), and
+// a ToolFeedback write takes a node for its deadline (insert_sample_in_whc). When another
+// thread on the tick's magazine holds nodes (a reliable writer whose samples wait for
+// acknowledgements, a transient-local one) and none is left, dds_write mallocs one: the
+// allocations of the strict soak that remained after the pooled sertype. Here the thread that
+// ticks drains the freelist itself (a transient-local writer keeps one node for each new
+// instance it writes) and takes one more node before every tick: a tick that wrote its
+// ToolFeedback with dds_write allocates on each tick (1000 in 1000); the tick that hands its
+// outputs to the output thread makes no heap call, and its feedback still arrives.
+TEST(ServerLoop, TheTickMakesNoHeapCallWhenCyclonesWriterHistoryFreelistIsEmpty) {
+  Rig r(kDrainedFreelist);
+  dds_qos_t* qos = dds_create_qos();
+  dds_qset_durability(qos, DDS_DURABILITY_TRANSIENT_LOCAL);
+  dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 1);
+  dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+  const dds_entity_t topic = dds_create_topic(r.participant.handle(), &kudaku_ToolFeedback_desc,
+                                              "kudaku_test/WriterHistoryDrain", qos, nullptr);
+  ASSERT_GT(topic, 0) << dds_strretcode(topic);
+  const dds_entity_t drain = dds_create_writer(r.participant.handle(), topic, qos, nullptr);
+  dds_delete_qos(qos);
+  ASSERT_GT(drain, 0) << dds_strretcode(drain);
+  std::uint32_t next_instance = 1000;
+  auto hold_a_node = [&] {  // a new instance: its node stays in the writer's history
+    kudaku_ToolFeedback k{};
+    k.tool_id = next_instance++;
+    ASSERT_EQ(dds_write(drain, &k), DDS_RETCODE_OK);
+  };
+  // More than the freelist can hold (8192): whatever it had is taken now.
+  for (int k = 0; k < 10000; ++k) hold_a_node();
+  double cz = r.start.z();
+  constexpr int kTicks = 1000;
+  dds::test::AllocCounts total;
+  std::uint64_t arrived = 0;
+  for (int k = 0; k < kTicks; ++k) {
+    cz = std::max(kTouchZ - 0.004, cz - 0.05e-3);
+    r.send(r.start.x(), r.start.y(), cz);
+    hold_a_node();
+    {
+      dds::test::AllocProbe p;
+      r.loop->tick(0);
+      total.allocations += p.counts().allocations;
+      total.frees += p.counts().frees;
+    }
+    ASSERT_TRUE(r.loop->flush_outputs());
+    kudaku_ToolFeedback fb{};
+    if (r.fb->take_latest(fb) == 1 && fb.tick == r.loop->world().state().tick) ++arrived;
+  }
+  std::printf("heap calls in %d ticks with the writer-history freelist drained: %llu/%llu "
+              "(allocations/frees)\n", kTicks, static_cast<unsigned long long>(total.allocations),
+              static_cast<unsigned long long>(total.frees));
+  EXPECT_EQ(total.allocations, 0u);
+  EXPECT_EQ(total.frees, 0u);
+  EXPECT_EQ(arrived, static_cast<std::uint64_t>(kTicks));
+  EXPECT_EQ(r.loop->write_failures(), 0u);
+  EXPECT_EQ(r.loop->outputs_written(), r.loop->outputs_handed_off());
+  EXPECT_GT(r.loop->world().tool_wrench(0).contacts, 0u);
+  dds_delete(drain);
+  dds_delete(topic);
 }
 
 // The WorldSnapshot of a tick is that tick's state exactly: the state the tick's SimStatus hashed,
@@ -439,6 +503,7 @@ bodies:
       ASSERT_EQ(cmd.write(c), DDS_RETCODE_OK);
     }
     loop.tick(0);
+    ASSERT_TRUE(loop.flush_outputs());
     // Wait for both tools' feedback of this tick.
     bool got[3] = {false, false, false};
     const dds_time_t deadline = dds_time() + DDS_SECS(10);

@@ -1,3 +1,5 @@
-# tests/rt: the real-time building blocks (clock, histogram, queue, scheduling helpers).
-kudaku_add_test(test_rt test_periodic_clock.cpp test_histogram.cpp test_spsc_queue.cpp test_sched.cpp)
+# tests/rt: the real-time building blocks (clock, histogram, queue, latest-value slot, doorbell,
+# scheduling helpers).
+kudaku_add_test(test_rt test_periodic_clock.cpp test_histogram.cpp test_spsc_queue.cpp test_sched.cpp
+                test_latest_slot.cpp)
 target_link_libraries(test_rt PRIVATE kudaku_rt)

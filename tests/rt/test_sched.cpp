@@ -3,6 +3,8 @@
 #include <pthread.h>
 #include <sched.h>
 
+#include <atomic>
+#include <chrono>
 #include <thread>
 
 #include "rt/sched.hpp"
@@ -46,6 +48,36 @@ TEST(Sched, AffinityPinsToOneCpu) {
     pthread_getaffinity_np(pthread_self(), sizeof set, &set);
     EXPECT_EQ(CPU_COUNT(&set), 1);
     EXPECT_TRUE(CPU_ISSET(0, &set));
+  });
+  t.join();
+}
+
+// The output thread follows the tick: its CPU, and under SCHED_FIFO one level below it.
+TEST(Sched, AThreadFollowsTheCallersCpuAndPriorityBelowIt) {
+  std::thread t([] {
+    ASSERT_EQ(set_cpu_affinity(0), "");
+    const bool fifo = set_fifo_priority(10).empty();  // needs root or CAP_SYS_NICE
+    std::atomic<bool> go{false};
+    std::thread other([&] {
+      while (!go.load()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    });
+    EXPECT_EQ(follow_calling_thread(other.native_handle(), 1), "");
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    pthread_getaffinity_np(other.native_handle(), sizeof set, &set);
+    EXPECT_EQ(CPU_COUNT(&set), 1);
+    EXPECT_TRUE(CPU_ISSET(0, &set));
+    int policy = 0;
+    sched_param sp{};
+    pthread_getschedparam(other.native_handle(), &policy, &sp);
+    if (fifo) {
+      EXPECT_EQ(policy, SCHED_FIFO);
+      EXPECT_EQ(sp.sched_priority, 9);
+    } else {
+      EXPECT_EQ(policy, SCHED_OTHER);
+    }
+    go.store(true);
+    other.join();
   });
   t.join();
 }

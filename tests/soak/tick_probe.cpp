@@ -6,7 +6,8 @@
 // allocations Cyclone makes the first time it sends to a newly matched reader.
 //
 // kudaku_thread_probe_* do the same for a round of the publisher's and the control plane's loops
-// (ServerLoop::ProbedThread: 1 and 2), each thread counted apart; their stacks are never traced.
+// and the output thread's writes (ServerLoop::ProbedThread: 1, 2 and 3), each thread counted apart;
+// their stacks are never traced.
 #include <signal.h>
 
 #include <atomic>
@@ -21,7 +22,7 @@ alignas(kudaku::dds::test::AllocProbe) unsigned char g_storage[sizeof(kudaku::dd
 kudaku::dds::test::AllocProbe* g_probe = nullptr;  // the tick thread only
 
 // The other threads: one probe storage per thread, counters per ProbedThread value.
-constexpr int kThreads = 3;
+constexpr int kThreads = 4;  // 1 publisher, 2 control plane, 3 output (0 unused)
 alignas(kudaku::dds::test::AllocProbe) thread_local unsigned char t_storage[sizeof(kudaku::dds::test::AllocProbe)];
 thread_local kudaku::dds::test::AllocProbe* t_probe = nullptr;
 std::atomic<std::uint64_t> g_thread_allocations[kThreads], g_thread_frees[kThreads];

@@ -175,6 +175,7 @@ struct ServerRig {
 
   std::uint64_t tick() {
     loop->tick(0);
+    EXPECT_TRUE(loop->flush_outputs());  // the output thread wrote its feedback and status
     return loop->world().state().tick;
   }
   /// One tick; the feedback `d` receives of it.
