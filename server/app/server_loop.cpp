@@ -529,6 +529,7 @@ void ServerLoop::hand_off_outputs() noexcept {
   TickOutputs& o = outputs_->back();
   const std::uint64_t seq = outputs_published_.load(std::memory_order_relaxed) + 1;
   o.seq = seq;
+  o.handed_ns = rt::monotonic_ns();
   if (outputs_->publish())
     outputs_superseded_.fetch_add(static_cast<std::uint64_t>(outputs_->back().tools) + 1,
                                   std::memory_order_relaxed);

@@ -150,6 +150,8 @@ class ServerLoop {
   const rt::Histogram& lateness() const { return lateness_; }
   const rt::Histogram& compute() const { return compute_; }
   const rt::Histogram& step_time() const { return step_; }
+  /// From the tick's hand-off of its outputs to the output thread's first write of them [ns].
+  const rt::Histogram& output_delay() const { return output_delay_; }
   rt::LogQueue& log() { return log_; }
   ControlPlane& control() { return *control_; }
 
@@ -204,6 +206,7 @@ class ServerLoop {
   /// hands it to the output thread (server_outputs.cpp) through a LatestSlot.
   struct TickOutputs {
     std::uint64_t seq = 0;    // 1, 2, ... in hand-off order
+    std::int64_t handed_ns = 0;  // CLOCK_MONOTONIC when the tick handed it off
     std::uint32_t tools = 0;  // feedback[0, tools) are this tick's
     std::array<kudaku_ToolFeedback, CommandIntake::kMaxTools> feedback{};
     kudaku_SimStatus status{};
@@ -334,6 +337,7 @@ class ServerLoop {
   std::atomic<std::uint64_t> outputs_sets_written_{0};   // output thread
   std::atomic<std::uint64_t> output_write_failures_{0};  // output thread
   std::atomic<bool> output_stop_{false};
+  rt::Histogram output_delay_;  // output thread: hand-off to write [ns]
   std::thread output_thread_;
 };
 

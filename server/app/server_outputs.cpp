@@ -46,6 +46,7 @@ void ServerLoop::output_main() noexcept {
 
 void ServerLoop::write_outputs(TickOutputs& o) noexcept {
   std::uint64_t failures = 0;
+  output_delay_.record(rt::monotonic_ns() - o.handed_ns);
   for (std::uint32_t i = 0; i < o.tools; ++i) {
     kudaku_ToolFeedback& fb = o.feedback[i];
     fb.server_time_ns = rt::monotonic_ns();

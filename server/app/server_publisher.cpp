@@ -434,6 +434,11 @@ std::string ServerLoop::summary() const {
            std::to_string(outputs_written()) + " written by the output thread, " +
            std::to_string(outputs_superseded()) + " samples superseded, " +
            std::to_string(output_write_failures_.load()) + " failed writes";
+  char delay[160];
+  std::snprintf(delay, sizeof delay, "; hand-off to write p50 %.1f us, p99 %.1f us, p99.9 %.1f us, max %.1f us",
+                us(output_delay_.percentile(0.5)), us(output_delay_.percentile(0.99)),
+                us(output_delay_.percentile(0.999)), us(output_delay_.max()));
+  probe += delay;
   // The pooled sertype's buffers of the tick's two topics (exhausted: writes refused).
   for (const auto& [name, st] : {std::pair{"ToolFeedback", fb_topic_.pool_stats()},
                                  std::pair{"SimStatus", status_topic_.pool_stats()}})

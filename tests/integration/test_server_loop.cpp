@@ -366,6 +366,7 @@ TEST(ServerLoop, TheTickMakesNoHeapCallWhenCyclonesWriterHistoryFreelistIsEmpty)
   EXPECT_EQ(arrived, static_cast<std::uint64_t>(kTicks));
   EXPECT_EQ(r.loop->write_failures(), 0u);
   EXPECT_EQ(r.loop->outputs_written(), r.loop->outputs_handed_off());
+  EXPECT_EQ(r.loop->output_delay().count(), r.loop->outputs_written());  // each write measured
   EXPECT_GT(r.loop->world().tool_wrench(0).contacts, 0u);
   dds_delete(drain);
   dds_delete(topic);
