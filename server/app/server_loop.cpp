@@ -115,7 +115,7 @@ ServerLoop::ServerLoop(const config::ServerConfig& config, const haptics::Device
       input_queue_(std::make_unique<rt::SpscQueue<kudaku_ToolInput, 4096>>()),
       actions_(std::make_unique<rt::SpscQueue<ControlAction, 64>>()),
       acks_(std::make_unique<rt::SpscQueue<ControlAck, 64>>()),
-      outputs_(std::make_unique<rt::LatestSlot<TickOutputs>>()) {
+      outputs_(std::make_unique<rt::SpscRing<TickOutputs, kOutputQueue>>()) {
   if (current_->tools.size() > intake_.max_tools())
     throw std::invalid_argument("the scene has " + std::to_string(current_->tools.size()) +
                                 " tools, more than dds.max_tools = " +
@@ -522,18 +522,20 @@ void ServerLoop::write_status(std::int64_t wake_lateness_ns) noexcept {
 // ---- 7b. Hand the feedback and the status to the output thread ------------------------------------
 // The output thread writes them (dds_write); the tick never enters Cyclone's write path, whose
 // freelists are shared with every thread and can make it allocate (docs/safety.md, "Heap calls
-// in the tick"). Wait-free: a set the output thread has not taken yet is replaced by this one
-// (counted: outputs_superseded) and the thread is woken (a futex wake, only if it sleeps).
+// in the tick"). Wait-free: the set joins a queue of kOutputQueue sets the output thread writes
+// in order; when the queue is full (the thread that many ticks late) this tick's set is dropped
+// (counted: outputs_dropped). The thread is woken (a futex wake, only if it sleeps).
 
 void ServerLoop::hand_off_outputs() noexcept {
   TickOutputs& o = outputs_->back();
   const std::uint64_t seq = outputs_published_.load(std::memory_order_relaxed) + 1;
   o.seq = seq;
   o.handed_ns = rt::monotonic_ns();
+  const std::uint64_t samples = static_cast<std::uint64_t>(o.tools) + 1;
   if (outputs_->publish())
-    outputs_superseded_.fetch_add(static_cast<std::uint64_t>(outputs_->back().tools) + 1,
-                                  std::memory_order_relaxed);
-  outputs_published_.store(seq, std::memory_order_release);
+    outputs_dropped_.fetch_add(samples, std::memory_order_relaxed);  // seq stays free for the next set
+  else
+    outputs_published_.store(seq, std::memory_order_release);
   outputs_bell_.ring();
 }
 
@@ -728,6 +730,9 @@ bool ServerLoop::thread_heap_calls_since_mark(ProbedThread thread, std::uint64_t
 
 void ServerLoop::stop_outputs() noexcept {
   const std::uint64_t tick = current_->world->state().tick;
+  // The queued sets are written before this one anyway; waiting for them first leaves a free
+  // slot, so the zero-force set is never the one dropped for a full queue.
+  flush_outputs();
   TickOutputs& o = outputs_->back();
   for (std::size_t i = 0; i < current_->tools.size(); ++i) {
     ToolChannel& t = current_->tools[i];

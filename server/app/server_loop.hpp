@@ -23,9 +23,9 @@
 #include "haptics/device_profile.hpp"
 #include "rt/doorbell.hpp"
 #include "rt/histogram.hpp"
-#include "rt/latest_slot.hpp"
 #include "rt/log_queue.hpp"
 #include "rt/spsc_queue.hpp"
+#include "rt/spsc_ring.hpp"
 
 namespace kudaku::server {
 
@@ -126,15 +126,16 @@ class ServerLoop {
   std::uint64_t rejected_commands() const;
   std::uint64_t watchdog_events() const;
   /// Writes of the tick's outputs that failed, or never happened: the output thread's failed
-  /// writes plus the ToolFeedback and SimStatus of the ticks whose outputs a later tick replaced
-  /// before the output thread took them (outputs_superseded).
+  /// writes plus the ToolFeedback and SimStatus of the ticks whose outputs found the output queue
+  /// full and were dropped (outputs_dropped).
   std::uint64_t write_failures() const {
-    return output_write_failures_.load(std::memory_order_relaxed) + outputs_superseded();
+    return output_write_failures_.load(std::memory_order_relaxed) + outputs_dropped();
   }
-  /// Ticks whose outputs the next tick replaced before the output thread took them, each counted
-  /// once per sample it held (its tools' ToolFeedback and the SimStatus).
-  std::uint64_t outputs_superseded() const { return outputs_superseded_.load(std::memory_order_relaxed); }
-  /// Output sets (one tick's ToolFeedback and SimStatus) the tick handed off / the output thread wrote.
+  /// Samples of the ticks whose outputs found the output queue full (the output thread
+  /// kOutputQueue sets behind), so the tick dropped them: its tools' ToolFeedback and the SimStatus.
+  std::uint64_t outputs_dropped() const { return outputs_dropped_.load(std::memory_order_relaxed); }
+  /// Output sets (one tick's ToolFeedback and SimStatus) the tick queued / the output thread wrote
+  /// (a dropped set is not queued).
   std::uint64_t outputs_handed_off() const { return outputs_published_.load(std::memory_order_relaxed); }
   std::uint64_t outputs_written() const { return outputs_sets_written_.load(std::memory_order_relaxed); }
   /// WorldSnapshots handed to the snapshot thread / written by it / failed to write.
@@ -203,9 +204,9 @@ class ServerLoop {
   void ack(const ControlAction& a, PreparedScene* retired = nullptr) noexcept;
 
   /// What one tick writes: every tool's ToolFeedback and the SimStatus. The tick fills one and
-  /// hands it to the output thread (server_outputs.cpp) through a LatestSlot.
+  /// queues it for the output thread (server_outputs.cpp) in a SpscRing of kOutputQueue sets.
   struct TickOutputs {
-    std::uint64_t seq = 0;    // 1, 2, ... in hand-off order
+    std::uint64_t seq = 0;    // 1, 2, ... in queue order
     std::int64_t handed_ns = 0;  // CLOCK_MONOTONIC when the tick handed it off
     std::uint32_t tools = 0;  // feedback[0, tools) are this tick's
     std::array<kudaku_ToolFeedback, CommandIntake::kMaxTools> feedback{};
@@ -329,10 +330,13 @@ class ServerLoop {
   std::unique_ptr<ControlPlane> control_;
 
   // Tick -> output thread.
-  std::unique_ptr<rt::LatestSlot<TickOutputs>> outputs_;
+  // kOutputQueue sets: the output thread may be up to that many ticks late before a set is
+  // dropped (33 buffers with the spare, about 29 kB each with 256 tools' ToolFeedback).
+  static constexpr std::size_t kOutputQueue = 32;
+  std::unique_ptr<rt::SpscRing<TickOutputs, kOutputQueue>> outputs_;
   rt::Doorbell outputs_bell_;
-  std::atomic<std::uint64_t> outputs_published_{0};      // tick: sets handed off
-  std::atomic<std::uint64_t> outputs_superseded_{0};     // tick: samples replaced untaken
+  std::atomic<std::uint64_t> outputs_published_{0};      // tick: sets queued
+  std::atomic<std::uint64_t> outputs_dropped_{0};        // tick: samples of sets dropped (queue full)
   std::atomic<std::uint64_t> outputs_written_seq_{0};    // output thread: seq of the last set written
   std::atomic<std::uint64_t> outputs_sets_written_{0};   // output thread
   std::atomic<std::uint64_t> output_write_failures_{0};  // output thread

@@ -25,18 +25,22 @@ void ServerLoop::stop_output_thread() {
   output_stop_.store(true, std::memory_order_release);
   outputs_bell_.ring();
   output_thread_.join();
-  // A set handed off meanwhile (the thread only stops when it found none left).
-  if (TickOutputs* o = outputs_->take()) write_outputs(*o);
+  // Sets queued meanwhile (the thread only stops when it found none left), in order.
+  while (TickOutputs* o = outputs_->front()) {
+    write_outputs(*o);
+    outputs_->pop();
+  }
 }
 
 void ServerLoop::output_main() noexcept {
   rt::set_thread_name("kudaku-output");
   for (;;) {
     const std::uint32_t ticket = outputs_bell_.ticket();
-    if (TickOutputs* o = outputs_->take()) {
+    if (TickOutputs* o = outputs_->front()) {  // every queued set, oldest first, before sleeping
       probe_round_begin(ProbedThread::kOutput);
       write_outputs(*o);
       probe_round_end(ProbedThread::kOutput);
+      outputs_->pop();
       continue;
     }
     if (output_stop_.load(std::memory_order_acquire)) return;

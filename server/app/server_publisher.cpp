@@ -430,9 +430,9 @@ std::string ServerLoop::summary() const {
       probe += "; since the mark: " + std::to_string(allocations) + " allocations, " +
                std::to_string(frees) + " frees";
   }
-  probe += "\n  outputs: " + std::to_string(outputs_handed_off()) + " sets handed off by the tick, " +
+  probe += "\n  outputs: " + std::to_string(outputs_handed_off()) + " sets queued by the tick, " +
            std::to_string(outputs_written()) + " written by the output thread, " +
-           std::to_string(outputs_superseded()) + " samples superseded, " +
+           std::to_string(outputs_dropped()) + " samples dropped (output queue full), " +
            std::to_string(output_write_failures_.load()) + " failed writes";
   char delay[160];
   std::snprintf(delay, sizeof delay, "; hand-off to write p50 %.1f us, p99 %.1f us, p99.9 %.1f us, max %.1f us",
