@@ -112,22 +112,37 @@ void compile_model(const SceneDesc& scene, Model& model, State& state) {
         tool.handle.push_back(info.first_mass + order[k]);
         tool.handle_offset_m.push_back(lat.positions_m[order[k]]);
       }
-      // The surface contact's capsule: a tool carved from one capsule or sphere, with enough masses
-      // (not all in a plane) to fit an affine motion to.
+      // The surface contact's capsule: a tool carved from one capsule or sphere, carried by the
+      // rigid motion fitted to its handle masses (or to all its masses when those of the handle lie
+      // on a line); the fit needs masses not all on a line.
       const bool capsule = bd.shape.kind == Shape::Kind::kCapsule || bd.shape.kind == Shape::Kind::kSphere;
       if (scene.contact.tool_surface && scene.solver.integrator == Integrator::kSymplectic && capsule &&
-          lat.positions_m.size() >= 4) {
-        Vec3 c0 = Vec3::Zero();
-        for (const Vec3& p : lat.positions_m) c0 += bd.position_m + R * p;
-        c0 /= static_cast<double>(lat.positions_m.size());
-        Mat3 C = Mat3::Zero();
-        for (const Vec3& p : lat.positions_m) {
-          const Vec3 d = bd.position_m + R * p - c0;
-          C += d * d.transpose();
+          lat.positions_m.size() >= 3) {
+        // Masses (lattice indices) whose rest positions span a plane at least: their centroid and
+        // offsets, or false.
+        const auto spans = [&](const std::vector<Index>& which, Vec3& c0, std::vector<Vec3>& off) {
+          c0 = Vec3::Zero();
+          for (const Index i : which) c0 += bd.position_m + R * lat.positions_m[i];
+          c0 /= static_cast<double>(which.size());
+          Mat3 C = Mat3::Zero();
+          off.clear();
+          for (const Index i : which) {
+            off.push_back(bd.position_m + R * lat.positions_m[i] - c0);
+            C += off.back() * off.back().transpose();
+          }
+          const Eigen::SelfAdjointEigenSolver<Mat3> eig(C, Eigen::EigenvaluesOnly);
+          return which.size() >= 3 && eig.eigenvalues()(1) > 1e-6 * eig.eigenvalues()(2);
+        };
+        std::vector<Index> which(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(count));
+        Vec3 c0;
+        std::vector<Vec3> off;
+        bool ok = spans(which, c0, off);
+        if (!ok) {
+          which.resize(lat.positions_m.size());
+          for (Index i = 0; i < which.size(); ++i) which[i] = i;
+          ok = spans(which, c0, off);
         }
-        const double scale = C.trace();
-        if (scale > 0.0 && std::abs(C.determinant()) > 1e-9 * scale * scale * scale) {
-          const Mat3 Ci = C.inverse();
+        if (ok) {
           tool.surface = true;
           tool.first_mass = info.first_mass;
           tool.mass_count = info.mass_count;
@@ -137,11 +152,13 @@ void compile_model(const SceneDesc& scene, Model& model, State& state) {
           tool.rest_p0 = bd.position_m + R * (bd.shape.offset_m - axis);
           tool.rest_p1 = bd.position_m + R * (bd.shape.offset_m + axis);
           tool.radius_m = bd.shape.radius_m;
-          for (const Vec3& p : lat.positions_m) tool.rest_g.push_back(Ci * (bd.position_m + R * p - c0));
+          for (const Index i : which) tool.fit_mass.push_back(info.first_mass + i);
+          tool.fit_offset = off;
         }
       }
       tool.k_per_mass = bd.tool.stiffness_n_per_m / static_cast<double>(count);
       tool.c_per_mass = bd.tool.damping_ns_per_m / static_cast<double>(count);
+      tool.max_force_n = bd.tool.max_force_n;
       model.tool_of_body.back() = static_cast<std::int32_t>(model.tools.size());
       model.tools.push_back(std::move(tool));
       state.tool_target_position_m.push_back(bd.position_m);
@@ -187,6 +204,44 @@ void compile_model(const SceneDesc& scene, Model& model, State& state) {
   model.contact_skin_m = spaced ? scene.contact.skin_ratio * min_spacing : 0.0;
   model.tool_contact_thickness_m = spaced ? scene.contact.tool_thickness_ratio * min_spacing : 0.0;
   state.solver_warm_start.assign(n, Vec3::Zero());
+
+  // Friction (docs/model.md, "Friction"): per tool carved from a capsule or sphere and body not a
+  // tool, the larger static and the larger dynamic coefficient of the two materials. No anchors
+  // at all when every pair is frictionless, so such a scene's state is what it was without them.
+  {
+    const std::size_t nb = model.bodies.size();
+    std::vector<double> mu_s(model.tools.size() * nb, 0.0), mu_d(model.tools.size() * nb, 0.0);
+    bool any = false;
+    for (std::size_t t = 0; t < model.tools.size(); ++t) {
+      const Model::Tool& tool = model.tools[t];
+      if (!tool.surface) continue;
+      const Material& tm = model.bodies[tool.body].material;
+      for (std::size_t b = 0; b < nb; ++b) {
+        if (model.tool_of_body[b] >= 0) continue;
+        const Material& bm = model.bodies[b].material;
+        mu_s[t * nb + b] = std::max(tm.friction_static, bm.friction_static);
+        mu_d[t * nb + b] = std::max(tm.friction_dynamic, bm.friction_dynamic);
+        any = any || mu_s[t * nb + b] > 0.0 || mu_d[t * nb + b] > 0.0;
+      }
+    }
+    if (any) {
+      model.friction_static = std::move(mu_s);
+      model.friction_dynamic = std::move(mu_d);
+      for (std::size_t b = 0; b < nb; ++b) model.friction_slip_m.push_back(Model::kFrictionSlipRatio * model.body_spacing_m[b]);
+      model.friction_k = model.tool_contact_k;
+      // Damped over a tick (c_t = k_t dt): with the contact's own damping (0.05 N s/m) the tool,
+      // held by a stiff coupling (the Falcon's 2000 N/m), swung sideways across the slide, the
+      // friction's direction swinging by up to 25 degrees and the force against the motion 7 %
+      // short of mu_d N.
+      model.friction_c = model.tool_contact_k * model.dt_s;
+      model.friction_heal_s = Model::kFrictionHealS;
+      const std::size_t na = model.friction_static.size();
+      state.friction_face.assign(na, kNoAnchor);
+      state.friction_body_point.assign(na, Vec3::Zero());
+      state.friction_tool_point.assign(na, Vec3::Zero());
+      state.friction_static_share.assign(na, 1.0);
+    }
+  }
 
   model.body_springs_uniform.assign(model.bodies.size(), 1);
   for (std::size_t b = 0; b < model.bodies.size(); ++b) {
@@ -295,6 +350,10 @@ StabilityBound stability_bound(const Model& model, double safety) {
     if (tools) {
       lk += kToolContactsPerMass * model.tool_contact_k;
       lc += kToolContactsPerMass * model.tool_contact_c;
+    }
+    if (model.friction_anchor_count() > 0) {  // the stick spring-damper, on an anchored face's masses
+      lk += model.friction_k;
+      lc += model.friction_c;
     }
     const double w2 = (2.0 * lk + anchor_k[i]) * model.inv_mass[i];
     const double beta = (2.0 * lc + anchor_c[i]) * model.inv_mass[i];
@@ -483,6 +542,16 @@ void allocate_scratch(const Model& model, int threads, Index chunk_masses, Scrat
   w.cell_material.assign(model.cell_count(), 0);
   w.face_surface_side.assign(model.face_count(), 0);
   w.surface_tri.assign(model.face_count(), SurfaceTriangle{});
+  {
+    const bool friction = model.friction_anchor_count() > 0;
+    const std::size_t nb = friction ? model.bodies.size() : 0;
+    w.friction_touched.assign(friction ? model.face_count() : 0, 0);
+    w.friction_normal.assign(nb, Vec3::Zero());
+    w.friction_moment.assign(nb, Vec3::Zero());
+    w.friction_weight.assign(nb, 0.0);
+    w.friction_first.assign(nb, 0);
+    w.friction_count.assign(nb, 0);
+  }
   w.surface_count = 0;
 }
 

@@ -1,16 +1,27 @@
 // Multi-threaded stepping (core/world.hpp, WorldOptions): one thread and two threads give
 // bit-identical states at every step, and a step on two threads does not allocate.
 #include <gtest/gtest.h>
+#include <pthread.h>
+#include <sys/resource.h>
+#include <unistd.h>
 
 #include <atomic>
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+#include <string>
+#include <system_error>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <new>
 #include <thread>
+#include <vector>
 
+#include "core/worker_pool.hpp"
 #include "core/world.hpp"
+#include "friction_scene.hpp"
 
 #include "count_new.hpp"  // step() must not allocate: g_allocations, g_counting
 
@@ -233,6 +244,176 @@ TEST(Threads, StepOnTwoThreadsDoesNotAllocate) {
   ASSERT_GT(broken, 0u);
   ASSERT_GT(spread, 0u);  // contact lists built over substeps, searched on both threads
   EXPECT_EQ(g_allocations.load(), 0);
+}
+
+// ---- The pool's threads on the ways out (no thread left joinable, nothing leaves a thread) ----
+
+int threads_of_this_process() {
+  int n = 0;
+  for ([[maybe_unused]] const auto& e : std::filesystem::directory_iterator("/proc/self/task")) ++n;
+  return n;
+}
+
+TEST(WorkerPoolFailures, AStartHookThatThrowsIsReportedByNameAndEveryWorkerIsJoined) {
+  const int before = threads_of_this_process();
+  std::atomic<int> calls{0};
+  const std::function<void()> hook = [&] {
+    if (calls.fetch_add(1) == 1) throw std::runtime_error("no real-time priority");
+  };
+  try {
+    WorkerPool pool(4, hook);
+    ADD_FAILURE() << "the constructor returned";
+  } catch (const std::runtime_error& e) {
+    EXPECT_TRUE(std::string(e.what()).find("of 4: its start hook failed: no real-time priority") !=
+                std::string::npos)
+        << e.what();
+    EXPECT_EQ(std::string(e.what()).rfind("worker thread ", 0), 0u) << e.what();
+  }
+  EXPECT_EQ(calls.load(), 3);  // every worker ran its hook, then was stopped and joined
+  EXPECT_EQ(threads_of_this_process(), before);
+  // Through World: the scene's constructor throws the same, and no step thread is left.
+  WorldOptions o = threads(3);
+  o.on_worker_start = [] { throw std::runtime_error("affinity refused"); };
+  EXPECT_THROW(World(drop_scene(), o), std::runtime_error);
+  EXPECT_EQ(threads_of_this_process(), before);
+}
+
+TEST(WorkerPoolFailures, ATaskThatThrowsOnAWorkerIsRethrownByRunAndThePoolGoesOn) {
+  WorkerPool pool(3, {});
+  std::atomic<int> ran{0};
+  struct Ctx {
+    std::atomic<int>* ran;
+    int throw_on;
+  };
+  auto task = [](void* c, int t) {
+    auto* ctx = static_cast<Ctx*>(c);
+    ctx->ran->fetch_add(1);
+    if (t == ctx->throw_on) throw std::logic_error("bad phase");
+  };
+  Ctx on_worker{&ran, 2};
+  try {
+    pool.run(task, &on_worker);
+    ADD_FAILURE() << "run() returned";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()), "worker thread 2 of 3: a task failed: bad phase");
+  }
+  EXPECT_EQ(ran.load(), 3);  // run() waited for all three
+  // The caller's own share throwing: its exception, after the workers are done.
+  Ctx on_caller{&ran, 0};
+  EXPECT_THROW(pool.run(task, &on_caller), std::logic_error);
+  EXPECT_EQ(ran.load(), 6);
+  // And the pool works on.
+  Ctx none{&ran, -1};
+  pool.run(task, &none);
+  EXPECT_EQ(ran.load(), 9);
+}
+
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define KUDAKU_UNDER_SANITIZER 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define KUDAKU_UNDER_SANITIZER 1
+#endif
+#endif
+
+// In a child process whose address space has room for two more thread stacks only: the third
+// worker cannot be created (std::system_error from std::thread). The constructor joins the two it
+// started and throws; without that, their joinable std::threads would end the process in
+// std::terminate (SIGABRT).
+// The child's side: 0 when the pool's constructor threw std::system_error with no thread left.
+int pool_in_a_small_address_space() {
+  constexpr std::size_t kStack = std::size_t{64} << 20;
+  pthread_attr_t attr;
+  pthread_attr_init(&attr);
+  pthread_attr_setstacksize(&attr, kStack);
+  if (pthread_setattr_default_np(&attr) != 0) return 10;
+  long pages = 0;
+  std::ifstream("/proc/self/statm") >> pages;
+  const auto used = static_cast<rlim_t>(pages) * static_cast<rlim_t>(sysconf(_SC_PAGESIZE));
+  rlimit lim{};
+  lim.rlim_cur = lim.rlim_max = used + 2 * kStack + kStack / 2;
+  if (setrlimit(RLIMIT_AS, &lim) != 0) return 11;
+  std::atomic<int> started{0};
+  const int before = threads_of_this_process();
+  try {
+    WorkerPool pool(6, [&] { started.fetch_add(1); });
+    return 12;  // all five were created: the limit did not hold
+  } catch (const std::system_error&) {
+  }
+  if (started.load() < 1) return 13;
+  return threads_of_this_process() == before ? 0 : 14;
+}
+
+TEST(WorkerPoolFailures, AThreadThatCannotBeCreatedLeavesNoThreadBehind) {
+#ifdef KUDAKU_UNDER_SANITIZER
+  GTEST_SKIP() << "the sanitizers reserve more address space than the limit this test sets";
+#else
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  EXPECT_EXIT(std::_Exit(pool_in_a_small_address_space()), ::testing::ExitedWithCode(0), "");
+#endif
+}
+
+// The tool's friction (tests/core/test_friction.cpp): pressed and slid with stick-slip, on 1, 2
+// and 3 threads (the box split, however small), the same bits at every step and no heap call.
+TEST(Threads, FrictionIsTheSameOnOneTwoAndThreeThreadsAndDoesNotAllocate) {
+  const SceneDesc s = test::FrictionRig::scene(0.6, 0.3);
+  std::vector<State> end;
+  for (const int n : {1, 2, 3}) {
+    WorldOptions o = threads(n);
+    o.parallel_min_masses = 0;
+    World w(s, o);
+    ASSERT_EQ(w.step_threads(), n);
+    ASSERT_GT(w.model().friction_anchor_count(), 0u);
+    w.step();  // the workers are running
+    g_allocations = 0;
+    g_counting = true;
+    int slipped = 0;
+    Vec3 last = Vec3::Zero();
+    for (int k = 1; k < 1400; ++k) {
+      w.set_tool_target(0, test::FrictionRig::target(k, 0.004, 0.01, 0.008), Quat::Identity());
+      w.step();
+      slipped += w.state().friction_tool_point[0] != last;
+      last = w.state().friction_tool_point[0];
+    }
+    g_counting = false;
+    EXPECT_EQ(g_allocations.load(), 0) << n << " threads";
+    EXPECT_GT(slipped, 100) << n << " threads";  // it did slide
+    end.push_back(w.state());
+  }
+  EXPECT_EQ(first_difference(end[0], end[1]), "");
+  EXPECT_EQ(first_difference(end[0], end[2]), "");
+}
+
+// The same with a brittle box that breaks under the sliding tool: anchors moved off faces that
+// left the surface, 1, 2 and 3 threads bit-identical, no heap call.
+TEST(Threads, FrictionOnABreakingBodyIsTheSameOnEveryThreadCountAndDoesNotAllocate) {
+  SceneDesc s = test::FrictionRig::scene(0.8, 0.6);
+  s.bodies[0].material.k2_n_per_m = 8;
+  s.bodies[0].material.yield_ratio = 1.01;
+  s.bodies[0].material.break_ratio = 1.02;
+  std::vector<State> end;
+  for (const int n : {1, 2, 3}) {
+    World w(s, threads(n));
+    w.step();
+    g_allocations = 0;
+    g_counting = true;
+    int faces = 0;
+    std::uint64_t last = kNoAnchor;
+    for (int k = 1; k < 2400; ++k) {
+      w.set_tool_target(0, test::FrictionRig::target(k, 0.008, 0.02, 0.03), Quat::Identity());
+      w.step();
+      faces += w.state().friction_face[0] != last;
+      last = w.state().friction_face[0];
+    }
+    g_counting = false;
+    EXPECT_EQ(g_allocations.load(), 0) << n << " threads";
+    EXPECT_GT(w.body_stats(0).broken, 20u) << n << " threads";
+    EXPECT_GT(faces, 10) << n << " threads";  // the anchor moved from face to face
+    EXPECT_TRUE(w.all_finite());
+    end.push_back(w.state());
+  }
+  EXPECT_EQ(first_difference(end[0], end[1]), "");
+  EXPECT_EQ(first_difference(end[0], end[2]), "");
 }
 
 }  // namespace

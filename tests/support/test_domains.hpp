@@ -77,10 +77,28 @@ enum class SecureDomain : dds_domainid_t {
   kRefusedLatency,
   kRefusedBridge,
   kRefusedSnapshot,
+  kRefusedDriverTemplate,
   kEnd
 };
 static_assert(static_cast<dds_domainid_t>(SecureDomain::kEnd) <= 39, "ids 20..38 only (39: scripts/latency_report.sh)");
 
 inline dds_domainid_t id(SecureDomain d) { return static_cast<dds_domainid_t>(d); }
+
+// DDS domain ids 55..56: the DDS intake fuzz targets of tests/fuzz (server_fuzz_rig.hpp), apart
+// from every other test's, so a fuzz run beside ctest hears no test and no test hears it (between
+// tests/verify's 50..54 and tests/integration's 60..99; tests/latency has 40..49).
+enum class FuzzDomain : dds_domainid_t {
+  kFirst = 55,
+  kToolCommand = kFirst,
+  kControlRequest,
+  kEnd
+};
+static_assert(static_cast<dds_domainid_t>(FuzzDomain::kEnd) <= 57, "ids 55..56 only");
+static_assert(static_cast<dds_domainid_t>(FuzzDomain::kFirst) > 54,
+              "above the refusal tests' 20..38, scripts/latency_report.sh's 39, tests/latency's 40..49 "
+              "and tests/verify's 50..54");
+static_assert(static_cast<dds_domainid_t>(FuzzDomain::kEnd) <= 60, "below tests/integration's 60..99");
+
+constexpr dds_domainid_t id(FuzzDomain d) { return static_cast<dds_domainid_t>(d); }
 
 }  // namespace kudaku::test
