@@ -42,7 +42,10 @@ CommandIntake::CommandIntake(const dds::Participant& participant, std::size_t ma
       ptrs_(capacity_),
       infos_(capacity_),
       kept_(capacity_ + 1),
-      entries_(capacity_ + 1) {
+      entries_(capacity_ + 1),
+      release_samples_(capacity_),
+      release_ptrs_(capacity_),
+      release_infos_(capacity_) {
   topic_.set_filter(&CommandIntake::filter, table_.get());
   const std::int32_t instances = max_instances_for(max_tools_);
   const dds::Qos qos = dds::Qos(dds::preset_qos(dds::QosPreset::kCommand))
@@ -52,7 +55,9 @@ CommandIntake::CommandIntake(const dds::Participant& participant, std::size_t ma
       dds_create_reader(participant.handle(), topic_.handle(), qos.get(), nullptr),
       "dds_create_reader", kudaku_TOPIC_TOOL_COMMAND));
   for (std::size_t i = 0; i < capacity_; ++i) ptrs_[i] = &samples_[i];
-  // Warm-up: the first take's lazy allocations happen here, not on a tick.
+  for (std::size_t i = 0; i < capacity_; ++i) release_ptrs_[i] = &release_samples_[i];
+  // Warm-up: the first read's lazy allocations (Cyclone's state of the calling thread) happen
+  // here, not on a tick.
   (void)take();
 }
 
@@ -127,11 +132,9 @@ std::span<const CommandIntake::Entry> CommandIntake::take() noexcept {
   constexpr std::uint32_t kUnread =
       DDS_NOT_READ_SAMPLE_STATE | DDS_ANY_VIEW_STATE | DDS_ANY_INSTANCE_STATE;
   // Known tools first, each from its own instance: nothing else can crowd them out. Read, not
-  // take: the sample stays in the reader until the next one replaces it, so its serialised copy
-  // is freed on Cyclone's receive thread, never here. (Freed here it would go into this thread's
-  // part of Cyclone's serdata pool, sized for a ToolCommand, and the tick's writes would then
-  // find undersized or no buffers there: about one heap call a tick, measured with
-  // kudaku-server-probed.)
+  // take (here and below): the tick never hands a buffer or an instance back to Cyclone. A read
+  // sample stays in the reader until the next command of its instance replaces it (freed on
+  // Cyclone's receive thread) or release_read() takes it (its instance no longer alive).
   const std::uint32_t tools = table_->count.load(std::memory_order_relaxed);
   for (std::uint32_t s = 0; s < tools; ++s) {
     Slot& slot = table_->slots[s];
@@ -139,15 +142,15 @@ std::span<const CommandIntake::Entry> CommandIntake::take() noexcept {
     const dds_return_t n = dds_read_instance_mask(reader_.get(), ptrs_.data(), infos_.data(),
                                                   capacity_, cap, slot.instance, kUnread);
     if (n < 0) {
-      slot.instance = 0;  // the instance is gone (its writers left); found again by the take below
+      slot.instance = 0;  // the instance is gone (its writers left); found again by the read below
       continue;
     }
     collect(n);
   }
-  // Then one bounded pass over everything else not yet seen: a tool's first sample, notices that
-  // writers went away (rare: taking these frees in this thread).
+  // Then one bounded pass over everything else not yet read: a tool's first sample, notices that
+  // writers went away, a command that arrived after its instance's read above.
   const dds_return_t n =
-      dds_take_mask(reader_.get(), ptrs_.data(), infos_.data(), capacity_, cap, kUnread);
+      dds_read_mask(reader_.get(), ptrs_.data(), infos_.data(), capacity_, cap, kUnread);
   if (n < 0) {
     take_failures_.fetch_add(1, std::memory_order_relaxed);
   } else {
@@ -155,6 +158,26 @@ std::span<const CommandIntake::Entry> CommandIntake::take() noexcept {
     collect(n);
   }
   return {entries_.data(), entry_count_};
+}
+
+std::size_t CommandIntake::release_read() noexcept {
+  // Only what the tick has read (it is done with those), and only of instances that are no
+  // longer alive: a writer that left or disposed (a tool's owner gone, a hostile participant's
+  // notices for unknown ids). Taking the last of them drops the instance.
+  constexpr std::uint32_t kReadNotAlive = DDS_READ_SAMPLE_STATE | DDS_ANY_VIEW_STATE |
+                                          DDS_NOT_ALIVE_DISPOSED_INSTANCE_STATE |
+                                          DDS_NOT_ALIVE_NO_WRITERS_INSTANCE_STATE;
+  const auto cap = static_cast<std::uint32_t>(capacity_);
+  std::size_t total = 0;
+  for (;;) {
+    const dds_return_t n = dds_take_mask(reader_.get(), release_ptrs_.data(), release_infos_.data(),
+                                         capacity_, cap, kReadNotAlive);
+    if (n <= 0) break;
+    total += static_cast<std::size_t>(n);
+    if (static_cast<std::uint32_t>(n) < cap) break;
+  }
+  if (total != 0) released_.fetch_add(total, std::memory_order_relaxed);
+  return total;
 }
 
 }  // namespace kudaku::server

@@ -7,10 +7,16 @@
 //   foreign ones).
 // - The reader has resource limits (instances, samples per instance); what they refuse is
 //   counted by Cyclone's sample-rejected status.
-// - take() serves the known tools first (a take per tool instance), then takes the rest (a
-//   first sample of a tool, notices that a writer went away) in one bounded pass.
+// - take() serves the known tools first (a read per tool instance), then reads the rest (a
+//   first sample of a tool, notices that a writer went away) in one bounded pass. It only ever
+//   reads: a read copies the samples out and marks them read, and never frees anything in
+//   Cyclone (dds_rhc_default.c, read_w_qminv_inst), whereas a take in the tick returned the
+//   received sample's buffer to Cyclone's serdata freelist from the tick's thread, which mallocs
+//   a magazine when the thread's is full (q_freelist.c, nn_freelist_push), and freed the
+//   instance of a writer that left (free_empty_instance). release_read(), off the tick, takes
+//   what the tick has read of instances that are no longer alive, so they never pile up.
 // Everything is allocated in the constructor; set_tools, set_owner and take never allocate,
-// block or throw (the filter's table is atomics, shared with Cyclone's receive thread).
+// free, block or throw (the filter's table is atomics, shared with Cyclone's receive thread).
 #pragma once
 
 #include <array>
@@ -55,8 +61,18 @@ class CommandIntake {
   /// The owner (publication handle; 0: free) the filter lets through for slot `slot`.
   void set_owner(std::uint32_t slot, std::uint64_t owner) noexcept;
 
-  /// Takes what arrived (known tools first). The entries are valid until the next take.
+  /// What arrived since the last call (known tools first), read, not taken: each sample is
+  /// returned once (it is marked read). The entries are valid until the next take. For the tick.
   std::span<const Entry> take() noexcept;
+
+  /// Off the tick (the publisher's thread, every round): takes the samples take() has already
+  /// read from instances that are no longer alive (their writers left or disposed them), so that
+  /// their buffers and the instances are freed on this thread, never the tick's. An alive
+  /// instance keeps its one read sample, which the next command replaces (on Cyclone's receive
+  /// thread). Returns the samples taken; never throws. Not concurrent with itself.
+  std::size_t release_read() noexcept;
+  /// Samples release_read() took so far.
+  std::uint64_t released() const noexcept { return released_.load(std::memory_order_relaxed); }
 
   /// Commands for tool ids that are not tools of the scene, dropped at reception.
   std::uint64_t unknown_dropped() const noexcept {
@@ -100,7 +116,11 @@ class CommandIntake {
   std::vector<kudaku_ToolCommand> kept_;  // entries point here
   std::vector<Entry> entries_;
   std::size_t entry_count_ = 0;
-  std::atomic<std::uint64_t> take_overflow_{0}, take_failures_{0};
+  // release_read()'s own buffers (its thread's, never the tick's).
+  std::vector<kudaku_ToolCommand> release_samples_;
+  std::vector<void*> release_ptrs_;
+  std::vector<dds_sample_info_t> release_infos_;
+  std::atomic<std::uint64_t> take_overflow_{0}, take_failures_{0}, released_{0};
   std::uint64_t samples_rejected_ = 0;  // counters() only
 };
 

@@ -143,6 +143,9 @@ class ServerLoop {
   std::uint64_t world_snapshots_written() const { return world_snapshots_written_.load(); }
   std::uint64_t world_snapshot_write_failures() const { return world_snapshot_write_failures_.load(); }
   std::uint64_t command_log_write_errors() const { return command_log_write_errors_.load(); }
+  /// ToolCommand samples the publisher took off the tick (read by the tick, of instances whose
+  /// writers left; CommandIntake::release_read).
+  std::uint64_t command_samples_released() const { return intake_.released(); }
   std::uint32_t generation() const { return generation_; }
   bool paused() const { return paused_; }
   bool faulted() const { return faulted_; }

@@ -286,6 +286,9 @@ void ServerLoop::worker_main() noexcept {
       drain_logs();
       publish_tool_inputs();
       resolve_owner_guids();
+      // The command samples the tick has read of instances whose writers left: taken here, so
+      // their buffers and instances are freed on this thread, never the tick's.
+      (void)intake_.release_read();
       if (rt::monotonic_ns() >= next_stats_ns) {
         publish_loop_stats();
         next_stats_ns += 1'000'000'000;

@@ -29,6 +29,7 @@ enum Domain : dds_domainid_t {
   kAllocFree,
   kLateTopology,
   kDrainedFreelist = 68,  // 69: SeveralToolsAtOnce
+  kWritersLeaving = 70,
 };
 
 constexpr std::uint32_t kToolId = 1;  // poke.yaml: block is body 0, the tool body 1
@@ -370,6 +371,70 @@ TEST(ServerLoop, TheTickMakesNoHeapCallWhenCyclonesWriterHistoryFreelistIsEmpty)
   EXPECT_GT(r.loop->world().tool_wrench(0).contacts, 0u);
   dds_delete(drain);
   dds_delete(topic);
+}
+
+// The tick's command intake never hands anything back to Cyclone: every tick here a hostile
+// participant disposes and unregisters a tool id that is not in the scene (a notice, which
+// carries no data, so the reception filter cannot drop it: it creates an instance in the
+// server's reader), and every 100 ticks the device's writer leaves and a new one takes over.
+// Taken in the tick, each notice freed its instance there (dds_rhc_default.c,
+// free_empty_instance), and a taken command returned its buffer to Cyclone's serdata freelist
+// from the tick's thread (q_freelist.c: a magazine is malloc'd when that thread's is full).
+// Read in the tick and taken by the publisher, the tick makes no heap call, every tick's
+// command is applied, and the notices are released.
+TEST(ServerLoop, TheTickMakesNoHeapCallWhenWritersLeaveOrDisposeInstances) {
+  Rig r(kWritersLeaving);
+  kd::Participant hostile_participant(r.domain);
+  kd::Topic<kudaku_ToolCommand> hostile_topic(hostile_participant);
+  kd::Writer<kudaku_ToolCommand> hostile(hostile_topic);
+  r.loop->start_worker();
+  double cz = r.start.z();
+  constexpr int kTicks = 1000;
+  dds::test::AllocCounts total;
+  std::uint32_t next_unknown = 5000;
+  int applied = 0, writers = 1;
+  auto notice = [&] {
+    kudaku_ToolCommand c{};
+    c.tool_id = next_unknown++;
+    c.orientation[0] = 1;
+    ASSERT_EQ(dds_dispose(hostile.handle(), &c), DDS_RETCODE_OK);
+    ASSERT_EQ(dds_unregister_instance(hostile.handle(), &c), DDS_RETCODE_OK);
+  };
+  for (int k = 0; k < 200; ++k) {  // warm-up
+    r.send(r.start.x(), r.start.y(), cz);
+    notice();  // delivered in-process before the write returns
+    r.tick();
+  }
+  for (int k = 0; k < kTicks; ++k) {
+    if (k % 100 == 50) {  // the device's writer leaves; a new one (a new session) goes on
+      r.cmd = std::make_unique<kd::Writer<kudaku_ToolCommand>>(*r.cmd_topic);
+      r.next_seq = 0;
+      ++writers;
+    }
+    cz = std::max(kTouchZ - 0.004, cz - 0.05e-3);
+    r.send(r.start.x(), r.start.y(), cz);
+    notice();  // delivered in-process before the write returns
+    {
+      dds::test::AllocProbe p;
+      r.loop->tick(0);
+      total.allocations += p.counts().allocations;
+      total.frees += p.counts().frees;
+    }
+    ASSERT_TRUE(r.loop->flush_outputs());
+    kudaku_ToolFeedback fb{};
+    if (r.fb->take_latest(fb) == 1 && fb.applied_seq == r.next_seq) ++applied;
+  }
+  r.loop->stop_worker();
+  std::printf("heap calls in %d ticks with a notice each and %d writers: %llu/%llu "
+              "(allocations/frees); %d ticks applied their command; %llu samples released\n",
+              kTicks, writers, static_cast<unsigned long long>(total.allocations),
+              static_cast<unsigned long long>(total.frees), applied,
+              static_cast<unsigned long long>(r.loop->command_samples_released()));
+  EXPECT_EQ(total.allocations, 0u);
+  EXPECT_EQ(total.frees, 0u);
+  EXPECT_GE(applied, kTicks - 30);  // a new writer's first commands re-anchor and claim
+  // Every notice but the few the last rounds had not read yet, taken off the tick.
+  EXPECT_GE(r.loop->command_samples_released(), static_cast<std::uint64_t>(kTicks));
 }
 
 // The WorldSnapshot of a tick is that tick's state exactly: the state the tick's SimStatus hashed,
