@@ -674,10 +674,19 @@ void ServerLoop::tick(std::int64_t wake_lateness_ns) noexcept {
 void ServerLoop::run(const std::atomic<bool>& stop, std::uint64_t max_ticks) {
   const auto period = static_cast<std::int64_t>(config_.period_s * 1e9 + 0.5);
   // The output thread on the tick's CPU, one priority level below it (when the tick is
-  // SCHED_FIFO): it runs as soon as the tick sleeps and never preempts a tick.
-  if (output_thread_.joinable())
+  // SCHED_FIFO): it runs as soon as the tick sleeps and never preempts a tick. Not real-time, it
+  // would run whenever the scheduler gets to it: then this thread writes each tick's outputs
+  // itself, right after the tick (outside it: the tick is the same either way).
+  if (output_thread_.joinable()) {
     if (const std::string w = rt::follow_calling_thread(output_thread_.native_handle(), 1); !w.empty())
       spdlog::warn("output thread: {}", w);
+    if (!rt::is_real_time(output_thread_.native_handle())) {
+      stop_output_thread();  // writes what is queued, in this thread
+      outputs_inline_ = true;
+      spdlog::info("not real-time: the tick's thread writes each tick's ToolFeedback and SimStatus "
+                   "itself, after the tick (docs/safety.md, \"Heap calls in the tick\")");
+    }
+  }
   rt::PeriodicClock clock(period);
   clock.start(rt::monotonic_ns() + period);
   std::uint64_t ran = 0;
@@ -694,6 +703,7 @@ void ServerLoop::run(const std::atomic<bool>& stop, std::uint64_t max_ticks) {
     if (kudaku_tick_probe_begin != nullptr) kudaku_tick_probe_begin();
     tick(w.lateness_ns);
     if (kudaku_tick_probe_end != nullptr) kudaku_tick_probe_end();
+    if (outputs_inline_) write_queued_outputs();  // counted as the output writes', not the tick's
     ++ran;
   }
 }

@@ -88,7 +88,10 @@ class ServerLoop {
   void service_control();
 
   /// The clock loop: tick at t0 + k * period until `stop` or `max_ticks` loop ticks (0: no
-  /// limit). Overruns are counted and skipped, never burst.
+  /// limit). Overruns are counted and skipped, never burst. The tick's outputs are written by the
+  /// output thread when it runs real-time (SCHED_FIFO or SCHED_RR, one level below the tick, on
+  /// its CPU); otherwise (the tick is not real-time, or the output thread could not follow it)
+  /// by the calling thread right after each tick, outside it (outputs_inline()).
   void run(const std::atomic<bool>& stop, std::uint64_t max_ticks = 0);
 
   /// At shutdown, from the tick's thread after run(): a zero-force ToolFeedback for every tool
@@ -97,9 +100,15 @@ class ServerLoop {
   void stop_outputs() noexcept;
 
   /// Waits until the output thread has written what the last tick handed it (ToolFeedback and
-  /// SimStatus), at most `timeout_ns`; false on the timeout. Not for the tick: for the thread
-  /// that drives tick() in a test, and for stop_outputs.
+  /// SimStatus), at most `timeout_ns`; false on the timeout (with outputs_inline(): writes them
+  /// in the calling thread). Not for the tick: for the thread that drives tick() in a test, and
+  /// for stop_outputs.
   bool flush_outputs(std::int64_t timeout_ns = 1'000'000'000) noexcept;
+
+  /// True once run() found the output thread not real-time: the thread that runs the ticks then
+  /// writes each tick's outputs itself, right after the tick (so a device receives every tick's
+  /// feedback without waiting for a second thread to be scheduled); the output thread is stopped.
+  bool outputs_inline() const { return outputs_inline_; }
 
   /// What the loop has measured, for the shutdown summary.
   std::string summary() const;
@@ -134,8 +143,8 @@ class ServerLoop {
   /// Samples of the ticks whose outputs found the output queue full (the output thread
   /// kOutputQueue sets behind), so the tick dropped them: its tools' ToolFeedback and the SimStatus.
   std::uint64_t outputs_dropped() const { return outputs_dropped_.load(std::memory_order_relaxed); }
-  /// Output sets (one tick's ToolFeedback and SimStatus) the tick queued / the output thread wrote
-  /// (a dropped set is not queued).
+  /// Output sets (one tick's ToolFeedback and SimStatus) the tick queued / the output thread (or,
+  /// with outputs_inline(), the ticking thread) wrote (a dropped set is not queued).
   std::uint64_t outputs_handed_off() const { return outputs_published_.load(std::memory_order_relaxed); }
   std::uint64_t outputs_written() const { return outputs_sets_written_.load(std::memory_order_relaxed); }
   /// WorldSnapshots handed to the snapshot thread / written by it / failed to write.
@@ -221,6 +230,8 @@ class ServerLoop {
   void stop_output_thread();
   void output_main() noexcept;
   void write_outputs(TickOutputs& o) noexcept;
+  /// With outputs_inline_: writes every queued set in the calling thread (run()'s, after a tick).
+  void write_queued_outputs() noexcept;
 
   // The publisher thread (server_publisher.cpp).
   void worker_main() noexcept;
@@ -344,6 +355,7 @@ class ServerLoop {
   std::atomic<std::uint64_t> outputs_sets_written_{0};   // output thread
   std::atomic<std::uint64_t> output_write_failures_{0};  // output thread
   std::atomic<bool> output_stop_{false};
+  bool outputs_inline_ = false;  // run(): the ticking thread writes the outputs (not real-time)
   rt::Histogram output_delay_;  // output thread: hand-off to write [ns]
   std::thread output_thread_;
 };

@@ -4,6 +4,10 @@
 // history's nodes, the RTPS messages; docs/safety.md, "Heap calls in the tick"), which another
 // thread can leave empty for it, takes Cyclone's locks and sends on the socket. Here it runs on
 // the tick's CPU one priority below it (ServerLoop::run), so it writes as soon as the tick sleeps.
+// When it cannot run real-time (the tick is SCHED_OTHER), a second thread would reach the CPU only
+// when the scheduler gets to it, often several ticks late and then in a burst that a device's
+// keep-last-1 reader collapses: run() then stops it and writes each tick's set itself, after the
+// tick (write_queued_outputs), and the tick is the same either way.
 #include <time.h>
 
 #include <spdlog/spdlog.h>
@@ -63,7 +67,20 @@ void ServerLoop::write_outputs(TickOutputs& o) noexcept {
   outputs_written_seq_.store(o.seq, std::memory_order_release);
 }
 
+void ServerLoop::write_queued_outputs() noexcept {
+  while (TickOutputs* o = outputs_->front()) {
+    probe_round_begin(ProbedThread::kOutput);
+    write_outputs(*o);
+    probe_round_end(ProbedThread::kOutput);
+    outputs_->pop();
+  }
+}
+
 bool ServerLoop::flush_outputs(std::int64_t timeout_ns) noexcept {
+  if (outputs_inline_) {  // the output thread is stopped: the caller writes (run()'s thread)
+    write_queued_outputs();
+    return true;
+  }
   const std::uint64_t target = outputs_published_.load(std::memory_order_acquire);
   const std::int64_t end = rt::monotonic_ns() + timeout_ns;
   while (outputs_written_seq_.load(std::memory_order_acquire) < target) {

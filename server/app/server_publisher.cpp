@@ -434,7 +434,9 @@ std::string ServerLoop::summary() const {
                std::to_string(frees) + " frees";
   }
   probe += "\n  outputs: " + std::to_string(outputs_handed_off()) + " sets queued by the tick, " +
-           std::to_string(outputs_written()) + " written by the output thread, " +
+           std::to_string(outputs_written()) +
+           (outputs_inline_ ? " written by the tick's thread after each tick (not real-time), "
+                            : " written by the output thread, ") +
            std::to_string(outputs_dropped()) + " samples dropped (output queue full), " +
            std::to_string(output_write_failures_.load()) + " failed writes";
   char delay[160];

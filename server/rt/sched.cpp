@@ -91,6 +91,13 @@ std::string follow_calling_thread(pthread_t other, int below) {
   return out;
 }
 
+bool is_real_time(pthread_t thread) noexcept {
+  int policy = SCHED_OTHER;
+  sched_param sp{};
+  if (pthread_getschedparam(thread, &policy, &sp) != 0) return false;
+  return policy == SCHED_FIFO || policy == SCHED_RR;
+}
+
 void set_thread_name(const char* name) noexcept {
   char buf[16];
   std::strncpy(buf, name, sizeof buf - 1);

@@ -32,6 +32,9 @@ void prefault_stack(std::size_t bytes = std::size_t{256} * 1024) noexcept;
 /// never preempts it. Returns a description of what failed, empty on success.
 std::string follow_calling_thread(pthread_t other, int below);
 
+/// True when `thread` runs under SCHED_FIFO or SCHED_RR (false also when it cannot be read).
+bool is_real_time(pthread_t thread) noexcept;
+
 /// Names the calling thread (visible in top -H, gdb); at most 15 characters are kept.
 void set_thread_name(const char* name) noexcept;
 

@@ -3,6 +3,9 @@
 // for late joiners.
 #include <gtest/gtest.h>
 
+#include <pthread.h>
+
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -12,6 +15,7 @@
 #include "app/world_snapshot.hpp"
 #include "common/state_hash.hpp"
 #include "dds/kudaku_dds.hpp"
+#include "rt/sched.hpp"
 
 namespace kudaku::server {
 namespace {
@@ -30,6 +34,7 @@ enum Domain : dds_domainid_t {
   kLateTopology,
   kDrainedFreelist = 68,  // 69: SeveralToolsAtOnce
   kWritersLeaving = 70,
+  kInlineOutputs = 71,
 };
 
 constexpr std::uint32_t kToolId = 1;  // poke.yaml: block is body 0, the tool body 1
@@ -440,6 +445,33 @@ TEST(ServerLoop, TheTickMakesNoHeapCallWhenWritersLeaveOrDisposeInstances) {
 // The WorldSnapshot of a tick is that tick's state exactly: the state the tick's SimStatus hashed,
 // every field bit for bit, with the scene it belongs to; and it comes at every multiple of
 // snapshot_every.
+// ServerLoop::run with the output thread not real-time (this test's thread is SCHED_OTHER, so
+// the output thread that follows it is too): the thread that runs the ticks writes each tick's
+// ToolFeedback and SimStatus itself, right after the tick, so none waits for a second thread to
+// be scheduled; every set the ticks queued is written, in order, and the last one reaches the
+// device. Under SCHED_FIFO the output thread writes them (the soak's --rt runs).
+TEST(ServerLoop, WithoutRealTimeTheTickingThreadWritesEveryTicksOutputsAfterTheTick) {
+  Rig r(kInlineOutputs);
+  const bool caller_real_time = rt::is_real_time(pthread_self());
+  r.send(r.start.x(), r.start.y(), r.start.z());
+  const std::atomic<bool> stop{false};
+  constexpr std::uint64_t kTicks = 200;
+  r.loop->run(stop, kTicks);
+  EXPECT_EQ(r.loop->outputs_inline(), !caller_real_time);
+  ASSERT_TRUE(r.loop->flush_outputs());
+  EXPECT_EQ(r.loop->outputs_handed_off(), kTicks);
+  EXPECT_EQ(r.loop->outputs_written(), kTicks);
+  EXPECT_EQ(r.loop->outputs_dropped(), 0u);
+  kudaku_ToolFeedback fb{};
+  const dds_time_t deadline = dds_time() + DDS_SECS(10);
+  while (r.fb->take_latest(fb) != 1 && dds_time() < deadline) r.fb->wait(DDS_MSECS(100));
+  EXPECT_EQ(fb.tick, kTicks) << "the last tick's feedback is the newest the device has";
+  EXPECT_NE(r.loop->summary().find(caller_real_time ? "written by the output thread"
+                                                     : "written by the tick's thread after each tick"),
+            std::string::npos)
+      << r.loop->summary();
+}
+
 TEST(ServerLoop, AWorldSnapshotIsTheExactStateOfItsTick) {
   Rig r(static_cast<dds_domainid_t>(184), {"snapshot_every=0.02"});
   kd::Topic<kudaku_WorldSnapshot> topic(r.participant);

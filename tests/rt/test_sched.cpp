@@ -52,7 +52,8 @@ TEST(Sched, AffinityPinsToOneCpu) {
   t.join();
 }
 
-// The output thread follows the tick: its CPU, and under SCHED_FIFO one level below it.
+// The output thread follows the tick: its CPU, and under SCHED_FIFO one level below it
+// (is_real_time tells which).
 TEST(Sched, AThreadFollowsTheCallersCpuAndPriorityBelowIt) {
   std::thread t([] {
     ASSERT_EQ(set_cpu_affinity(0), "");
@@ -76,6 +77,8 @@ TEST(Sched, AThreadFollowsTheCallersCpuAndPriorityBelowIt) {
     } else {
       EXPECT_EQ(policy, SCHED_OTHER);
     }
+    EXPECT_EQ(is_real_time(other.native_handle()), fifo);
+    EXPECT_EQ(is_real_time(pthread_self()), fifo);
     go.store(true);
     other.join();
   });
