@@ -6,9 +6,11 @@
 #include <pthread.h>
 
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <thread>
 
 #include "alloc_probe.hpp"
 #include "app/server_loop.hpp"
@@ -386,7 +388,13 @@ TEST(ServerLoop, TheTickMakesNoHeapCallWhenCyclonesWriterHistoryFreelistIsEmpty)
 // free_empty_instance), and a taken command returned its buffer to Cyclone's serdata freelist
 // from the tick's thread (q_freelist.c: a magazine is malloc'd when that thread's is full).
 // Read in the tick and taken by the publisher, the tick makes no heap call, every tick's
-// command is applied, and the notices are released.
+// command is applied once its writer owns the tool, and the notices are released. A new writer
+// claims the tool when the old one is seen gone: by its unregister notice in the tick's read, or,
+// when the new writer's first command already replaced that notice in the instance, by the
+// publisher seeing the old writer unmatched, a round of the publisher later; until then its
+// commands are foreign. After a swap the test ticks at about 1 kHz, as a server does, until the
+// claim, so the publisher's round is not outrun by ticks that come as fast as the test can make
+// them.
 TEST(ServerLoop, TheTickMakesNoHeapCallWhenWritersLeaveOrDisposeInstances) {
   Rig r(kWritersLeaving);
   kd::Participant hostile_participant(r.domain);
@@ -397,7 +405,8 @@ TEST(ServerLoop, TheTickMakesNoHeapCallWhenWritersLeaveOrDisposeInstances) {
   constexpr int kTicks = 1000;
   dds::test::AllocCounts total;
   std::uint32_t next_unknown = 5000;
-  int applied = 0, writers = 1;
+  int applied = 0, writers = 1, claims = 1, missed_after_claim = 0;
+  bool claimed = true;
   auto notice = [&] {
     kudaku_ToolCommand c{};
     c.tool_id = next_unknown++;
@@ -415,6 +424,7 @@ TEST(ServerLoop, TheTickMakesNoHeapCallWhenWritersLeaveOrDisposeInstances) {
       r.cmd = std::make_unique<kd::Writer<kudaku_ToolCommand>>(*r.cmd_topic);
       r.next_seq = 0;
       ++writers;
+      claimed = false;
     }
     cz = std::max(kTouchZ - 0.004, cz - 0.05e-3);
     r.send(r.start.x(), r.start.y(), cz);
@@ -427,24 +437,31 @@ TEST(ServerLoop, TheTickMakesNoHeapCallWhenWritersLeaveOrDisposeInstances) {
     }
     ASSERT_TRUE(r.loop->flush_outputs());
     kudaku_ToolFeedback fb{};
-    if (r.fb->take_latest(fb) == 1 && fb.applied_seq == r.next_seq) ++applied;
+    const bool ok = r.fb->take_latest(fb) == 1 && fb.applied_seq == r.next_seq;
+    if (ok) {
+      ++applied;
+      if (!claimed) ++claims;
+      claimed = true;
+    } else if (claimed) {
+      ++missed_after_claim;
+    } else {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
   }
   r.loop->stop_worker();
   std::printf("heap calls in %d ticks with a notice each and %d writers: %llu/%llu "
-              "(allocations/frees); %d ticks applied their command; %llu samples released\n",
+              "(allocations/frees); %d ticks applied their command (%d claims); %llu samples released\n",
               kTicks, writers, static_cast<unsigned long long>(total.allocations),
-              static_cast<unsigned long long>(total.frees), applied,
+              static_cast<unsigned long long>(total.frees), applied, claims,
               static_cast<unsigned long long>(r.loop->command_samples_released()));
   EXPECT_EQ(total.allocations, 0u);
   EXPECT_EQ(total.frees, 0u);
-  EXPECT_GE(applied, kTicks - 30);  // a new writer's first commands re-anchor and claim
+  EXPECT_EQ(claims, writers) << "every new writer claimed the tool within its 100 ticks";
+  EXPECT_EQ(missed_after_claim, 0) << "a command of the owner not applied";
   // Every notice but the few the last rounds had not read yet, taken off the tick.
   EXPECT_GE(r.loop->command_samples_released(), static_cast<std::uint64_t>(kTicks));
 }
 
-// The WorldSnapshot of a tick is that tick's state exactly: the state the tick's SimStatus hashed,
-// every field bit for bit, with the scene it belongs to; and it comes at every multiple of
-// snapshot_every.
 // ServerLoop::run with the output thread not real-time (this test's thread is SCHED_OTHER, so
 // the output thread that follows it is too): the thread that runs the ticks writes each tick's
 // ToolFeedback and SimStatus itself, right after the tick, so none waits for a second thread to
@@ -472,6 +489,9 @@ TEST(ServerLoop, WithoutRealTimeTheTickingThreadWritesEveryTicksOutputsAfterTheT
       << r.loop->summary();
 }
 
+// The WorldSnapshot of a tick is that tick's state exactly: the state the tick's SimStatus hashed,
+// every field bit for bit, with the scene it belongs to; and it comes at every multiple of
+// snapshot_every.
 TEST(ServerLoop, AWorldSnapshotIsTheExactStateOfItsTick) {
   Rig r(static_cast<dds_domainid_t>(184), {"snapshot_every=0.02"});
   kd::Topic<kudaku_WorldSnapshot> topic(r.participant);
