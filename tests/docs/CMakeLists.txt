@@ -3,9 +3,8 @@
 # (it reports "not run", exit 77, when not root). doc_rules.py lists what is not run and why, and
 # the short-duration substitutions. test_doc_commands.py tests the runner itself on pages of its own.
 find_program(KUDAKU_PYTHON3 python3 REQUIRED)
-# Three tests, so ctest runs them beside the other tests (each page has a network namespace of
-# its own): README.md (the demos, about 110 s), docs/recording.md (about 120 s) and every other
-# page. COST
+# Three tests, so ctest runs them side by side (each page has a network namespace of its own):
+# README.md (the demos, about 110 s), docs/recording.md (about 120 s) and every other page. COST
 # starts them first on a fresh clone (no timing data yet), beside the short unit tests, instead of
 # last after the serial ones.
 set(doc_commands ${KUDAKU_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/doc_commands.py
@@ -19,14 +18,6 @@ set_tests_properties(DocCommands.TheReadmesCommandsRunAsPrinted
                      DocCommands.TheRecordingPagesCommandsRunAsPrinted
                      DocCommands.EveryOtherPagesCommandsRunAsPrinted
                      PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77 COST 1000)
-# README.md's demos (scripts/setup.sh) and the other pages (docs/server.md's build, docs/deploy.md's
-# cpack, docs/materials.md's and docs/performance.md's targets) run ninja in this build tree: two
-# at once read and rewrite its .ninja_deps together, and one of them saw an up-to-date object as
-# dirty and rebuilt it (README.md's demo spent its 25 s building). One at a time; the recording
-# page builds nothing and runs beside either.
-set_tests_properties(DocCommands.TheReadmesCommandsRunAsPrinted
-                     DocCommands.EveryOtherPagesCommandsRunAsPrinted
-                     PROPERTIES RESOURCE_LOCK kudaku_build_tree)
 add_test(NAME DocCommands.TheRunnerFindsRunsAndReportsCommands
          COMMAND ${KUDAKU_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_doc_commands.py)
 set_tests_properties(DocCommands.TheRunnerFindsRunsAndReportsCommands PROPERTIES TIMEOUT 300)

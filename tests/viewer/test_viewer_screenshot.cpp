@@ -157,7 +157,7 @@ class ViewerScreenshot : public ::testing::Test {
 };
 
 TEST_F(ViewerScreenshot, WaitingForServerThenElasticSprings) {
-  Xvfb x(100, dir_);  // docs/viewer.md's Xvfb block (run by tests/docs) takes :99
+  Xvfb x(99, dir_);
   ASSERT_FALSE(x.display.empty()) << "Xvfb did not start: " << slurp(dir_ + "/xvfb.log");
 
   const std::string waiting = dir_ + "/waiting.png";
