@@ -35,6 +35,33 @@ namespace kd = kudaku::dds;
 
 constexpr int kExitOk = 0, kExitUsage = 1, kExitDds = 2, kExitDisplay = 3, kExitOutput = 4;
 
+// GLFW's last error while the display is being opened (reported only if it never opens).
+std::string g_display_error;
+
+// Opens the display (glfwInit). A display named by DISPLAY that does not answer yet, such as an
+// Xvfb started in the background just before (docs/viewer.md), is tried again every 100 ms for
+// up to kDisplayWaitS; with DISPLAY unset or after that, the error names the display.
+constexpr double kDisplayWaitS = 5.0;
+bool open_display() {
+  glfwSetErrorCallback([](int code, const char* what) {
+    g_display_error = "GLFW error " + std::to_string(code) + ": " + what;
+  });
+  const char* d = std::getenv("DISPLAY");
+  const bool named = d != nullptr && *d != '\0';
+  const int tries = named ? static_cast<int>(kDisplayWaitS / 0.1) : 0;
+  for (int i = 0;; ++i) {
+    if (glfwInit()) return true;
+    if (i >= tries || client::stop_requested()) break;
+    if (i == 0)
+      std::fprintf(stderr, "kudaku-view: display %s does not answer yet; waiting up to %.0f s\n", d,
+                   kDisplayWaitS);
+    ::usleep(100'000);
+  }
+  std::fprintf(stderr, "kudaku-view: %s\nkudaku-view: cannot initialise GLFW (DISPLAY=%s): no display?\n",
+               g_display_error.c_str(), named ? d : "(unset)");
+  return false;
+}
+
 // The colours of server/render/render.hpp (MODEL.md, "Drawing"), repeated here because a client
 // does not link kudaku_render (it links the physics core). tests/viewer checks these values.
 struct Rgb {
@@ -429,15 +456,10 @@ int run(const Options& opt) {
   std::fprintf(stderr, "kudaku-view: domain %d, %s\n", opt.dds.domain_id,
                session->config_source.c_str());
 
+  if (!open_display()) return kExitDisplay;
   glfwSetErrorCallback([](int code, const char* what) {
     std::fprintf(stderr, "kudaku-view: GLFW error %d: %s\n", code, what);
   });
-  if (!glfwInit()) {
-    const char* d = std::getenv("DISPLAY");
-    std::fprintf(stderr, "kudaku-view: cannot initialise GLFW (DISPLAY=%s): no display?\n",
-                 d ? d : "(unset)");
-    return kExitDisplay;
-  }
   glfwWindowHint(GLFW_RESIZABLE, GLFW_TRUE);
   glfwWindowHint(GLFW_DEPTH_BITS, 24);
   GLFWwindow* window = glfwCreateWindow(opt.width, opt.height, "kudaku-view", nullptr, nullptr);

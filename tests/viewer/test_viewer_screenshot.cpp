@@ -178,6 +178,32 @@ TEST_F(ViewerScreenshot, WaitingForServerThenElasticSprings) {
   EXPECT_NE(view_log_.find("server live, 2 bodies"), std::string::npos) << "not live";
 }
 
+// A display that answers only after kudaku-view started (an Xvfb started in the background just
+// before it, as docs/viewer.md's block does, and slow to come up on a loaded machine): the viewer
+// says it waits, then opens it and takes its screenshot.
+TEST_F(ViewerScreenshot, WaitsForADisplayThatIsStillStarting) {
+  int n = 240;  // apart from the other tests' displays (from :99 and :140)
+  while (n < 280 && (fs::exists("/tmp/.X" + std::to_string(n) + "-lock") ||
+                     fs::exists("/tmp/.X11-unix/X" + std::to_string(n))))
+    ++n;
+  ASSERT_LT(n, 280) << "no free display number in :240..:279";
+  const std::string display = ":" + std::to_string(n), png = dir_ + "/late.png";
+  Child view({KUDAKU_VIEW_BIN, "--domain", std::to_string(kDomainPoke), "--dds-config", dds_config_,
+              "--screenshot", png, "--after", "1"},
+             dir_ + "/view.log", "", display);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  ASSERT_TRUE(view.running()) << "gave up before the display came: " << slurp(dir_ + "/view.log");
+  Child xvfb({KUDAKU_XVFB, display, "-screen", "0", "1280x1024x24", "-nolisten", "tcp", "-noreset"},
+             dir_ + "/xvfb.log");
+  const int rc = view.wait(60);
+  const std::string log = slurp(dir_ + "/view.log");
+  EXPECT_EQ(rc, 0) << log;
+  EXPECT_NE(log.find("display " + display + " does not answer yet; waiting up to 5 s"), std::string::npos) << log;
+  const Counts c = count_colours(png);
+  EXPECT_EQ(c.width, 1024) << log;
+  EXPECT_GT(c.non_background, 10000) << "blank";
+}
+
 TEST_F(ViewerScreenshot, CrushDropShowsYieldedSprings) {
   Xvfb x(140, dir_);
   ASSERT_FALSE(x.display.empty()) << "Xvfb did not start: " << slurp(dir_ + "/xvfb.log");
