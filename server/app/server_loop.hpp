@@ -21,9 +21,11 @@
 #include "core/world.hpp"
 #include "dds/kudaku_dds.hpp"
 #include "haptics/device_profile.hpp"
+#include "rt/doorbell.hpp"
 #include "rt/histogram.hpp"
 #include "rt/log_queue.hpp"
 #include "rt/spsc_queue.hpp"
+#include "rt/spsc_ring.hpp"
 
 namespace kudaku::server {
 
@@ -86,12 +88,27 @@ class ServerLoop {
   void service_control();
 
   /// The clock loop: tick at t0 + k * period until `stop` or `max_ticks` loop ticks (0: no
-  /// limit). Overruns are counted and skipped, never burst.
+  /// limit). Overruns are counted and skipped, never burst. The tick's outputs are written by the
+  /// output thread when it runs real-time (SCHED_FIFO or SCHED_RR, one level below the tick, on
+  /// its CPU); otherwise (the tick is not real-time, or the output thread could not follow it)
+  /// by the calling thread right after each tick, outside it (outputs_inline()).
   void run(const std::atomic<bool>& stop, std::uint64_t max_ticks = 0);
 
   /// At shutdown, from the tick's thread after run(): a zero-force ToolFeedback for every tool
-  /// (flag HOLD) and a SimStatus with RUN_STATE_STOPPING.
+  /// (flag HOLD) and a SimStatus with RUN_STATE_STOPPING, handed to the output thread, and waits
+  /// (at most 1 s) until it has written them.
   void stop_outputs() noexcept;
+
+  /// Waits until the output thread has written what the last tick handed it (ToolFeedback and
+  /// SimStatus), at most `timeout_ns`; false on the timeout (with outputs_inline(): writes them
+  /// in the calling thread). Not for the tick: for the thread that drives tick() in a test, and
+  /// for stop_outputs.
+  bool flush_outputs(std::int64_t timeout_ns = 1'000'000'000) noexcept;
+
+  /// True once run() found the output thread not real-time: the thread that runs the ticks then
+  /// writes each tick's outputs itself, right after the tick (so a device receives every tick's
+  /// feedback without waiting for a second thread to be scheduled); the output thread is stopped.
+  bool outputs_inline() const { return outputs_inline_; }
 
   /// What the loop has measured, for the shutdown summary.
   std::string summary() const;
@@ -104,7 +121,7 @@ class ServerLoop {
 
   /// The other long-lived threads whose heap calls such a program counts, a round of their loop
   /// at a time (the publisher's and the control plane's; their sleeps are outside the rounds).
-  enum class ProbedThread : int { kPublisher = 1, kControl = 2 };
+  enum class ProbedThread : int { kPublisher = 1, kControl = 2, kOutput = 3 };
   static void probe_round_begin(ProbedThread thread) noexcept;
   static void probe_round_end(ProbedThread thread) noexcept;
   /// Their heap calls in all and since the mark, as for the tick; false when not counted.
@@ -117,12 +134,27 @@ class ServerLoop {
   std::uint64_t loop_ticks() const { return loop_ticks_; }
   std::uint64_t rejected_commands() const;
   std::uint64_t watchdog_events() const;
-  std::uint64_t write_failures() const { return write_failures_; }
+  /// Writes of the tick's outputs that failed, or never happened: the output thread's failed
+  /// writes plus the ToolFeedback and SimStatus of the ticks whose outputs found the output queue
+  /// full and were dropped (outputs_dropped).
+  std::uint64_t write_failures() const {
+    return output_write_failures_.load(std::memory_order_relaxed) + outputs_dropped();
+  }
+  /// Samples of the ticks whose outputs found the output queue full (the output thread
+  /// kOutputQueue sets behind), so the tick dropped them: its tools' ToolFeedback and the SimStatus.
+  std::uint64_t outputs_dropped() const { return outputs_dropped_.load(std::memory_order_relaxed); }
+  /// Output sets (one tick's ToolFeedback and SimStatus) the tick queued / the output thread (or,
+  /// with outputs_inline(), the ticking thread) wrote (a dropped set is not queued).
+  std::uint64_t outputs_handed_off() const { return outputs_published_.load(std::memory_order_relaxed); }
+  std::uint64_t outputs_written() const { return outputs_sets_written_.load(std::memory_order_relaxed); }
   /// WorldSnapshots handed to the snapshot thread / written by it / failed to write.
   std::uint64_t world_snapshots_handed_off() const { return world_snapshots_handed_off_; }
   std::uint64_t world_snapshots_written() const { return world_snapshots_written_.load(); }
   std::uint64_t world_snapshot_write_failures() const { return world_snapshot_write_failures_.load(); }
   std::uint64_t command_log_write_errors() const { return command_log_write_errors_.load(); }
+  /// ToolCommand samples the publisher took off the tick (read by the tick, of instances whose
+  /// writers left; CommandIntake::release_read).
+  std::uint64_t command_samples_released() const { return intake_.released(); }
   std::uint32_t generation() const { return generation_; }
   bool paused() const { return paused_; }
   bool faulted() const { return faulted_; }
@@ -131,6 +163,8 @@ class ServerLoop {
   const rt::Histogram& lateness() const { return lateness_; }
   const rt::Histogram& compute() const { return compute_; }
   const rt::Histogram& step_time() const { return step_; }
+  /// From the tick's hand-off of its outputs to the output thread's first write of them [ns].
+  const rt::Histogram& output_delay() const { return output_delay_; }
   rt::LogQueue& log() { return log_; }
   ControlPlane& control() { return *control_; }
 
@@ -172,6 +206,7 @@ class ServerLoop {
   void publish_inputs() noexcept;
   void write_feedback() noexcept;
   void write_status(std::int64_t wake_lateness_ns) noexcept;
+  void hand_off_outputs() noexcept;
   void hand_off_snapshot() noexcept;
   void hand_off_world_snapshot() noexcept;
   void record_profile(const TickTimes& t, std::int64_t wake_lateness_ns) noexcept;
@@ -179,6 +214,24 @@ class ServerLoop {
   bool holding() const noexcept;  // paused, faulted, or a scene swap pending
   bool try_swap() noexcept;       // the pending scene in, when every tool's output is at zero
   void ack(const ControlAction& a, PreparedScene* retired = nullptr) noexcept;
+
+  /// What one tick writes: every tool's ToolFeedback and the SimStatus. The tick fills one and
+  /// queues it for the output thread (server_outputs.cpp) in a SpscRing of kOutputQueue sets.
+  struct TickOutputs {
+    std::uint64_t seq = 0;    // 1, 2, ... in queue order
+    std::int64_t handed_ns = 0;  // CLOCK_MONOTONIC when the tick handed it off
+    std::uint32_t tools = 0;  // feedback[0, tools) are this tick's
+    std::array<kudaku_ToolFeedback, CommandIntake::kMaxTools> feedback{};
+    kudaku_SimStatus status{};
+  };
+  // The output thread (server_outputs.cpp): writes the tick's outputs with dds_write, so the tick
+  // itself never calls into Cyclone's write path (its freelists, locks and sends).
+  void start_outputs();
+  void stop_output_thread();
+  void output_main() noexcept;
+  void write_outputs(TickOutputs& o) noexcept;
+  /// With outputs_inline_: writes every queued set in the calling thread (run()'s, after a tick).
+  void write_queued_outputs() noexcept;
 
   // The publisher thread (server_publisher.cpp).
   void worker_main() noexcept;
@@ -220,7 +273,6 @@ class ServerLoop {
   std::uint32_t surface_bodies_ = 0;      // BodySurface instances written (publisher)
   std::uint32_t surface_generation_ = 0;  // their generation (publisher)
 
-  kudaku_ToolFeedback feedback_{};
   kudaku_SimStatus status_{};
   std::uint32_t generation_ = 0;
   bool paused_ = false;
@@ -231,7 +283,6 @@ class ServerLoop {
   bool swap_pending_ = false;
   std::uint64_t swap_wait_ticks_ = 0;
   std::uint64_t loop_ticks_ = 0;
-  std::uint64_t write_failures_ = 0;
   std::uint64_t take_failures_ = 0;
   std::uint64_t overruns_ = 0;
   std::uint64_t skipped_slots_ = 0;
@@ -257,7 +308,6 @@ class ServerLoop {
   std::atomic<std::uint64_t> shared_world_tick_{0};
   std::atomic<std::uint64_t> shared_overruns_{0};
   std::atomic<std::uint64_t> shared_skipped_slots_{0};
-  std::atomic<std::uint64_t> shared_write_failures_{0};
   std::atomic<std::uint64_t> shared_snapshot_busy_{0};
   std::atomic<std::uint32_t> shared_generation_{0};
   std::atomic<std::uint32_t> shared_tool_count_{0};
@@ -297,6 +347,22 @@ class ServerLoop {
   std::thread snapshot_thread_;
   std::atomic<bool> snapshot_stop_{false};
   std::unique_ptr<ControlPlane> control_;
+
+  // Tick -> output thread.
+  // kOutputQueue sets: the output thread may be up to that many ticks late before a set is
+  // dropped (33 buffers with the spare, about 29 kB each with 256 tools' ToolFeedback).
+  static constexpr std::size_t kOutputQueue = 32;
+  std::unique_ptr<rt::SpscRing<TickOutputs, kOutputQueue>> outputs_;
+  rt::Doorbell outputs_bell_;
+  std::atomic<std::uint64_t> outputs_published_{0};      // tick: sets queued
+  std::atomic<std::uint64_t> outputs_dropped_{0};        // tick: samples of sets dropped (queue full)
+  std::atomic<std::uint64_t> outputs_written_seq_{0};    // output thread: seq of the last set written
+  std::atomic<std::uint64_t> outputs_sets_written_{0};   // output thread
+  std::atomic<std::uint64_t> output_write_failures_{0};  // output thread
+  std::atomic<bool> output_stop_{false};
+  bool outputs_inline_ = false;  // run(): the ticking thread writes the outputs (not real-time)
+  rt::Histogram output_delay_;  // output thread: hand-off to write [ns]
+  std::thread output_thread_;
 };
 
 }  // namespace kudaku::server
