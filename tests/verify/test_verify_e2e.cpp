@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cstring>
 #include <filesystem>
@@ -377,8 +378,17 @@ TEST_F(VerifyFromSnapshot, ARecordingStartedMidGenerationVerifiesFromTheRequeste
   const nlohmann::json g = generation0(r);
   EXPECT_EQ(g.value("result", ""), "match") << r.output;
   EXPECT_TRUE(g.value("from_snapshot", false)) << r.output;
-  // The requested one, or (had its next tick's input been missed) a periodic one after it.
-  EXPECT_GE(g.value("start_tick", std::uint64_t{0}), asked_tick_) << r.output;
+  // The requested one is in the recording; verification starts from it, or from a periodic one
+  // (snapshot_every 0.5 s): after it, had the requested one's next input been missed, or before
+  // it, when the recorder matched just before a periodic snapshot was written and its own request
+  // was served later (seen on a loaded machine: the periodic snapshot of tick 500, the requested
+  // one of tick 701). Either way not from tick 0, which the recording does not hold.
+  const auto snaps = ticks_of<kudaku_WorldSnapshot>(asked_, "kudaku/WorldSnapshot", 0);
+  EXPECT_NE(std::find(snaps.begin(), snaps.end(), asked_tick_), snaps.end()) << r.output;
+  const std::uint64_t start = g.value("start_tick", std::uint64_t{0});
+  EXPECT_GT(start, 1u) << r.output;
+  EXPECT_NE(std::find(snaps.begin(), snaps.end(), start), snaps.end())
+      << "start tick " << start << " is not a snapshot's: " << r.output;
   EXPECT_GT(g.value("ticks_compared", 0), 1000) << r.output;
   EXPECT_GE(g.value("snapshots", 0), 2) << r.output;  // the requested one and periodic ones
   EXPECT_NE(r.output.find("from the WorldSnapshot of tick"), std::string::npos) << r.output;
