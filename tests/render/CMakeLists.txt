@@ -5,3 +5,4 @@ target_compile_definitions(test_render PRIVATE
   KUDAKU_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   KUDAKU_SIM_BIN="$<TARGET_FILE:kudaku-sim>")
 add_dependencies(test_render kudaku-sim)
+target_include_directories(test_render PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)

@@ -5,52 +5,17 @@
 #include <gtest/gtest.h>
 
 #include <cstdint>
-#include <vector>
 
 #include "core/world.hpp"
 #include "render/render_world.hpp"
+#include "solid_picture.hpp"
 
 namespace kudaku::render {
 namespace {
 
-struct Look {
-  long body = 0, crack = 0, surface = 0, holes = 0;
-};
-
-Look look(const Image& img) {
-  Look l;
-  const int w = img.width, h = img.height;
-  std::vector<std::uint8_t> bg(static_cast<std::size_t>(w) * static_cast<std::size_t>(h));
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      const std::uint32_t px = img.rgb(x, y);
-      const int r = (px >> 16) & 255, g = (px >> 8) & 255, b = px & 255;
-      const bool back = std::abs(r - 20) <= 6 && std::abs(g - 23) <= 6 && std::abs(b - 28) <= 6;
-      bg[static_cast<std::size_t>(y * w + x)] = back;
-      if (back) continue;
-      ++l.body;
-      if (r > b + 60 && g > b + 20) ++l.crack;
-      if (b >= r && b > 60) ++l.surface;
-    }
-  // Background the border cannot reach over background: seen through the drawing.
-  std::vector<std::uint8_t> reached(bg.size(), 0);
-  std::vector<int> stack;
-  auto push = [&](int x, int y) {
-    if (x < 0 || y < 0 || x >= w || y >= h) return;
-    const std::size_t i = static_cast<std::size_t>(y * w + x);
-    if (!bg[i] || reached[i]) return;
-    reached[i] = 1;
-    stack.push_back(y * w + x);
-  };
-  for (int x = 0; x < w; ++x) push(x, 0), push(x, h - 1);
-  for (int y = 0; y < h; ++y) push(0, y), push(w - 1, y);
-  while (!stack.empty()) {
-    const int i = stack.back();
-    stack.pop_back();
-    push(i % w + 1, i / w), push(i % w - 1, i / w), push(i % w, i / w + 1), push(i % w, i / w - 1);
-  }
-  for (std::size_t i = 0; i < bg.size(); ++i) l.holes += bg[i] && !reached[i];
-  return l;
+// The rendered image, looked at by its pixels (tests/support/solid_picture.hpp).
+test::SolidLook look(const Image& img) {
+  return test::look_at_solids(img.width, img.height, [&](int x, int y) { return img.rgb(x, y); });
 }
 
 TEST(RenderSolids, ABoxIsClosedBeforeACutAndShowsItsCrackFacesAfter) {
@@ -70,7 +35,7 @@ TEST(RenderSolids, ABoxIsClosedBeforeACutAndShowsItsCrackFacesAfter) {
   Frame intact = frame_from_world(w.model(), w.state());
   ASSERT_EQ(intact.triangles.size(), w.surface().size());
   for (const Triangle& t : intact.triangles) EXPECT_FALSE(t.crack);
-  const Look a = look(render(intact, o));
+  const test::SolidLook a = look(render(intact, o));
   EXPECT_GT(a.body, 400 * 300 / 10);
   EXPECT_GT(a.surface, a.body * 9 / 10);
   EXPECT_EQ(a.crack, 0);
@@ -92,7 +57,7 @@ TEST(RenderSolids, ABoxIsClosedBeforeACutAndShowsItsCrackFacesAfter) {
   Frame cut = frame_from_world(w.model(), w.state());
   ASSERT_EQ(cut.triangles.size(), w.surface().size());
   o.style = Style::kSolid;
-  const Look c = look(render(cut, o));
+  const test::SolidLook c = look(render(cut, o));
   EXPECT_GT(c.crack, c.body / 20) << "no crack faces in the gap";
   EXPECT_GT(c.surface, c.body / 2);
   // Deterministic, as the wire frame is.

@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "child_process.hpp"
+#include "xvfb.hpp"
 
 namespace {
 
@@ -38,32 +39,7 @@ const std::string kSrc = KUDAKU_SOURCE_DIR;
 constexpr int kDomainPoke = 230, kDomainCrush = 231;
 
 using kudaku::test::Child;
-
-
-// An Xvfb on the first free display number from `first` (no TCP, software GL via Mesa).
-struct Xvfb {
-  std::unique_ptr<Child> child;
-  std::string display;
-  explicit Xvfb(int first, const std::string& dir) {
-    for (int n = first; n < first + 40 && display.empty(); ++n) {
-      const std::string lock = "/tmp/.X" + std::to_string(n) + "-lock";
-      const std::string sock = "/tmp/.X11-unix/X" + std::to_string(n);
-      if (fs::exists(lock) || fs::exists(sock)) continue;
-      child = std::make_unique<Child>(
-          std::vector<std::string>{KUDAKU_XVFB, ":" + std::to_string(n), "-screen", "0",
-                                   "1280x1024x24", "-nolisten", "tcp", "-noreset"},
-          dir + "/xvfb.log");
-      for (int i = 0; i < 500 && child->running(); ++i) {
-        if (fs::exists(sock)) {
-          display = ":" + std::to_string(n);
-          break;
-        }
-        std::this_thread::sleep_for(std::chrono::milliseconds(20));
-      }
-      if (display.empty()) child.reset();
-    }
-  }
-};
+using kudaku::test::Xvfb;
 
 struct Counts {
   int width = 0, height = 0;
@@ -159,7 +135,7 @@ class ViewerScreenshot : public ::testing::Test {
 };
 
 TEST_F(ViewerScreenshot, WaitingForServerThenElasticSprings) {
-  Xvfb x(99, dir_);
+  Xvfb x(KUDAKU_XVFB, 99, dir_);
   ASSERT_FALSE(x.display.empty()) << "Xvfb did not start: " << slurp(dir_ + "/xvfb.log");
 
   const std::string waiting = dir_ + "/waiting.png";
@@ -207,7 +183,7 @@ TEST_F(ViewerScreenshot, WaitsForADisplayThatIsStillStarting) {
 }
 
 TEST_F(ViewerScreenshot, CrushDropShowsYieldedSprings) {
-  Xvfb x(140, dir_);
+  Xvfb x(KUDAKU_XVFB, 140, dir_);
   ASSERT_FALSE(x.display.empty()) << "Xvfb did not start: " << slurp(dir_ + "/xvfb.log");
   auto srv = server(kDomainCrush, "classes/crush.yaml");
   const std::string png = dir_ + "/crush.png";

@@ -28,7 +28,9 @@
 #include "child_process.hpp"
 #include "core/world.hpp"
 #include "dds/kudaku_dds.hpp"
+#include "solid_picture.hpp"
 #include "test_files.hpp"
+#include "xvfb.hpp"
 
 namespace {
 
@@ -36,90 +38,26 @@ namespace fs = std::filesystem;
 namespace kd = kudaku::dds;
 using kudaku::test::Child;
 using kudaku::test::slurp;
+using kudaku::test::Xvfb;
 const std::string kSrc = KUDAKU_SOURCE_DIR;
 constexpr int kDomain = 57;
 
-struct Xvfb {
-  std::unique_ptr<Child> child;
-  std::string display;
-  explicit Xvfb(int first, const std::string& dir) {
-    for (int n = first; n < first + 40 && display.empty(); ++n) {
-      const std::string lock = "/tmp/.X" + std::to_string(n) + "-lock";
-      const std::string sock = "/tmp/.X11-unix/X" + std::to_string(n);
-      if (fs::exists(lock) || fs::exists(sock)) continue;
-      child = std::make_unique<Child>(
-          std::vector<std::string>{KUDAKU_XVFB, ":" + std::to_string(n), "-screen", "0",
-                                   "1280x1024x24", "-nolisten", "tcp", "-noreset"},
-          dir + "/xvfb.log");
-      for (int i = 0; i < 500 && child->running(); ++i) {
-        if (fs::exists(sock)) {
-          display = ":" + std::to_string(n);
-          break;
-        }
-        std::this_thread::sleep_for(std::chrono::milliseconds(20));
-      }
-      if (display.empty()) child.reset();
-    }
-  }
-};
-
-// What a picture shows, by colour class.
-struct Picture {
-  int width = 0, height = 0;
-  long body = 0;        // not the background
-  long crack = 0;       // amber (kCrackColour, lit): red well above blue
-  long surface = 0;     // steel blue (kSurfaceColour, lit): blue at least red, not grey-dark
-  long holes = 0;       // background pixels enclosed by what is drawn (seen through a body)
-};
-
-bool background(int r, int g, int b) {  // kBackground (0.08, 0.09, 0.11)
-  return std::abs(r - 20) <= 6 && std::abs(g - 23) <= 6 && std::abs(b - 28) <= 6;
-}
-
+// A PNG the viewer wrote, looked at by its pixels (tests/support/solid_picture.hpp); width 0 when
+// it cannot be read.
+using Picture = kudaku::test::SolidLook;
 Picture look(const std::string& png) {
-  Picture p;
   cairo_surface_t* s = cairo_image_surface_create_from_png(png.c_str());
   if (cairo_surface_status(s) != CAIRO_STATUS_SUCCESS) {
     cairo_surface_destroy(s);
-    return p;
+    return {};
   }
-  p.width = cairo_image_surface_get_width(s);
-  p.height = cairo_image_surface_get_height(s);
-  const int w = p.width, h = p.height;
   const int stride = cairo_image_surface_get_stride(s);
   const unsigned char* d = cairo_image_surface_get_data(s);
-  std::vector<uint8_t> bg(static_cast<std::size_t>(w) * static_cast<std::size_t>(h));
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      const uint32_t px = *reinterpret_cast<const uint32_t*>(d + y * stride + 4 * x);
-      const int r = (px >> 16) & 255, g = (px >> 8) & 255, b = px & 255;
-      bg[static_cast<std::size_t>(y * w + x)] = background(r, g, b) ? 1 : 0;
-      if (background(r, g, b)) continue;
-      ++p.body;
-      if (r > b + 60 && g > b + 20) ++p.crack;
-      if (b >= r && b > 60) ++p.surface;
-    }
+  const Picture p = kudaku::test::look_at_solids(
+      cairo_image_surface_get_width(s), cairo_image_surface_get_height(s), [&](int x, int y) {
+        return *reinterpret_cast<const uint32_t*>(d + y * stride + 4 * x);
+      });
   cairo_surface_destroy(s);
-  // Background seen through a body: background pixels the picture's border cannot reach over
-  // background (4-connected), i.e. enclosed by what is drawn.
-  std::vector<uint8_t> reached(bg.size(), 0);
-  std::vector<int> stack;
-  auto push = [&](int x, int y) {
-    if (x < 0 || y < 0 || x >= w || y >= h) return;
-    const std::size_t i = static_cast<std::size_t>(y * w + x);
-    if (!bg[i] || reached[i]) return;
-    reached[i] = 1;
-    stack.push_back(y * w + x);
-  };
-  for (int x = 0; x < w; ++x) push(x, 0), push(x, h - 1);
-  for (int y = 0; y < h; ++y) push(0, y), push(w - 1, y);
-  while (!stack.empty()) {
-    const int i = stack.back();
-    stack.pop_back();
-    const int x = i % w, y = i / w;
-    push(x + 1, y), push(x - 1, y), push(x, y + 1), push(x, y - 1);
-  }
-  for (std::size_t i = 0; i < bg.size(); ++i) p.holes += bg[i] && !reached[i] ? 1 : 0;
   return p;
 }
 
@@ -289,7 +227,7 @@ class ViewerSolids : public ::testing::Test {
 };
 
 TEST_F(ViewerSolids, ABoxIsClosedBeforeACrackAndShowsItsFacesAfter) {
-  Xvfb x(180, dir_);
+  Xvfb x(KUDAKU_XVFB, 180, dir_);
   ASSERT_FALSE(x.display.empty()) << "Xvfb did not start: " << slurp(dir_ + "/xvfb.log");
   FakeServer server(dds_config_);
 
