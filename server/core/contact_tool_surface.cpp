@@ -15,6 +15,10 @@
 // from a triangle to the next or over an edge between faces. The pressure stiffness is
 // contact.tool_stiffness over the area a mass of a flat close-packed layer carries
 // (sqrt(3)/2 L^2), so a flat layer pressed uniformly by d feels tool_stiffness d per mass.
+//
+// Broad phase: each substep looks only at the triangles gathered near each capsule (below), which
+// hold every triangle it can reach; the sums run over them in the surface list's order, so the
+// result is bit for bit that of a scan of the whole list (WorldOptions::tool_broad_phase = false).
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -53,6 +57,132 @@ constexpr Rule make_rule() {
 }
 
 constexpr Rule kRule = make_rule();
+
+// ---- Broad phase --------------------------------------------------------------------------------
+// A gather lists, per tool, the surface triangles of the bodies it touches whose box meets the
+// capsule's box grown by its reach plus the skin (kSkinRatio of the reach), in the list's order,
+// and notes where the capsule's ends and those bodies' surface masses were. A triangle the capsule
+// reaches now has its box within the reach of the capsule's box; if since the gather neither end
+// has moved more than kSkinMoveShare of the skin, nor any of its masses, the two boxes were then
+// within the reach plus twice that, less than the skin: it was gathered. So the lists are kept
+// while that holds and the surface list is unchanged (a break exposes faces), and gathered anew
+// otherwise (a scan of the list, no heap call). The share is below one half so that rounding at a
+// box's edge cannot lose a triangle.
+constexpr double kSkinRatio = 0.5;
+constexpr double kSkinMoveShare = 0.45;
+
+bool touchable(const Model& m, const SurfaceTriangle& tri) {
+  return m.tool_of_body[m.body_of_mass[tri.mass[0]]] < 0;  // tools do not touch each other
+}
+
+// Whether every tool's list still holds every triangle its capsule can reach.
+bool candidates_hold(const Model& m, const Scratch& w, const Vec3* x) {
+  if (!w.tool_cand_valid || w.surface_changed) return false;
+  double lim = std::numeric_limits<double>::infinity();
+  for (std::size_t t = 0; t < m.tools.size(); ++t) {
+    const Scratch::ToolCapsule& cap = w.tool_capsule[t];
+    if (!cap.ok) continue;
+    const double lt = kSkinMoveShare * kSkinRatio * cap.reach;
+    // An end moved too far, or a tool that had no frame at the gather (its ends are NaN).
+    if (!((cap.p0 - w.tool_cand_ends[2 * t]).squaredNorm() < lt * lt)) return false;
+    if (!((cap.p1 - w.tool_cand_ends[2 * t + 1]).squaredNorm() < lt * lt)) return false;
+    lim = std::min(lim, lt);
+  }
+  if (lim == std::numeric_limits<double>::infinity()) return true;  // no capsule this substep
+  const double lim2 = lim * lim;
+  const Index* id = w.tool_cand_mass.data();
+  const Vec3* at = w.tool_cand_mass_at.data();
+  for (std::size_t j = 0; j < w.tool_cand_mass_count; ++j) {
+    if (!((x[id[j]] - at[j]).squaredNorm() < lim2)) return false;
+  }
+  return true;
+}
+
+// every: list every triangle of the bodies the tool touches (the scan the broad phase must equal).
+void gather_candidates(const Model& m, Scratch& w, const Vec3* x, bool every) {
+  std::size_t nm = 0;
+  for (std::size_t k = 0; k < w.surface_count; ++k) {
+    const SurfaceTriangle& tri = w.surface_tri[k];
+    if (!touchable(m, tri)) continue;
+    for (const Index i : tri.mass) {
+      if (w.tool_cand_mark[i]) continue;
+      w.tool_cand_mark[i] = 1;
+      w.tool_cand_mass[nm] = i;
+      w.tool_cand_mass_at[nm] = x[i];
+      ++nm;
+    }
+  }
+  for (std::size_t j = 0; j < nm; ++j) w.tool_cand_mark[w.tool_cand_mass[j]] = 0;
+  w.tool_cand_mass_count = nm;
+  const std::size_t nf = static_cast<std::size_t>(m.face_count());
+  for (std::size_t t = 0; t < m.tools.size(); ++t) {
+    const Scratch::ToolCapsule& cap = w.tool_capsule[t];
+    std::size_t count = 0;
+    if (cap.ok) {
+      const double grow = cap.reach * (1.0 + kSkinRatio);
+      const Vec3 lo = cap.p0.cwiseMin(cap.p1) - Vec3::Constant(grow);
+      const Vec3 hi = cap.p0.cwiseMax(cap.p1) + Vec3::Constant(grow);
+      Index* out = w.tool_cand.data() + t * nf;
+      for (std::size_t k = 0; k < w.surface_count; ++k) {
+        const SurfaceTriangle& tri = w.surface_tri[k];
+        if (!touchable(m, tri)) continue;
+        const Vec3& x0 = x[tri.mass[0]];
+        const Vec3& x1 = x[tri.mass[1]];
+        const Vec3& x2 = x[tri.mass[2]];
+        const Vec3 tlo = x0.cwiseMin(x1).cwiseMin(x2), thi = x0.cwiseMax(x1).cwiseMax(x2);
+        if (!every && ((tlo.array() > hi.array()).any() || (thi.array() < lo.array()).any())) continue;
+        out[count++] = static_cast<Index>(k);
+      }
+      w.tool_cand_ends[2 * t] = cap.p0;
+      w.tool_cand_ends[2 * t + 1] = cap.p1;
+    } else {
+      // No frame (or no surface): nothing listed, and a frame found later gathers anew.
+      w.tool_cand_ends[2 * t] = w.tool_cand_ends[2 * t + 1] = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+    }
+    w.tool_cand_count[t] = count;
+  }
+  w.tool_cand_valid = true;
+  w.surface_changed = false;
+}
+
+// The capsule's pose: the rigid motion that fits the fit masses best (Kabsch), where the reaction
+// acts (the handle). A pose sensed where the force does not act (the affine fit of all the tool's
+// masses, as before) feeds the lattice's own vibration back through the contact.
+Scratch::ToolCapsule capsule_pose(const Model& m, const Model::Tool& tool, const Vec3* x, const Vec3* v) {
+  Scratch::ToolCapsule cap;
+  const std::size_t n = tool.fit_mass.size();
+  Vec3 cen = Vec3::Zero(), vcen = Vec3::Zero();
+  for (const Index i : tool.fit_mass) {
+    cen += x[i];
+    vcen += v[i];
+  }
+  cen /= static_cast<double>(n);
+  vcen /= static_cast<double>(n);
+  Mat3 Hc = Mat3::Zero(), J = Mat3::Zero();
+  Vec3 L = Vec3::Zero();
+  for (std::size_t j = 0; j < n; ++j) {
+    const Index i = tool.fit_mass[j];
+    const Vec3 r = x[i] - cen;
+    Hc.noalias() += r * tool.fit_offset[j].transpose();
+    L += r.cross(v[i] - vcen);
+    J += r.squaredNorm() * Mat3::Identity() - r * r.transpose();
+  }
+  const Eigen::JacobiSVD<Mat3> svd(Hc, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Vec3 sv = svd.singularValues();
+  // A tool crushed onto a line: no frame to carry the capsule.
+  if (!(sv(1) > 1e-6 * sv(0)) || !(std::abs(J.determinant()) > 0.0)) return cap;
+  Mat3 U = svd.matrixU();
+  if ((U * svd.matrixV().transpose()).determinant() < 0.0) U.col(2) = -U.col(2);
+  const Mat3 Rf = U * svd.matrixV().transpose();
+  cap.omega = J.inverse() * L;  // the fit masses' angular velocity (least squares)
+  cap.cen = cen;
+  cap.vcen = vcen;
+  cap.p0 = cen + Rf * (tool.rest_p0 - tool.rest_centroid);
+  cap.p1 = cen + Rf * (tool.rest_p1 - tool.rest_centroid);
+  cap.reach = tool.radius_m + m.tool_contact_thickness_m;
+  cap.ok = true;
+  return cap;
+}
 
 // ---- Friction (docs/model.md, "Friction") -----------------------------------------------------
 // One stick anchor per tool and body: a point on the body's surface (a face and barycentric
@@ -190,45 +320,30 @@ void tool_surface_contact(StepContext& c) {
   const Model& m = c.model;
   Scratch& w = c.scratch;
   const State& st = c.state;
+  if (w.tool_capsule.empty()) return;  // no tool with a surface
   const bool friction = m.friction_anchor_count() > 0;
   const Vec3* x = st.position_m.data();
   const Vec3* v = st.velocity_m_per_s.data();
   for (std::size_t t = 0; t < m.tools.size(); ++t) {
+    w.tool_capsule[t] = m.tools[t].surface ? capsule_pose(m, m.tools[t], x, v) : Scratch::ToolCapsule{};
+  }
+  if (!w.tool_broad_phase || !candidates_hold(m, w, x)) {
+    gather_candidates(m, w, x, !w.tool_broad_phase);
+    ++c.profile.tool_contact_gathers;
+  }
+  const std::size_t nf = static_cast<std::size_t>(m.face_count());
+  for (std::size_t t = 0; t < m.tools.size(); ++t) {
     const Model::Tool& tool = m.tools[t];
-    if (!tool.surface) continue;
-    // The capsule's pose: the rigid motion that fits the fit masses best (Kabsch), where the
-    // reaction acts (the handle). A pose sensed where the force does not act (the affine fit of all
-    // the tool's masses, as before) feeds the lattice's own vibration back through the contact.
-    const std::size_t n = tool.fit_mass.size();
-    Vec3 cen = Vec3::Zero(), vcen = Vec3::Zero();
-    for (const Index i : tool.fit_mass) {
-      cen += x[i];
-      vcen += v[i];
-    }
-    cen /= static_cast<double>(n);
-    vcen /= static_cast<double>(n);
-    Mat3 Hc = Mat3::Zero(), J = Mat3::Zero();
-    Vec3 L = Vec3::Zero();
-    for (std::size_t j = 0; j < n; ++j) {
-      const Index i = tool.fit_mass[j];
-      const Vec3 r = x[i] - cen;
-      Hc.noalias() += r * tool.fit_offset[j].transpose();
-      L += r.cross(v[i] - vcen);
-      J += r.squaredNorm() * Mat3::Identity() - r * r.transpose();
-    }
-    const Eigen::JacobiSVD<Mat3> svd(Hc, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    const Vec3 sv = svd.singularValues();
-    // A tool crushed onto a line: no frame to carry the capsule.
-    if (!(sv(1) > 1e-6 * sv(0)) || !(std::abs(J.determinant()) > 0.0)) continue;
-    Mat3 U = svd.matrixU();
-    if ((U * svd.matrixV().transpose()).determinant() < 0.0) U.col(2) = -U.col(2);
-    const Mat3 Rf = U * svd.matrixV().transpose();
-    const Vec3 omega = J.inverse() * L;  // the fit masses' angular velocity (least squares)
-    const Vec3 p0 = cen + Rf * (tool.rest_p0 - tool.rest_centroid);
-    const Vec3 p1 = cen + Rf * (tool.rest_p1 - tool.rest_centroid);
+    const Scratch::ToolCapsule& cap = w.tool_capsule[t];
+    if (!cap.ok) continue;
+    const Vec3& cen = cap.cen;
+    const Vec3& vcen = cap.vcen;
+    const Vec3& omega = cap.omega;
+    const Vec3& p0 = cap.p0;
+    const Vec3& p1 = cap.p1;
     const Vec3 d = p1 - p0;
     const double dd = d.squaredNorm();
-    const double reach = tool.radius_m + m.tool_contact_thickness_m;
+    const double reach = cap.reach;
     const double reach2 = reach * reach;
     const Vec3 lo = p0.cwiseMin(p1) - Vec3::Constant(reach), hi = p0.cwiseMax(p1) + Vec3::Constant(reach);
 
@@ -242,10 +357,13 @@ void tool_surface_contact(StepContext& c) {
       std::fill(w.friction_weight.begin(), w.friction_weight.end(), 0.0);
       std::fill(w.friction_count.begin(), w.friction_count.end(), 0);
     }
-    for (std::size_t k = 0; k < w.surface_count; ++k) {
+    const Index* cand = w.tool_cand.data() + t * nf;
+    const std::size_t ncand = w.tool_cand_count[t];
+    c.profile.tool_contact_candidates += static_cast<Index>(ncand);
+    for (std::size_t j = 0; j < ncand; ++j) {
+      const std::size_t k = cand[j];
       const SurfaceTriangle& tri = w.surface_tri[k];
       const Index b = m.body_of_mass[tri.mass[0]];
-      if (m.tool_of_body[b] >= 0) continue;  // tools do not touch each other
       const Vec3& x0 = x[tri.mass[0]];
       const Vec3& x1 = x[tri.mass[1]];
       const Vec3& x2 = x[tri.mass[2]];
@@ -347,6 +465,7 @@ void tool_surface_contact(StepContext& c) {
     w.wrench_torque_sum[t] += couple;
     w.wrench[t].contacts += touching;
     c.profile.tool_contacts += touching;
+    c.profile.tool_surface_contacts += touching;
     w.ext_used = true;
   }
 }

@@ -552,7 +552,23 @@ void allocate_scratch(const Model& model, int threads, Index chunk_masses, Scrat
     w.friction_first.assign(nb, 0);
     w.friction_count.assign(nb, 0);
   }
+  {
+    bool surface_tool = false;
+    for (const Model::Tool& t : model.tools) surface_tool = surface_tool || t.surface;
+    const std::size_t nt = surface_tool ? model.tools.size() : 0;
+    const std::size_t nm = surface_tool ? static_cast<std::size_t>(n) : 0;
+    w.tool_capsule.assign(nt, Scratch::ToolCapsule{});
+    w.tool_cand.assign(nt * model.face_count(), 0);
+    w.tool_cand_count.assign(nt, 0);
+    w.tool_cand_ends.assign(2 * nt, Vec3::Zero());
+    w.tool_cand_mass.assign(nm, 0);
+    w.tool_cand_mass_at.assign(nm, Vec3::Zero());
+    w.tool_cand_mark.assign(nm, 0);
+    w.tool_cand_mass_count = 0;
+    w.tool_cand_valid = false;
+  }
   w.surface_count = 0;
+  w.surface_changed = true;
 }
 
 }  // namespace kudaku::core

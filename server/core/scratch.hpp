@@ -227,6 +227,33 @@ struct Scratch {
   std::vector<std::uint8_t> face_surface_side;      // [faces]
   std::vector<SurfaceTriangle> surface_tri;         // [faces]
   std::size_t surface_count = 0;
+  // Set when the surface list changes (build_surface, surface_after_breaks): the tool contact's
+  // candidates (below) are then gathered anew.
+  bool surface_changed = true;
+  // The broad phase of the tool's surface contact (contact_tool_surface.cpp, "Broad phase"): per
+  // tool, the surface triangles (indices into surface_tri, in the list's order) whose box met the
+  // capsule's box grown by the skin when they were gathered, and the capsule's ends then; the
+  // surface masses of the bodies a tool touches, and where they were then. The lists hold every
+  // triangle the capsule can reach while no capsule end and no such mass has moved
+  // kSkinMoveShare of the skin since, and the surface list is unchanged.
+  // [tools], [tools x faces], [tools], [2 tools], [n], [n], [n] when a tool has a surface, else
+  // empty.
+  struct ToolCapsule {
+    Vec3 p0 = Vec3::Zero(), p1 = Vec3::Zero();                           // the axis's ends
+    Vec3 cen = Vec3::Zero(), vcen = Vec3::Zero(), omega = Vec3::Zero();  // the fitted motion
+    double reach = 0.0;                                                  // radius + thickness
+    bool ok = false;  // a surface tool with a frame (not crushed onto a line)
+  };
+  std::vector<ToolCapsule> tool_capsule;  // [tools] this substep's poses
+  bool tool_broad_phase = true;  // false: every substep scans the whole list (WorldOptions)
+  bool tool_cand_valid = false;
+  std::vector<Index> tool_cand;
+  std::vector<std::size_t> tool_cand_count;
+  std::vector<Vec3> tool_cand_ends;
+  std::vector<Index> tool_cand_mass;
+  std::vector<Vec3> tool_cand_mass_at;
+  std::vector<std::uint8_t> tool_cand_mark;  // a gather's marks, all 0 between gathers
+  std::size_t tool_cand_mass_count = 0;
   // The friction of the surface contact (contact_tool_surface.cpp): the surface triangles (indices
   // into surface_tri) one body presses on the tool with in this substep. [faces] when the model
   // has friction anchors, else empty.

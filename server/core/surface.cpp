@@ -150,6 +150,7 @@ void build_surface(const Model& m, const State& st, Scratch& w) {
     w.face_surface_side[f] = side;
     if (side != 0) w.surface_tri[w.surface_count++] = oriented(m, f, side);
   }
+  w.surface_changed = true;
 }
 
 void surface_after_breaks(const Model& m, Scratch& w, const Index* springs, std::size_t count) {
@@ -164,6 +165,7 @@ void surface_after_breaks(const Model& m, Scratch& w, const Index* springs, std:
         const std::uint8_t before = w.face_surface_side[f], after = face_side(m, w, f);
         if (before == after) continue;
         w.face_surface_side[f] = after;
+        w.surface_changed = true;
         if (before != 0) surface_erase(w, f);
         if (after != 0) surface_insert(m, w, f, after);
       }

@@ -1,6 +1,7 @@
 // Haptic tools (docs/model.md, "Tools"): the virtual couplings from each handle mass to where the
 // commanded pose puts it, the compression-only contact springs of a tool's masses, and the
 // reaction the device renders. The surface contact of a capsule tool is contact_tool_surface.cpp. On the calling thread (a tool has tens of masses).
+#include <chrono>
 #include <cmath>
 
 #include "core/phases.hpp"
@@ -91,7 +92,11 @@ void tool_forces_substep(StepContext& c, int k) {
     ++active;
   }
   c.profile.tool_contacts = active;
-  tool_surface_contact(c);
+  if (!w.tool_capsule.empty()) {
+    const auto t0 = std::chrono::steady_clock::now();
+    tool_surface_contact(c);
+    c.profile.tool_contact_us += std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+  }
   // Couplings, toward the targets at the end of this substep (moving in a straight line over the
   // step at the commanded velocity).
   const double phi = static_cast<double>(k + 1) / static_cast<double>(m.substeps);

@@ -56,6 +56,7 @@ World::World(const SceneDesc& scene, const WorldOptions& options)
   chunk_masses_ = std::max(kMinChunkMasses, per_max);
   step_threads_ = n >= options_.parallel_min_masses ? std::max(1, options_.threads) : 1;
   allocate_scratch(model_, step_threads_, chunk_masses_, *scratch_);
+  scratch_->tool_broad_phase = options_.tool_broad_phase;
   scratch_->use_avx2 = cpu_has_avx2();
   pool_ = std::make_unique<WorkerPool>(step_threads_, options_.on_worker_start, options_.worker_spin_us);
   refresh_drives();

@@ -52,6 +52,10 @@ struct WorldOptions {
   /// microseconds on a VM) when a step's one-thread parts are long, or between steps when the
   /// workers have cores of their own; shorter spins leave a shared core to others sooner.
   int worker_spin_us = 200;
+  /// The tool's surface contact looks only at the triangles gathered near each capsule (true), or
+  /// scans every surface triangle each substep (false). Both give the same result bit for bit;
+  /// false is the reference the tests and benchmarks compare with.
+  bool tool_broad_phase = true;
 };
 
 /// The coupling's reaction on the device after a step: what the device should render before any
@@ -69,13 +73,15 @@ struct ToolWrench {
 ///                  implicit: forces, Jacobians and the preconditioner
 ///   solve_us       implicit: the CG solve (symplectic solves nothing: 0)
 ///   integrate_us   velocities and positions with the floor
+///   tool_contact_us  the tool's surface contact (with its broad phase and friction; a part of
+///                  forces_us)
 ///   contact_us     contact list (when rebuilt), narrow phase and resolution
 ///   plasticity_us  the return mapping at the step's final positions
 ///   fragments_us   whether the breaks split a body (the recount itself runs when the fragments
 ///                  are asked for: World::fragment_of_mass, body_stats)
 struct StepProfile {
   double forces_us = 0, solve_us = 0, integrate_us = 0, contact_us = 0, plasticity_us = 0,
-         fragments_us = 0, total_us = 0;
+         fragments_us = 0, total_us = 0, tool_contact_us = 0;
   int substeps = 0;               ///< substeps of this step (1 for implicit)
   int cg_iterations = 0;          ///< implicit: CG iterations (symplectic: 0)
   double cg_relative_residual = 0;
@@ -87,6 +93,9 @@ struct StepProfile {
   Index contacts = 0;             ///< pairs resolved (one per mass and substep at most)
   Index contact_overflow = 0;     ///< pairs dropped for lack of capacity
   Index tool_contacts = 0;        ///< tool contact springs in compression (last substep)
+  Index tool_surface_contacts = 0;    ///< surface triangles the tools pressed (sum over substeps)
+  Index tool_contact_candidates = 0;  ///< triangles the broad phase gave (sum over substeps)
+  Index tool_contact_gathers = 0;     ///< times the broad phase gathered its lists
   Index floor_contacts = 0;       ///< masses put back on the floor
   Index springs_yielded = 0;      ///< return mappings that hardened a spring
   Index springs_broken = 0;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "core/world.hpp"
+#include "friction_scene.hpp"
 
 namespace kudaku::core {
 namespace {
@@ -397,6 +398,95 @@ TEST(ToolSurface, AFlatFacePushesStraightUpWhereverTheToolIs) {
   // triangles (measured 5.2 % peak to peak over this line: the rule's residue and the layer's
   // response within the probe's step; mass against mass it is over 100 %).
   EXPECT_LT((hi - lo) / (0.5 * (hi + lo)), 0.06);
+}
+
+// The broad phase (core/contact_tool_surface.cpp, "Broad phase") looks at fewer triangles and
+// gives what a scan of the whole surface list gives, bit for bit: the device's force every tick
+// and the whole state at the end, with friction and breaks (new faces), in slow and fast slides.
+struct BroadPhaseRun {
+  std::vector<Vec3> force;
+  State end;
+  long candidates = 0, gathers = 0, pressed = 0, broken = 0;
+};
+
+BroadPhaseRun run_rig(const SceneDesc& s, bool broad_phase, double depth, double speed, double slide, int ticks) {
+  WorldOptions o;
+  o.tool_broad_phase = broad_phase;
+  World w(s, o);
+  BroadPhaseRun r;
+  for (int k = 0; k < ticks; ++k) {
+    w.set_tool_target(0, test::FrictionRig::target(k, depth, speed, slide), Quat::Identity());
+    w.step();
+    r.force.push_back(w.tool_wrench(0).force_n);
+    r.candidates += w.profile().tool_contact_candidates;
+    r.gathers += w.profile().tool_contact_gathers;
+    r.pressed += w.profile().tool_surface_contacts;
+  }
+  r.broken = w.body_stats(0).broken;
+  r.end = w.state();
+  return r;
+}
+
+void expect_same(const BroadPhaseRun& a, const BroadPhaseRun& b, const char* what) {
+  ASSERT_EQ(a.force.size(), b.force.size());
+  std::size_t differ = 0;
+  for (std::size_t k = 0; k < a.force.size(); ++k) differ += a.force[k] != b.force[k];
+  EXPECT_EQ(differ, 0u) << what;
+  EXPECT_EQ(first_difference(a.end, b.end), "") << what;
+  EXPECT_EQ(a.pressed, b.pressed) << what;
+}
+
+TEST(ToolSurface, TheBroadPhaseGivesTheFullScansStepsBitForBit) {
+  struct Case {
+    const char* what;
+    double mu_s, mu_d, depth, speed;
+    bool brittle;
+  };
+  for (const Case& c : {Case{"frictionless, 1 cm/s", 0.0, 0.0, 0.004, 0.01, false},
+                        Case{"friction, 20 cm/s", 0.6, 0.5, 0.004, 0.2, false},
+                        Case{"friction, brittle, 2 cm/s", 0.8, 0.6, 0.008, 0.02, true}}) {
+    SceneDesc s = test::FrictionRig::scene(c.mu_s, c.mu_d);
+    if (c.brittle) {
+      s.bodies[0].material.k2_n_per_m = 8;
+      s.bodies[0].material.yield_ratio = 1.01;
+      s.bodies[0].material.break_ratio = 1.02;
+    }
+    const int ticks = 400 + static_cast<int>(0.03 / c.speed * 1000.0) + 100;
+    const BroadPhaseRun scan = run_rig(s, false, c.depth, c.speed, 0.03, ticks);
+    const BroadPhaseRun broad = run_rig(s, true, c.depth, c.speed, 0.03, ticks);
+    expect_same(scan, broad, c.what);
+    EXPECT_GT(broad.pressed, 1000) << c.what;  // it touched, for most of the run
+    if (c.brittle) EXPECT_GT(broad.broken, 20) << c.what;
+    // The scan gathers every substep; the broad phase keeps its lists for most of them and looks
+    // at a small part of the surface.
+    EXPECT_EQ(scan.gathers, static_cast<long>(ticks) * World(s).model().substeps) << c.what;
+    EXPECT_LT(broad.gathers, scan.gathers / 4) << c.what;
+    EXPECT_LT(broad.candidates, scan.candidates / 2) << c.what;
+  }
+}
+
+// A tool teleported by set_state (as a restore does) and a body moved under it: the lists are
+// gathered anew where the masses moved, and the force is the scan's.
+TEST(ToolSurface, TheBroadPhaseFollowsAStateSetFromOutside) {
+  World geo(free_pair(Vec3(0, 0, 0.2), Vec3::Zero()));
+  const double top = top_of(geo);
+  const SceneDesc s = free_pair(Vec3(-0.01, 0.0013, top + 0.02 - 0.002), Vec3::Zero());
+  WorldOptions scan_options;
+  scan_options.tool_broad_phase = false;
+  World broad(s), scan(s, scan_options);
+  const State rest = broad.state();
+  const BodyInfo& tb = broad.model().bodies[1];
+  for (int k = 0; k < 40; ++k) {
+    State st = rest;
+    const Vec3 offset(((k * 7) % 11) * 2e-3 - 0.01, ((k * 5) % 7) * 1e-3 - 0.003, -((k * 3) % 4) * 1e-3);
+    for (Index i = tb.first_mass; i < tb.first_mass + tb.mass_count; ++i) st.position_m[i] += offset;
+    broad.set_state(st);
+    scan.set_state(st);
+    broad.step();
+    scan.step();
+    EXPECT_EQ(broad.tool_wrench(0).force_n, scan.tool_wrench(0).force_n) << k;
+    EXPECT_EQ(first_difference(broad.state(), scan.state()), "") << k;
+  }
 }
 
 }  // namespace
