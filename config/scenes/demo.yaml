@@ -1,6 +1,6 @@
 # The demo scene (scripts/demo.sh, docs/haptics.md): a firm, brittle block clamped to the table by
 # its bottom layer, and the haptic tool 3 mm above it. Pressed a few millimetres it dents, cracks
-# and breaks, and the force the device renders drops when it does (peak 1.58 N, 88 % less within
+# and breaks, and the force the device renders drops when it does (peak 1.66 N, 83 % less within
 # 20 ms, docs/haptics.md, "The demo").
 name: demo
 contact:

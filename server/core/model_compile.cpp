@@ -328,11 +328,23 @@ StabilityBound stability_bound(const Model& model, double safety) {
   const Index n = model.mass_count();
   const bool tools = !model.tools.empty();
   std::vector<double> anchor_k(n, 0.0), anchor_c(n, 0.0);
+  // The friction's stick spring-damper joins a point of a body's face (its three masses, by
+  // barycentric weights b_j) to the handle's centroid (each handle mass by 1 / n_h): with w_i
+  // those weights and S = sum |w_i|, k (sum w_i x_i)^2 <= S k sum |w_i| x_i^2 (Cauchy-Schwarz).
+  // Inside the face S = 2: a body's mass takes at most 2 k (share 1 below, doubled as every
+  // share), a handle mass 2 k / n_h; the share 2 / n_h leaves room for an anchor's weights beyond
+  // its face (S up to 4), and the tool's other masses take none. Charged to every tool mass, as
+  // before, the damper set the demo's substeps: 14 instead of 9.
+  std::vector<double> friction_share(model.friction_anchor_count() > 0 ? n : 0, 1.0);
   for (const Model::Tool& t : model.tools) {
     for (Index i : t.handle) {
       anchor_k[i] += t.k_per_mass;
       anchor_c[i] += t.c_per_mass;
     }
+    if (friction_share.empty()) continue;
+    const BodyInfo& tb = model.bodies[t.body];
+    for (Index i = tb.first_mass; i < tb.first_mass + tb.mass_count; ++i) friction_share[i] = 0.0;
+    for (Index i : t.handle) friction_share[i] = 2.0 / static_cast<double>(t.handle.size());
   }
   double w2_max = 0.0, beta_max = 0.0;
   for (Index i = 0; i < n; ++i) {
@@ -351,9 +363,9 @@ StabilityBound stability_bound(const Model& model, double safety) {
       lk += kToolContactsPerMass * model.tool_contact_k;
       lc += kToolContactsPerMass * model.tool_contact_c;
     }
-    if (model.friction_anchor_count() > 0) {  // the stick spring-damper, on an anchored face's masses
-      lk += model.friction_k;
-      lc += model.friction_c;
+    if (!friction_share.empty()) {  // the stick spring-damper (above)
+      lk += friction_share[i] * model.friction_k;
+      lc += friction_share[i] * model.friction_c;
     }
     const double w2 = (2.0 * lk + anchor_k[i]) * model.inv_mass[i];
     const double beta = (2.0 * lc + anchor_c[i]) * model.inv_mass[i];

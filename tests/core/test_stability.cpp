@@ -11,6 +11,7 @@
 #include <string>
 
 #include "core/world.hpp"
+#include "friction_scene.hpp"
 
 namespace kudaku::core {
 namespace {
@@ -141,6 +142,39 @@ TEST(StabilityBound, ToolCouplingAndContactsEnterTheBound) {
   EXPECT_GT(w.model().substeps, without);
   // w^2 of a body mass touched by the allowance of three contact springs of 500 N/m at least.
   EXPECT_GE(w.model().stability.omega_max_rad_per_s, std::sqrt(2.0 * 3.0 * 500.0 / 1e-4));
+}
+
+// The friction's stick joins a face to the handle's centroid: the bound charges it to the touched
+// body's masses and to each handle mass by its share 2 / n_h (docs/model.md, "Stability bound"),
+// not to every tool mass, so friction costs the rig at most a third more substeps (measured 10
+// against 9; charged to every mass as before, 14); and at that count a
+// stiff coupling (the Falcon's 2000 N/m) dragging the tool through stick-slip stays bounded.
+TEST(StabilityBound, TheFrictionStickIsChargedToTheHandleByItsShare) {
+  SceneDesc none = test::FrictionRig::scene(0.0, 0.0);
+  SceneDesc with = test::FrictionRig::scene(0.9, 0.3);
+  none.bodies[1].tool.stiffness_n_per_m = with.bodies[1].tool.stiffness_n_per_m = 2000.0;
+  const int without = World(none).model().substeps;
+  World w(with);
+  EXPECT_GT(w.model().friction_anchor_count(), 0u);
+  EXPECT_LE(3 * w.model().substeps, 4 * without);
+  double largest = 0;
+  for (int k = 0; k < 2000; ++k) {
+    // Pressed 4 mm, then dragged to and fro along x at 5 cm/s (stick-slip at mu_s 3 mu_d).
+    Vec3 p = test::FrictionRig::target(k, 0.004, 0.0, 0.0);
+    if (k > 400) p.x() += 0.01 * std::sin(5.0 * (k - 400) * 1e-3);
+    w.set_tool_target(0, p, Quat::Identity());
+    w.step();
+    double e = 0;
+    for (Index i = 0; i < w.model().mass_count(); ++i) {
+      e += 0.5 * w.model().mass_kg[i] * w.state().velocity_m_per_s[i].squaredNorm();
+    }
+    largest = std::max(largest, e);
+  }
+  EXPECT_TRUE(w.all_finite());
+  // The tool (about 6 g) moving at the aim's 5 cm/s has some 10 uJ; an unstable step grows without
+  // bound.
+  EXPECT_LT(largest, 1e-3);
+  EXPECT_GT(w.tool_wrench(0).force_n.z(), 0.1);  // still pressing
 }
 
 }  // namespace
