@@ -8,6 +8,10 @@
 //   crack (BM_Crack):    at 0.8 m/s with the crack class scene's material (y_p = 1.04, b_p = 1.08,
 //                        config/scenes/classes/crack.yaml): a few springs break where the impact
 //                        concentrates and the shape is kept.
+// and a third (BM_Press): a firm block (the demo block's material, made unable to yield) held by
+// its bottom layer, pressed 6 mm deep in the middle of its top face by the demo's capsule tool,
+// which then slides along it at 5 mm/s in the window; with the tool contact's broad phase and
+// without it (a scan of every surface triangle each substep), to report the cost per tool contact.
 // The core's classifier names the outcome after the window (the benchmark's label, and the
 // counters outcome = core::Outcome, broken_frac, largest_share). 381 masses is the drop test's
 // sphere; the others are boxes of exactly nx x ny x nz masses.
@@ -18,6 +22,7 @@
 //   build/bench/bench_scaling                       # every size, 1 and 2 threads, both cases
 //   build/bench/bench_scaling --benchmark_filter='size:5/'     # 10000 masses only
 //   build/bench/bench_scaling --benchmark_filter='BM_Crack'    # the cracking body only
+//   build/bench/bench_scaling --benchmark_filter='BM_Press'    # the pressed block only
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -54,9 +59,6 @@ kudaku::core::SceneDesc scene_for(const Size& size, Case c) {
   // KUDAKU_BENCH_SKIN: the contact list's skin ratio (it changes the cost, never the result).
   if (const char* skin = std::getenv("KUDAKU_BENCH_SKIN")) s.contact.skin_ratio = std::atof(skin);
   // KUDAKU_BENCH_BUILD_SUBSTEPS: the substeps a list build is spread over (cost only, as the skin).
-  if (const char* bs = std::getenv("KUDAKU_BENCH_BUILD_SUBSTEPS")) s.contact.build_substeps = std::atoi(bs);
-  // KUDAKU_BENCH_BUILD_SUBSTEPS: the substeps a list build is spread over (cost only, as the skin).
-  if (const char* bs = std::getenv("KUDAKU_BENCH_BUILD_SUBSTEPS")) s.contact.build_substeps = std::atoi(bs);
   if (const char* bs = std::getenv("KUDAKU_BENCH_BUILD_SUBSTEPS")) s.contact.build_substeps = std::atoi(bs);
   kudaku::core::BodyDesc b;
   b.name = "body";
@@ -154,6 +156,103 @@ void Sizes(benchmark::internal::Benchmark* b) {
   }
 }
 
+// ---- The pressed block (BM_Press) ------------------------------------------------------------
+struct PressSize {
+  int nx, ny, nz;
+};
+constexpr std::array<PressSize, 2> kPressSizes{{{6, 6, 4}, {25, 25, 16}}};  // the demo's block, 10,000
+constexpr int kPressSteps = 900;  // down 2 mm to the face and 6 mm in at 1 cm/s, then 100 held
+
+kudaku::core::SceneDesc press_scene(const PressSize& size) {
+  kudaku::core::SceneDesc s;
+  s.name = "press";
+  s.contact.tool_stiffness_n_per_m = 2000;
+  kudaku::core::BodyDesc block;
+  block.name = "block";
+  block.material = kudaku::core::Material{1e-3, 400, 8, 0.1, 1.5, 2.0};
+  block.material.friction_static = 0.5;
+  block.material.friction_dynamic = 0.4;
+  block.shape = kudaku::core::Shape::box_by_masses(size.nx, size.ny, size.nz);
+  block.drive_handle_fraction = 1.0 / size.nz;  // the bottom layer, held
+  s.bodies.push_back(block);
+  kudaku::core::BodyDesc tool;
+  tool.name = "tool";
+  tool.material = kudaku::core::Material{3e-4, 3000, 300, 0.1, 1.5, 2.0};
+  tool.shape = kudaku::core::Shape::capsule(0.01, 0.04);
+  tool.tool.enabled = true;
+  tool.tool.stiffness_n_per_m = 300;
+  tool.tool.damping_ns_per_m = 1.0;
+  tool.tool.handle_fraction = 0.3;
+  s.bodies.push_back(tool);
+  // The block on the floor (its lowest masses at 0); the tool over the middle of its top face,
+  // the capsule's lowest mass 2 mm above it.
+  kudaku::core::World probe(s);
+  const kudaku::core::BodyStats b = probe.body_stats(0), t = probe.body_stats(1);
+  s.bodies[0].position_m.z() -= b.bounds_min_m.z();
+  const double top = b.bounds_max_m.z() - b.bounds_min_m.z();
+  const Vec3 mid = 0.5 * (b.bounds_min_m + b.bounds_max_m);
+  const double below = probe.state().tool_target_position_m[0].z() - t.bounds_min_m.z();
+  s.bodies[1].position_m = Vec3(mid.x() + 0.0021, mid.y() - 0.0013, top + 0.002 + below);
+  return s;
+}
+
+void BM_Press(benchmark::State& state) {
+  const PressSize& size = kPressSizes[static_cast<std::size_t>(state.range(0))];
+  kudaku::core::WorldOptions options;
+  options.threads = static_cast<int>(state.range(1));
+  options.tool_broad_phase = state.range(2) != 0;
+  const kudaku::core::SceneDesc scene = press_scene(size);
+  kudaku::core::World w(scene, options);
+  const Vec3 start = w.state().tool_target_position_m[0];
+  int tick = 0;
+  auto target = [&](int k) {
+    const double t = k * scene.dt_s;
+    Vec3 p = start;
+    p.z() -= std::min(0.008, 0.01 * t);
+    if (k >= kPressSteps) p.x() += 0.005 * (t - kPressSteps * scene.dt_s);
+    return p;
+  };
+  for (; tick < kPressSteps; ++tick) {
+    w.set_tool_target(0, target(tick), kudaku::core::Quat::Identity());
+    w.step();
+  }
+  std::vector<double> total, tool_us;
+  total.reserve(kSteps);
+  tool_us.reserve(kSteps);
+  double pressed = 0, candidates = 0, gathers = 0, force = 0;
+  for (auto _ : state) {
+    w.set_tool_target(0, target(tick++), kudaku::core::Quat::Identity());
+    w.step();
+    const kudaku::core::StepProfile& p = w.profile();
+    total.push_back(p.total_us);
+    tool_us.push_back(p.tool_contact_us);
+    pressed += p.tool_surface_contacts;
+    candidates += p.tool_contact_candidates;
+    gathers += p.tool_contact_gathers;
+    force += w.tool_wrench(0).force_n.z();
+  }
+  const double n = static_cast<double>(total.size());
+  const double substeps = w.model().substeps;
+  double tool_sum = 0;
+  for (const double u : tool_us) tool_sum += u;
+  state.counters["masses"] = w.model().mass_count();
+  state.counters["threads"] = w.step_threads();
+  state.counters["substeps"] = substeps;
+  state.counters["force_n"] = force / n;
+  state.counters["surface_tris"] = static_cast<double>(w.surface().size());
+  state.counters["pressed"] = pressed / (n * substeps);      // triangles pressed, a substep
+  state.counters["looked_at"] = candidates / (n * substeps);  // triangles the broad phase gave
+  state.counters["gathers"] = gathers / n;                    // a step
+  state.counters["tool_us"] = tool_sum / n;
+  state.counters["tool_p99_us"] = percentile(tool_us, 0.99);
+  state.counters["ns_per_contact"] = pressed > 0 ? 1000.0 * tool_sum / pressed : 0.0;
+  state.counters["p50_us"] = percentile(total, 0.50);
+  state.counters["p99_us"] = percentile(total, 0.99);
+  state.counters["max_us"] = *std::max_element(total.begin(), total.end());
+  state.counters["broken"] = w.body_stats(0).broken;
+  state.SetLabel(options.tool_broad_phase ? "broad phase" : "scan");
+}
+
 }  // namespace
 
 BENCHMARK(BM_Scaling)
@@ -166,6 +265,19 @@ BENCHMARK(BM_Scaling)
 BENCHMARK(BM_Crack)
     ->Apply(Sizes)
     ->ArgNames({"size", "threads", "min", "spin"})
+    ->Iterations(kSteps)
+    ->Unit(benchmark::kMicrosecond)
+    ->UseRealTime();
+
+// Arguments: block (0: the demo's 6 x 6 x 4, 1: 25 x 25 x 16 = 10,000 masses), threads, broad
+// phase (1) or scan (0).
+BENCHMARK(BM_Press)
+    ->Args({0, 1, 1})
+    ->Args({0, 1, 0})
+    ->Args({1, 1, 1})
+    ->Args({1, 2, 1})
+    ->Args({1, 2, 0})
+    ->ArgNames({"block", "threads", "broad"})
     ->Iterations(kSteps)
     ->Unit(benchmark::kMicrosecond)
     ->UseRealTime();

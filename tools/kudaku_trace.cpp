@@ -10,7 +10,12 @@
 // The scene is run --runs times from the start; the physics is deterministic, so every run gives
 // the same counters (checked), and the time columns are the per-step median over the runs, which
 // removes most of the scheduler's noise on a shared machine while keeping each step's own cost.
-// A one-line Markdown summary goes to stdout.
+// A one-line Markdown summary goes to stdout, and with a tool in contact a line of the tool's
+// surface contact: its time a step and per pressed triangle and substep, and its broad phase.
+// A scene's tool holds its pose unless --tool-move moves its target (from the scene's pose, at
+// --tool-speed, then held), e.g. into the block of the demo scene:
+//
+//   kudaku-trace config/scenes/demo.yaml --duration 2 --tool-move 0 0 -0.008
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
@@ -29,10 +34,10 @@ using namespace kudaku;
 namespace {
 
 // Time columns of one step, in the order of kTimeNames.
-constexpr std::size_t kTimes = 7;
+constexpr std::size_t kTimes = 8;
 constexpr std::array<const char*, kTimes> kTimeNames = {
     "total_us", "forces_us", "solve_us", "integrate_us", "contact_us", "plasticity_us",
-    "fragments_us"};
+    "fragments_us", "tool_contact_us"};
 
 struct StepRecord {
   std::uint64_t tick = 0;
@@ -41,28 +46,43 @@ struct StepRecord {
   int cg_iterations = 0;
   double cg_relative_residual = 0;
   core::Index candidates = 0, pairs = 0, contacts = 0, floor_contacts = 0, broken = 0,
-              yielded = 0, overflow = 0, builds = 0, spread = 0;
+              yielded = 0, overflow = 0, builds = 0, spread = 0, tool_pressed = 0, tool_candidates = 0,
+              tool_gathers = 0;
 
   bool same_counters(const StepRecord& o) const {
     return tick == o.tick && cg_iterations == o.cg_iterations && candidates == o.candidates &&
            pairs == o.pairs && contacts == o.contacts && floor_contacts == o.floor_contacts &&
            broken == o.broken && yielded == o.yielded && overflow == o.overflow && builds == o.builds &&
-           spread == o.spread;
+           spread == o.spread && tool_pressed == o.tool_pressed && tool_candidates == o.tool_candidates &&
+           tool_gathers == o.tool_gathers;
   }
 };
 
-std::vector<StepRecord> run_once(const core::SceneDesc& scene, std::uint64_t steps) {
+// Where tool 0's target goes: from the scene's pose by `offset`, at `speed`, then held.
+struct ToolMove {
+  core::Vec3 offset = core::Vec3::Zero();
+  double speed_m_per_s = 0.01;
+};
+
+std::vector<StepRecord> run_once(const core::SceneDesc& scene, std::uint64_t steps, const ToolMove& move) {
   core::World world(scene);
   std::vector<StepRecord> out;
   out.reserve(steps);
+  const bool moved = !world.model().tools.empty() && move.offset.norm() > 0.0;
+  const core::Vec3 start = moved ? world.state().tool_target_position_m[0] : core::Vec3::Zero();
+  const core::Quat turn = moved ? world.state().tool_target_orientation[0] : core::Quat::Identity();
   for (std::uint64_t s = 0; s < steps; ++s) {
+    if (moved) {
+      const double along = std::min(1.0, move.speed_m_per_s * double(s + 1) * scene.dt_s / move.offset.norm());
+      world.set_tool_target(0, start + along * move.offset, turn);
+    }
     world.step();
     const core::StepProfile& p = world.profile();
     StepRecord r;
     r.tick = world.state().tick;
     r.time_s = double(r.tick) * scene.dt_s;
     r.us = {p.total_us, p.forces_us, p.solve_us, p.integrate_us, p.contact_us, p.plasticity_us,
-            p.fragments_us};
+            p.fragments_us, p.tool_contact_us};
     r.cg_iterations = p.cg_iterations;
     r.cg_relative_residual = p.cg_relative_residual;
     r.candidates = p.contact_candidates;
@@ -74,6 +94,9 @@ std::vector<StepRecord> run_once(const core::SceneDesc& scene, std::uint64_t ste
     r.overflow = p.contact_overflow;
     r.builds = p.contact_list_builds;
     r.spread = p.contact_list_spread;
+    r.tool_pressed = p.tool_surface_contacts;
+    r.tool_candidates = p.tool_contact_candidates;
+    r.tool_gathers = p.tool_contact_gathers;
     out.push_back(r);
   }
   if (!world.all_finite()) std::fprintf(stderr, "kudaku-trace: the state is not finite at the end\n");
@@ -124,6 +147,13 @@ int main(int argc, char** argv) {
   app.add_option("--png", png_path, "PNG plot: step time and contact candidates over time");
   app.add_option("--hist", hist_path, "PNG histogram of the step time with p50 / p99");
   app.add_option("--title", title, "plot title (default: the scene's name)");
+  ToolMove move;
+  std::vector<double> offset;
+  app.add_option("--tool-move", offset, "move tool 0's target by DX DY DZ [m] from its pose in the scene")
+      ->expected(3);
+  app.add_option("--tool-speed", move.speed_m_per_s, "speed of --tool-move [m/s]")
+      ->check(CLI::Range(1e-6, 10.0))
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
   core::SceneDesc scene;
@@ -133,14 +163,23 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "kudaku-trace: %s\n", e.what());
     return 2;
   }
+  if (offset.size() == 3) {
+    for (const double v : offset) {
+      if (!std::isfinite(v) || std::abs(v) > 10.0) {
+        std::fprintf(stderr, "kudaku-trace: --tool-move: %g is not a distance in [-10, 10] m\n", v);
+        return 2;
+      }
+    }
+    move.offset = core::Vec3(offset[0], offset[1], offset[2]);
+  }
   if (duration < 0) duration = scene.duration_s;
   const auto steps = static_cast<std::uint64_t>(std::llround(duration / scene.dt_s));
   if (title.empty()) title = scene.name;
 
   // A first, unrecorded run warms caches and the allocator, as the server's first ticks would.
-  run_once(scene, std::min<std::uint64_t>(steps, 50));
+  run_once(scene, std::min<std::uint64_t>(steps, 50), move);
   std::vector<std::vector<StepRecord>> all;
-  for (int k = 0; k < runs; ++k) all.push_back(run_once(scene, steps));
+  for (int k = 0; k < runs; ++k) all.push_back(run_once(scene, steps, move));
   std::vector<StepRecord> rec = all.front();
   for (std::size_t i = 0; i < rec.size(); ++i) {
     for (int k = 1; k < runs; ++k) {
@@ -180,14 +219,15 @@ int main(int argc, char** argv) {
     for (const char* n : kTimeNames) std::fprintf(f, ",%s", n);
     std::fprintf(f, ",cg_iterations,cg_relative_residual,contact_candidates,contact_pairs,contacts,"
                     "floor_contacts,springs_yielded,springs_broken,contact_overflow,contact_list_builds,"
-                    "contact_list_spread\n");
+                    "contact_list_spread,tool_surface_contacts,tool_contact_candidates,tool_contact_gathers\n");
     for (const StepRecord& r : rec) {
       std::fprintf(f, "%llu,%.6f", static_cast<unsigned long long>(r.tick), r.time_s);
       for (double v : r.us) std::fprintf(f, ",%.3f", v);
-      std::fprintf(f, ",%d,%.3e,%u,%u,%u,%u,%u,%u,%u,%u,%u\n", r.cg_iterations, r.cg_relative_residual,
-                   unsigned(r.candidates), unsigned(r.pairs), unsigned(r.contacts),
+      std::fprintf(f, ",%d,%.3e,%u,%u,%u,%u,%u,%u,%u,%u,%u,%u,%u,%u\n", r.cg_iterations,
+                   r.cg_relative_residual, unsigned(r.candidates), unsigned(r.pairs), unsigned(r.contacts),
                    unsigned(r.floor_contacts), unsigned(r.yielded), unsigned(r.broken),
-                   unsigned(r.overflow), unsigned(r.builds), unsigned(r.spread));
+                   unsigned(r.overflow), unsigned(r.builds), unsigned(r.spread), unsigned(r.tool_pressed),
+                   unsigned(r.tool_candidates), unsigned(r.tool_gathers));
     }
     std::fclose(f);
   }
@@ -277,6 +317,29 @@ int main(int argc, char** argv) {
     (r.builds > 0 ? with_contact : without_contact).push_back(r.us[4]);
   }
   auto p = [](const std::vector<double>& v, double q) { return v.empty() ? 0.0 : chart::percentile(v, q); };
+  // The tool's surface contact over the steps it pressed in: its time a step, per pressed
+  // triangle and substep, and its broad phase's triangles a substep and gathers a step.
+  {
+    std::vector<double> tool_us;
+    double pressed = 0, candidates = 0, gathers = 0, us_sum = 0;
+    for (const StepRecord& r : rec) {
+      if (r.tool_pressed == 0) continue;
+      tool_us.push_back(r.us[7]);
+      us_sum += r.us[7];
+      pressed += double(r.tool_pressed);
+      candidates += double(r.tool_candidates);
+      gathers += double(r.tool_gathers);
+    }
+    if (!tool_us.empty()) {
+      const double n = double(tool_us.size()), substeps = double(probe.model().substeps);
+      std::printf("\n| steps with the tool pressing | tool contact p50 / p99 [us a step] | per pressed triangle "
+                  "and substep [ns] | triangles pressed / looked at, a substep | surface triangles (all bodies) | "
+                  "gathers a step |\n|---|---|---|---|---|---|\n");
+      std::printf("| %zu | %.1f / %.1f | %.0f | %.1f / %.1f | %zu | %.3f |\n", tool_us.size(),
+                  chart::percentile(tool_us, 50), chart::percentile(tool_us, 99), 1000.0 * us_sum / pressed,
+                  pressed / (n * substeps), candidates / (n * substeps), probe.surface().size(), gathers / n);
+    }
+  }
   std::printf("\n| ticks | count | step p50 / p99 [us] | contact phase p50 [us] |\n|---|---|---|---|\n");
   std::printf("| that rebuilt the contact list | %zu | %.0f / %.0f | %.0f |\n", with_total.size(),
               p(with_total, 50), p(with_total, 99), p(with_contact, 50));

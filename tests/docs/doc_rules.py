@@ -91,6 +91,10 @@ RULES = [
     # docs/haptics.md
     Rule("docs/haptics.md", "build/tools/kudaku-haptics study", skip="more than a minute (about 6 minutes)"),
     Rule("docs/haptics.md", "cyclictest -p 80", skip=MEASUREMENT),
+    Rule("docs/haptics.md", "chrt -f 60 taskset -c 1 build/tools/kudaku-trace config/scenes/demo.yaml",
+         sub=(("chrt -f 60 taskset -c 1 ", ""), ("--runs 3", "--runs 1"))),
+    Rule("docs/haptics.md", "chrt -f 60 build/bench/bench_scaling --benchmark_filter='BM_Press'",
+         sub=(("chrt -f 60 ", ""), ("'BM_Press'", "'BM_Press/block:0/'"))),
     Rule("docs/haptics.md", "build/server/app/kudaku-server --scene config/scenes/demo.yaml --priority 80", skip=MEASUREMENT),
 
     # docs/latency.md
