@@ -108,7 +108,8 @@ __attribute__((target("avx2"))) SpringKernelCounts spring_kernel_avx2_impl(const
   // Local copies: the stores below cannot then make the compiler reload the arguments.
   const Index* __restrict sa = k.spring_a;
   const Index* __restrict sb = k.spring_b;
-  const double* __restrict params = &k.params[0].rest_m;
+  // Null when one set of parameters is broadcast (k.uniform_params): no member access through it.
+  const double* __restrict params = k.params != nullptr ? &k.params[0].rest_m : nullptr;
   const double* __restrict gamma = k.gamma;
   const double* __restrict x = k.x;
   const double* __restrict v = k.v;
