@@ -171,6 +171,13 @@ int main(int argc, char** argv) {
       }
     }
     move.offset = core::Vec3(offset[0], offset[1], offset[2]);
+    bool tool = false;
+    for (const core::BodyDesc& b : scene.bodies) tool = tool || b.tool.enabled;
+    if (!tool) {
+      std::fprintf(stderr, "kudaku-trace: --tool-move: %s has no tool (no body with a tool: section)\n",
+                   scene_path.c_str());
+      return 2;
+    }
   }
   if (duration < 0) duration = scene.duration_s;
   const auto steps = static_cast<std::uint64_t>(std::llround(duration / scene.dt_s));

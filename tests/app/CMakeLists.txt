@@ -21,3 +21,10 @@ target_link_libraries(test_scene_catalog PRIVATE kudaku_server_loop kudaku_confi
 # (client_examples/common/surface.cpp) against the core's surface (no DDS).
 kudaku_add_test(test_surface_feed test_surface_feed.cpp)
 target_link_libraries(test_surface_feed PRIVATE kudaku_server_loop kudaku_client_common)
+
+# kudaku-trace's --tool-move (tools/kudaku_trace.cpp), run as a user runs it.
+kudaku_add_test(test_trace_cli test_trace_cli.cpp)
+target_compile_definitions(test_trace_cli PRIVATE
+  KUDAKU_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  KUDAKU_TRACE_BIN="$<TARGET_FILE:kudaku-trace>")
+add_dependencies(test_trace_cli kudaku-trace)
