@@ -5,6 +5,7 @@
 #include "kudaku_client/dds_options.hpp"
 #include "kudaku_client/output.hpp"
 #include "kudaku_client/signals.hpp"
+#include "foxglove/scene_options_cli.hpp"
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -82,7 +83,7 @@ int main(int argc, char** argv) {
   kudaku::bridge::BridgeOptions opt;
   kudaku::client::DdsOptions dds;
   double duration = 0, client_buffer_mib = 8;
-  bool no_scene = false, no_masses = false, quiet = false;
+  bool no_scene = false, quiet = false;
   std::string json_path;
   app.add_option("--address", opt.address,
                  "Address to listen on (default 127.0.0.1: this machine only; 0.0.0.0 serves "
@@ -99,17 +100,7 @@ int main(int argc, char** argv) {
                  "Frames per second of simulated time of BodyState (native and derived) and of "
                  "the derived tool channels; 0: every sample (default 30)")
       ->check(CLI::Range(0.0, 1000.0));
-  std::string bodies_draw = "solid";
-  app.add_option("--scene-bodies", bodies_draw,
-                 "foxglove/bodies draws the bodies as: solid (their surfaces, kudaku/BodySurface, as "
-                 "triangle lists; a body with no surface yet as its wire frame), wire (springs and "
-                 "masses), both (default solid)")
-      ->check(CLI::IsMember({"solid", "wire", "both"}));
-  app.add_flag("--no-scene-masses", no_masses,
-               "Leave the masses (spheres) out of foxglove/bodies: about two thirds of its bytes");
-  app.add_option("--force-scale", opt.scene_options.force_scale_m_per_n,
-                 "Length of the tool force arrow per newton [m/N] (default 0.05)")
-      ->check(CLI::Range(1e-6, 10.0));
+  kudaku::foxglove::add_scene_draw_options(app, opt.scene_options);
   app.add_option("--client-buffer", client_buffer_mib,
                  "MiB a connection may have unsent before its messages are dropped (default 8)")
       ->check(CLI::Range(0.0625, 4096.0));
@@ -122,9 +113,6 @@ int main(int argc, char** argv) {
   kudaku::client::add_dds_options(app, dds);
   CLI11_PARSE(app, argc, argv);
   opt.scene = !no_scene;
-  opt.scene_options.masses = !no_masses;
-  opt.scene_options.solid = bodies_draw != "wire";
-  opt.scene_options.wire = bodies_draw != "solid";
   opt.client_buffer_bytes = static_cast<std::size_t>(client_buffer_mib * (1 << 20));
   opt.backlog_bytes = std::max<std::size_t>(opt.backlog_bytes, 8 * opt.client_buffer_bytes);
 

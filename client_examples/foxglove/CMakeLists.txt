@@ -15,7 +15,8 @@ configure_file(foxglove_idl_text.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/fo
 add_library(kudaku_foxglove STATIC
   cdr_stream.cpp
   messages.cpp
-  scene_builder.cpp)
+  scene_builder.cpp
+  scene_options_cli.cpp)
 # Headers as "foxglove/<name>.hpp".
 target_include_directories(kudaku_foxglove PUBLIC ${PROJECT_SOURCE_DIR}/client_examples
                            PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)

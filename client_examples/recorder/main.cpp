@@ -7,6 +7,7 @@
 #include "recorder/recorder.hpp"
 
 #include "mcap/compression.hpp"
+#include "foxglove/scene_options_cli.hpp"
 
 #include <CLI/CLI.hpp>
 #include <unistd.h>
@@ -266,24 +267,10 @@ int main(int argc, char** argv) {
                  "Frames per second of simulated time in the derived scene channels; 0: one per "
                  "BodyState (default 30). The native topics are recorded whole")
       ->check(CLI::Range(0.0, 1000.0));
-  std::string bodies_draw = "solid";
-  app.add_option("--scene-bodies", bodies_draw,
-                 "foxglove/bodies draws the bodies as: solid (their surfaces, kudaku/BodySurface, as "
-                 "triangle lists; a body with no surface yet as its wire frame), wire (springs and "
-                 "masses), both (default solid)")
-      ->check(CLI::IsMember({"solid", "wire", "both"}));
-  bool no_masses = false;
-  app.add_flag("--no-scene-masses", no_masses,
-               "Leave the masses (spheres) out of foxglove/bodies: about two thirds of its bytes");
-  app.add_option("--force-scale", scene.options.force_scale_m_per_n,
-                 "Length of the tool force arrow per newton [m/N] (default 0.05)")
-      ->check(CLI::Range(1e-6, 10.0));
+  kudaku::foxglove::add_scene_draw_options(app, scene.options);
   kudaku::client::add_dds_options(app, dds);
   CLI11_PARSE(app, argc, argv);
   scene.enabled = !no_scene;
-  scene.options.masses = !no_masses;
-  scene.options.solid = bodies_draw != "wire";
-  scene.options.wire = bodies_draw != "solid";
   writer.compression = *kudaku::mcap::parse_compression(compression);
   if (level != -1000) {
     const auto [lo, hi] = kudaku::mcap::level_range(writer.compression);
