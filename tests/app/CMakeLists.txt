@@ -21,6 +21,7 @@ target_link_libraries(test_scene_catalog PRIVATE kudaku_server_loop kudaku_confi
 # (client_examples/common/surface.cpp) against the core's surface (no DDS).
 kudaku_add_test(test_surface_feed test_surface_feed.cpp)
 target_link_libraries(test_surface_feed PRIVATE kudaku_server_loop kudaku_client_common)
+target_include_directories(test_surface_feed PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 
 # kudaku-trace's --tool-move (tools/kudaku_trace.cpp), run as a user runs it.
 kudaku_add_test(test_trace_cli test_trace_cli.cpp)

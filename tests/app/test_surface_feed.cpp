@@ -10,6 +10,7 @@
 
 #include "app/surface_feed.hpp"
 #include "core/world.hpp"
+#include "cut_box.hpp"
 #include "dds/sample.hpp"
 #include "kudaku_client/surface.hpp"
 
@@ -183,13 +184,7 @@ TEST(SurfaceFeed, AFailedWriteIsFollowedByAFullSurface) {
 
 // Many breaks at once (a cut across a whole box between two hand-offs): one change, applied.
 TEST(SurfaceFeed, ACutInOneHandOffIsOneChange) {
-  core::SceneDesc sc;
-  sc.floor.enabled = false;
-  core::BodyDesc b;
-  b.name = "box";
-  b.shape = core::Shape::box_by_masses(7, 7, 5);
-  sc.bodies.push_back(b);
-  core::World w(sc);
+  core::World w(test::free_box(7, 7, 5));
   SurfaceFeed feed(w.model());
   BodySurfaceMesh mesh;
   dds::Sample<kudaku_BodySurface> sample;
@@ -198,13 +193,8 @@ TEST(SurfaceFeed, ACutInOneHandOffIsOneChange) {
   feed.fill(0, 0, 1, *sample);
   ASSERT_EQ(mesh.apply(*sample, n), BodySurfaceMesh::Result::kApplied);
   core::State s = w.state();
-  double lo = 1e9, hi = -1e9;
-  for (const auto& p : s.position_m) lo = std::min(lo, p.z()), hi = std::max(hi, p.z());
-  const double zc = 0.5 * (lo + hi) + 1e-4;
-  for (Index k = 0; k < w.model().spring_count(); ++k) {
-    const double za = s.position_m[w.model().spring_a[k]].z(), zb = s.position_m[w.model().spring_b[k]].z();
-    if ((za - zc) * (zb - zc) < 0) s.spring_connected[k] = 0;
-  }
+  const double zc = test::middle_height(s.position_m);
+  test::springs_across(w.model(), s.position_m, zc, [&](Index k) { s.spring_connected[k] = 0; });
   w.set_state(s);
   ASSERT_TRUE(feed.update(0, spring_state(w)));
   feed.fill(0, 0, 2, *sample);

@@ -10,20 +10,13 @@
 #include <vector>
 
 #include "core/world.hpp"
+#include "cut_box.hpp"
 #include "friction_scene.hpp"
 
 namespace kudaku::core {
 namespace {
 
-SceneDesc box_scene(int nx, int ny, int nz) {
-  SceneDesc s;
-  s.floor.enabled = false;
-  BodyDesc box;
-  box.name = "box";
-  box.shape = Shape::box_by_masses(nx, ny, nz);
-  s.bodies.push_back(box);
-  return s;
-}
+SceneDesc box_scene(int nx, int ny, int nz) { return test::free_box(nx, ny, nz); }
 
 Vec3 normal_of(const World& w, const SurfaceTriangle& t) {
   const auto& x = w.state().position_m;
@@ -47,7 +40,9 @@ void expect_closed(const std::vector<SurfaceTriangle>& tris, bool manifold) {
     const auto rev = e.find({edge.second, edge.first});
     ASSERT_NE(rev, e.end()) << "edge " << edge.first << "-" << edge.second << " has no twin";
     EXPECT_EQ(rev->second, count);
-    if (manifold) EXPECT_EQ(count, 1);
+    if (manifold) {
+      EXPECT_EQ(count, 1);
+    }
   }
 }
 
@@ -108,7 +103,9 @@ TEST(Surface, ABoxHasOneClosedSurfaceOfEulerCharacteristicTwo) {
     corners.insert(w.model().spring_b[s]);
   }
   for (const Index i : corners) {
-    if (w.spring_count_at(i) < 12) EXPECT_EQ(verts.count(i), 1u) << "mass " << i;
+    if (w.spring_count_at(i) < 12) {
+      EXPECT_EQ(verts.count(i), 1u) << "mass " << i;
+    }
   }
   for (const Index i : verts) EXPECT_EQ(corners.count(i), 1u);
   // The enclosed volume is that of the material cells: a regular tetrahedron of edge L has
@@ -179,10 +176,7 @@ TEST(Surface, CuttingABoxInTwoGivesTwoClosedSurfaces) {
   const std::size_t before = w.surface().size();
   State s = w.state();
   const double zc = 0.5 * 0.01 * std::sqrt(2.0 / 3.0);
-  for (Index k = 0; k < w.model().spring_count(); ++k) {
-    const double za = s.position_m[w.model().spring_a[k]].z(), zb = s.position_m[w.model().spring_b[k]].z();
-    if ((za - zc) * (zb - zc) < 0) s.spring_connected[k] = 0;
-  }
+  test::springs_across(w.model(), s.position_m, zc, [&](Index k) { s.spring_connected[k] = 0; });
   w.set_state(s);
   const std::vector<SurfaceTriangle> tris(w.surface().begin(), w.surface().end());
   EXPECT_GT(tris.size(), before);
@@ -456,7 +450,9 @@ TEST(ToolSurface, TheBroadPhaseGivesTheFullScansStepsBitForBit) {
     const BroadPhaseRun broad = run_rig(s, true, c.depth, c.speed, 0.03, ticks);
     expect_same(scan, broad, c.what);
     EXPECT_GT(broad.pressed, 1000) << c.what;  // it touched, for most of the run
-    if (c.brittle) EXPECT_GT(broad.broken, 20) << c.what;
+    if (c.brittle) {
+      EXPECT_GT(broad.broken, 20) << c.what;
+    }
     // The scan gathers every substep; the broad phase keeps its lists for most of them and looks
     // at a small part of the surface.
     EXPECT_EQ(scan.gathers, static_cast<long>(ticks) * World(s).model().substeps) << c.what;

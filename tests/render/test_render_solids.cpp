@@ -7,6 +7,7 @@
 #include <cstdint>
 
 #include "core/world.hpp"
+#include "cut_box.hpp"
 #include "render/render_world.hpp"
 #include "solid_picture.hpp"
 
@@ -19,13 +20,7 @@ test::SolidLook look(const Image& img) {
 }
 
 TEST(RenderSolids, ABoxIsClosedBeforeACutAndShowsItsCrackFacesAfter) {
-  core::SceneDesc sc;
-  sc.floor.enabled = false;
-  core::BodyDesc b;
-  b.name = "box";
-  b.shape = core::Shape::box_by_masses(7, 7, 5);
-  sc.bodies.push_back(b);
-  core::World w(sc);
+  core::World w(test::free_box(7, 7, 5));
   RenderOptions o;
   o.width = 400;
   o.height = 300;
@@ -44,13 +39,8 @@ TEST(RenderSolids, ABoxIsClosedBeforeACutAndShowsItsCrackFacesAfter) {
   EXPECT_GT(look(render(intact, o)).holes, a.body / 5) << "the wire frame should show gaps";
 
   core::State s = w.state();
-  double lo = 1e9, hi = -1e9;
-  for (const auto& p : s.position_m) lo = std::min(lo, p.z()), hi = std::max(hi, p.z());
-  const double zc = 0.5 * (lo + hi) + 1e-4;
-  for (core::Index k = 0; k < w.model().spring_count(); ++k) {
-    const double za = s.position_m[w.model().spring_a[k]].z(), zb = s.position_m[w.model().spring_b[k]].z();
-    if ((za - zc) * (zb - zc) < 0) s.spring_connected[k] = 0;
-  }
+  const double zc = test::middle_height(s.position_m);
+  test::springs_across(w.model(), s.position_m, zc, [&](core::Index k) { s.spring_connected[k] = 0; });
   for (auto& p : s.position_m)
     if (p.z() > zc) p.z() += 0.03;
   w.set_state(s);

@@ -26,6 +26,7 @@
 
 #include "app/surface_feed.hpp"
 #include "child_process.hpp"
+#include "cut_box.hpp"
 #include "core/world.hpp"
 #include "dds/kudaku_dds.hpp"
 #include "solid_picture.hpp"
@@ -76,7 +77,7 @@ class FakeServer {
         state_writer_(state_topic_),
         status_writer_(status_topic_),
         surface_writer_(surface_topic_),
-        world_(box()),
+        world_(kudaku::test::free_box(7, 7, 5)),
         feed_(world_.model()) {
     const kudaku::core::Model& m = world_.model();
     kd::Sample<kudaku_BodyTopology> t;
@@ -105,16 +106,8 @@ class FakeServer {
   void cut() {
     std::lock_guard<std::mutex> lock(mutex_);
     const kudaku::core::Model& m = world_.model();
-    double lo = 1e9, hi = -1e9;
-    for (const auto& p : positions_) {
-      lo = std::min(lo, p.z());
-      hi = std::max(hi, p.z());
-    }
-    const double zc = 0.5 * (lo + hi) + 1e-4;
-    for (kudaku::core::Index k = 0; k < m.spring_count(); ++k) {
-      const double za = positions_[m.spring_a[k]].z(), zb = positions_[m.spring_b[k]].z();
-      if ((za - zc) * (zb - zc) < 0) springs_[k] = kudaku_SPRING_BROKEN;
-    }
+    const double zc = kudaku::test::middle_height(positions_);
+    kudaku::test::springs_across(m, positions_, zc, [&](kudaku::core::Index k) { springs_[k] = kudaku_SPRING_BROKEN; });
     for (auto& p : positions_)
       if (p.z() > zc) p.z() += 0.03;
     ++tick_;
@@ -124,16 +117,6 @@ class FakeServer {
   int surface_samples() const { return surface_samples_; }
 
  private:
-  static kudaku::core::SceneDesc box() {
-    kudaku::core::SceneDesc s;
-    s.floor.enabled = false;
-    kudaku::core::BodyDesc b;
-    b.name = "box";
-    b.shape = kudaku::core::Shape::box_by_masses(7, 7, 5);
-    s.bodies.push_back(b);
-    return s;
-  }
-
   void publish_surface() {
     if (!feed_.update(0, springs_)) return;
     feed_.fill(0, 0, tick_, *surface_);
