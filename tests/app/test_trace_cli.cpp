@@ -76,18 +76,23 @@ TEST(KudakuTrace, AToolMovedIntoTheDemoBlockReportsItsSurfaceContact) {
 }
 
 TEST(KudakuTrace, ABadToolMoveIsRefusedByName) {
-  const TraceRun nan = trace(kScenes + "demo.yaml --duration 0.01 --tool-move nan 0 0");
-  EXPECT_EQ(nan.rc, 2);
-  EXPECT_NE(nan.out.find("--tool-move: nan is not a distance"), std::string::npos) << nan.out;
-  const TraceRun far = trace(kScenes + "demo.yaml --duration 0.01 --tool-move 0 0 -20");
-  EXPECT_EQ(far.rc, 2);
-  EXPECT_NE(far.out.find("--tool-move: -20 is not a distance in [-10, 10] m"), std::string::npos) << far.out;
-  const TraceRun none = trace(kScenes + "pattern_a.yaml --duration 0.01 --tool-move 0 0 -0.01");
-  EXPECT_EQ(none.rc, 2);
-  EXPECT_NE(none.out.find("has no tool"), std::string::npos) << none.out;
-  const TraceRun slow = trace(kScenes + "demo.yaml --duration 0.01 --tool-move 0 0 -0.01 --tool-speed 0");
-  EXPECT_NE(slow.rc, 0);
-  EXPECT_NE(slow.out.find("--tool-speed"), std::string::npos) << slow.out;
+  struct Case {
+    std::string args;
+    int rc;  // CLI11's own checks exit with its code, kudaku-trace's with 2
+    const char* message;
+  };
+  for (const Case& c : {Case{"demo.yaml --tool-move nan 0 0", 2, "--tool-move: nan is not a distance"},
+                        Case{"demo.yaml --tool-move 0 0 -20", 2, "--tool-move: -20 is not a distance in [-10, 10] m"},
+                        Case{"pattern_a.yaml --tool-move 0 0 -0.01", 2, "has no tool"},
+                        Case{"demo.yaml --tool-move 0 0 -0.01 --tool-speed 0", -1, "--tool-speed"}}) {
+    const TraceRun r = trace(kScenes + c.args + " --duration 0.01");
+    if (c.rc >= 0) {
+      EXPECT_EQ(r.rc, c.rc) << c.args;
+    } else {
+      EXPECT_NE(r.rc, 0) << c.args;
+    }
+    EXPECT_NE(r.out.find(c.message), std::string::npos) << c.args << ": " << r.out;
+  }
 }
 
 }  // namespace
