@@ -1,5 +1,7 @@
 #include "render/render.hpp"
 
+#include "render/cairo_draw.hpp"
+
 #include <cairo.h>
 
 #include <algorithm>
@@ -21,16 +23,9 @@ constexpr double kDegToRad = std::numbers::pi / 180.0;
 
 bool finite(const Vec3& p) { return std::isfinite(p.x()) && std::isfinite(p.y()) && std::isfinite(p.z()); }
 
-struct SurfaceDeleter {
-  void operator()(cairo_surface_t* s) const { cairo_surface_destroy(s); }
-};
-struct ContextDeleter {
-  void operator()(cairo_t* c) const { cairo_destroy(c); }
-};
-using SurfacePtr = std::unique_ptr<cairo_surface_t, SurfaceDeleter>;
-using ContextPtr = std::unique_ptr<cairo_t, ContextDeleter>;
-
-void set_rgb(cairo_t* cr, const Rgb& c) { cairo_set_source_rgb(cr, c.r, c.g, c.b); }
+using cairo_draw::ContextPtr;
+using cairo_draw::set_rgb;
+using cairo_draw::SurfacePtr;
 
 Rgb mix(const Rgb& a, const Rgb& b, double t) {
   return {a.r + (b.r - a.r) * t, a.g + (b.g - a.g) * t, a.b + (b.b - a.b) * t};
@@ -277,30 +272,15 @@ void draw(cairo_t* cr, const Frame& f, const RenderOptions& o) {
       // Flat-shaded: the light of kudaku-view (a key light from above one side, a head light
       // from the eye, ambient) from the triangle's normal at the deformed positions.
       const Triangle& t = f.triangles[p.index];
-      const Vec3 &x0 = f.position_m[t.mass[0]], &x1 = f.position_m[t.mass[1]], &x2 = f.position_m[t.mass[2]];
-      Vec3 nrm = (x1 - x0).cross(x2 - x0);
-      if (nrm.norm() > 0) nrm.normalize();
-      const Vec3 key = Vec3(0.42, 0.28, 0.86).normalized();
-      const double light = std::min(1.0, 0.28 + 0.42 * std::max(0.0, nrm.dot(key)) +
-                                             0.38 * std::max(0.0, nrm.dot(view.toward_eye)));
+      const double light = cairo_draw::face_light(f.position_m[t.mass[0]], f.position_m[t.mass[1]],
+                                                  f.position_m[t.mass[2]], view.toward_eye);
       const Index body = f.body_of_mass.empty() ? 0 : f.body_of_mass[t.mass[0]];
       const bool tool = body < f.body_is_tool.size() && f.body_is_tool[body];
       Rgb c = tool ? kToolSurfaceColour : t.crack ? kCrackColour : kSurfaceColour;
       int tinted = 0;
       for (const Index m : t.mass) tinted += yielded[m];
       if (!tool && tinted > 0) c = mix(c, kYieldedColour, kYieldedTint * tinted / 3.0);
-      set_rgb(cr, {c.r * light, c.g * light, c.b * light});
-      // No anti-aliasing: neighbouring triangles share edges exactly, with no seam between them.
-      cairo_set_antialias(cr, CAIRO_ANTIALIAS_NONE);
-      cairo_move_to(cr, pix[t.mass[0]].x, pix[t.mass[0]].y);
-      cairo_line_to(cr, pix[t.mass[1]].x, pix[t.mass[1]].y);
-      cairo_line_to(cr, pix[t.mass[2]].x, pix[t.mass[2]].y);
-      cairo_close_path(cr);
-      cairo_set_line_width(cr, 1.0);
-      cairo_fill_preserve(cr);
-      cairo_stroke(cr);
-      cairo_set_antialias(cr, CAIRO_ANTIALIAS_DEFAULT);
-      cairo_set_line_width(cr, o.line_width_px);
+      cairo_draw::fill_flat_triangle(cr, c, light, pix[t.mass[0]], pix[t.mass[1]], pix[t.mass[2]], o.line_width_px);
       continue;
     }
     if (p.kind == 0) {

@@ -1,5 +1,7 @@
 #include "render/render_scene.hpp"
 
+#include "render/cairo_draw.hpp"
+
 #include <cairo.h>
 
 #include <algorithm>
@@ -15,12 +17,9 @@ bool finite(const Vec3& p) {
   return std::isfinite(p.x()) && std::isfinite(p.y()) && std::isfinite(p.z());
 }
 
-struct SurfaceDeleter {
-  void operator()(cairo_surface_t* s) const { cairo_surface_destroy(s); }
-};
-struct ContextDeleter {
-  void operator()(cairo_t* c) const { cairo_destroy(c); }
-};
+using cairo_draw::ContextPtr;
+using cairo_draw::set_rgb;
+using cairo_draw::SurfacePtr;
 
 // The Frame that gives the primitives' view and floor: their points as masses, nothing drawn.
 Frame framing(const ScenePrimitives& s) {
@@ -40,8 +39,6 @@ Frame framing(const ScenePrimitives& s) {
   f.floor_height_m = s.floor_height_m;
   return f;
 }
-
-void set_rgb(cairo_t* cr, const Rgb& c) { cairo_set_source_rgb(cr, c.r, c.g, c.b); }
 
 void draw_overlay(cairo_t* cr, const ScenePrimitives& s, const RenderOptions& o) {
   cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
@@ -90,11 +87,11 @@ Image render_scene(const ScenePrimitives& s, const RenderOptions& options) {
   Image image = render(frame, base);
   const View view = make_view(frame, base);
 
-  std::unique_ptr<cairo_surface_t, SurfaceDeleter> surface(cairo_image_surface_create_for_data(
+  SurfacePtr surface(cairo_image_surface_create_for_data(
       image.data.data(), CAIRO_FORMAT_ARGB32, image.width, image.height, image.stride));
   if (cairo_surface_status(surface.get()) != CAIRO_STATUS_SUCCESS)
     throw std::runtime_error("render_scene: cairo surface");
-  std::unique_ptr<cairo_t, ContextDeleter> ctx(cairo_create(surface.get()));
+  ContextPtr ctx(cairo_create(surface.get()));
   cairo_t* cr = ctx.get();
 
   std::vector<Item> items;
@@ -123,23 +120,9 @@ Image render_scene(const ScenePrimitives& s, const RenderOptions& options) {
   for (const Item& it : items) {
     if (it.kind == 2) {  // flat-shaded as kudaku_render's solids, no seams between triangles
       const auto& t = s.triangles[it.index];
-      Vec3 nrm = (t.b_m - t.a_m).cross(t.c_m - t.a_m);
-      if (nrm.norm() > 0) nrm.normalize();
-      const Vec3 key = Vec3(0.42, 0.28, 0.86).normalized();
-      const double light = std::min(1.0, 0.28 + 0.42 * std::max(0.0, nrm.dot(key)) +
-                                             0.38 * std::max(0.0, nrm.dot(view.toward_eye)));
-      const View::Pixel a = view.project(t.a_m), b = view.project(t.b_m), c = view.project(t.c_m);
-      set_rgb(cr, {t.colour.r * light, t.colour.g * light, t.colour.b * light});
-      cairo_set_antialias(cr, CAIRO_ANTIALIAS_NONE);
-      cairo_move_to(cr, a.x, a.y);
-      cairo_line_to(cr, b.x, b.y);
-      cairo_line_to(cr, c.x, c.y);
-      cairo_close_path(cr);
-      cairo_set_line_width(cr, 1.0);
-      cairo_fill_preserve(cr);
-      cairo_stroke(cr);
-      cairo_set_antialias(cr, CAIRO_ANTIALIAS_DEFAULT);
-      cairo_set_line_width(cr, options.line_width_px);
+      const double light = cairo_draw::face_light(t.a_m, t.b_m, t.c_m, view.toward_eye);
+      cairo_draw::fill_flat_triangle(cr, t.colour, light, view.project(t.a_m), view.project(t.b_m),
+                                     view.project(t.c_m), options.line_width_px);
       continue;
     }
     if (it.kind == 0) {
@@ -192,7 +175,7 @@ Image render_scene(const ScenePrimitives& s, const RenderOptions& options) {
 void write_scene_png(const ScenePrimitives& s, const RenderOptions& options,
                      const std::string& path) {
   Image image = render_scene(s, options);
-  std::unique_ptr<cairo_surface_t, SurfaceDeleter> surface(cairo_image_surface_create_for_data(
+  SurfacePtr surface(cairo_image_surface_create_for_data(
       image.data.data(), CAIRO_FORMAT_ARGB32, image.width, image.height, image.stride));
   if (cairo_surface_write_to_png(surface.get(), path.c_str()) != CAIRO_STATUS_SUCCESS)
     throw std::runtime_error("cannot write " + path);
